@@ -24,6 +24,7 @@ from .executors import (
     make_executor,
 )
 from .checks import check_model
+from .composite import Combined
 from .function import FunctionModel, load_object
 
 __all__ = [
@@ -31,5 +32,5 @@ __all__ = [
     "Condition", "Evaluation", "Index", "Model", "Restricted", "full_index_names",
     "BatchRecord", "SimulationSummary", "simulate",
     "Batch", "BatchFailure", "DaskExecutor", "Executor", "ProcessExecutor", "SerialExecutor", "make_executor",
-    "FunctionModel", "load_object", "check_model",
+    "FunctionModel", "load_object", "check_model", "Combined",
 ]
