@@ -27,7 +27,7 @@ import numpy as np
 
 from .decide import choose_design, improvement_table
 from .doe import Design, design_of_experiments
-from .errors import ConfigError, StoreError, StudyFileError, suggest
+from .errors import ChassisoptError, ConfigError, StoreError, StudyFileError, suggest
 from .objectives import Constraint, Objective, constraints_from_spec, objectives_from_spec, orient
 from .pareto import k_optimality, knee_point, nondominated
 from .reduce import Reduction, reduce_indexes
@@ -40,11 +40,13 @@ from .simulate.function import FunctionModel, load_object
 from .space import DesignSpace, Variable
 from .store import Store, design_key
 from .verify import Verification, compare_verified, select_for_verification
-from .studyfile import StudySpec, load_study_file
+from .studyfile import StudySpec, load_study_file, read_design_file
 
 __all__ = ["Study", "build_model", "StudyStatus", "StageResult", "RunReport", "STAGES"]
 
-STAGES = ("doe", "simulate", "reduce", "fit", "search", "robust", "verify", "decide")
+STAGES = ("doe", "simulate", "reduce", "fit", "search", "robust", "verify", "decide", "report")
+#: the stages that compute; ``report`` only reads what they left (:mod:`chassisopt.report`)
+_COMPUTING = STAGES[:-1]
 #: the study-file sections each stage after ``simulate`` depends on (besides the stages before it)
 _STAGE_SECTIONS = {
     "reduce": ("objectives", "reduce"),
@@ -60,9 +62,11 @@ def _study_error(path: str, field: str, exc: Exception) -> StudyFileError:
     return StudyFileError(path, field, str(exc))
 
 
-def _space_for_builtin(spec: StudySpec, model: Model, path: str) -> DesignSpace:
+def _space_for_builtin(spec: StudySpec, model: Model, path: str,
+                       chosen: dict[str, float] | None = None) -> DesignSpace:
+    chosen = chosen or {}
     if not spec.variables:
-        return model.space
+        return DesignSpace(tuple(v.evolve(reference=chosen.get(v.name, v.reference)) for v in model.space))
     variables = []
     for name, v in spec.variables.items():
         where = f"variables.{name}"
@@ -76,9 +80,10 @@ def _space_for_builtin(spec: StudySpec, model: Model, path: str) -> DesignSpace:
             if not full.lower <= value <= full.upper:
                 raise StudyFileError(path, f"{where}.{attr}", f"{value:g} {full.unit} is outside the admissible "
                                      f"range [{full.lower:g}, {full.upper:g}] of {model.name}")
-        reference = full.reference if v.reference is None else v.reference
+        reference = chosen.get(name, full.reference) if v.reference is None else v.reference
         if not v.lower <= reference <= v.upper:
-            raise StudyFileError(path, f"{where}.reference", f"{reference:g} must lie in "
+            source = f" (from {spec.study.reference_from})" if v.reference is None and name in chosen else ""
+            raise StudyFileError(path, f"{where}.reference", f"{reference:g}{source} must lie in "
                                  f"[{v.lower:g}, {v.upper:g}] (the model's reference is {full.reference:g})")
         variables.append(full.evolve(lower=v.lower, upper=v.upper, reference=reference,
                                      description=v.description or full.description))
@@ -95,6 +100,7 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> M
         model admits; a Python model that cannot be imported.
     """
     name = spec.study.model
+    chosen = _reference_design(spec, folder, path)
     if name.startswith("python:"):
         try:
             obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve()))
@@ -112,11 +118,16 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> M
                 raise StudyFileError(path, "indexes", "a Python function model needs [indexes.NAME] tables, "
                                      "one per column of its output, in order")
             variables = tuple(
-                Variable(n, v.lower, v.upper, (v.lower + v.upper) / 2 if v.reference is None else v.reference,
+                Variable(n, v.lower, v.upper, chosen.get(n, (v.lower + v.upper) / 2) if v.reference is None
+                         else v.reference,
                          unit=v.unit or "-", description=v.description)
                 for n, v in spec.variables.items())
             indexes = tuple(Index(n, i.unit, i.sense, i.description) for n, i in spec.indexes.items())
             # a function's running conditions are whatever the study file names
+            for var in chosen:
+                if var not in spec.variables:
+                    raise StudyFileError(path, "study.reference_from", f"{spec.study.reference_from}: no "
+                                         f"variable {var!r} in [variables]{suggest(var, list(spec.variables))}")
             model = FunctionModel(obj, DesignSpace(variables), indexes, name=name,
                                   conditions=tuple(spec.model.conditions or ("",)))
             _check_index_names(model, spec, path)
@@ -138,8 +149,30 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> M
             field, _, rest = msg.partition(": ")
             raise StudyFileError(path, field if field.startswith("model.") else "model.parameters",
                                  rest or msg) from None
-    space = _space_for_builtin(spec, model, path)
-    return _restrict_conditions(Restricted(model, space), spec, path)
+    for var in chosen:
+        if var not in model.space:
+            raise StudyFileError(path, "study.reference_from", f"{spec.study.reference_from}: {model.name} has "
+                                 f"no variable {var!r}{suggest(var, model.space.names)}")
+    space = _space_for_builtin(spec, model, path, chosen)
+    fixed = {n: v for n, v in chosen.items() if n not in space.names}
+    try:
+        restricted = Restricted(model, space, fixed=fixed)
+    except ConfigError as exc:
+        raise _study_error(path, "study.reference_from", exc) from None
+    return _restrict_conditions(restricted, spec, path)
+
+
+def _reference_design(spec: StudySpec, folder: Path, path: str) -> dict[str, float]:
+    """Values of ``study.reference_from`` (a design file written by a report), checked against the model name."""
+    if spec.study.reference_from is None:
+        return {}
+    file = Path(spec.study.reference_from)
+    file = file if file.is_absolute() else folder / file
+    model, values = read_design_file(file)
+    if model != spec.study.model:
+        raise StudyFileError(path, "study.reference_from", f"{spec.study.reference_from} is a design of "
+                             f"{model!r}, not of {spec.study.model!r}")
+    return values
 
 
 def _restrict_conditions(model: Model, spec: StudySpec, path: str) -> Model:
@@ -356,14 +389,48 @@ class Study:
             summary, skipped = self._simulate(store, executor, batch_size, timeout, on_batch)
             report = RunReport(design, summary, skipped, 0.0, self.model.index_names)
             last = STAGES.index(until) if until else len(STAGES) - 1
-            for name in STAGES[2:last + 1]:
-                result = self.run_stage(name, store=store, executor=executor, batch_size=batch_size,
-                                        timeout=timeout, on_batch=on_batch)
-                report.stages[name] = result
+            try:
+                for name in _COMPUTING[2:last + 1]:
+                    result = self.run_stage(name, store=store, executor=executor, batch_size=batch_size,
+                                            timeout=timeout, on_batch=on_batch)
+                    report.stages[name] = result
+                    if on_stage is not None:
+                        on_stage(name, result)
+            except ChassisoptError:
+                # the report says what is missing and why, so it is written after a failed stage too
+                if STAGES[last] == "report":
+                    self.run_report(store=store)
+                raise
+            if STAGES[last] == "report":
+                result = self.run_report(store=store)
+                report.stages["report"] = result
                 if on_stage is not None:
-                    on_stage(name, result)
+                    on_stage("report", result)
         report.seconds = time.perf_counter() - start
         return report
+
+    def run_report(self, *, store: Store | None = None, output: str | Path | None = None) -> StageResult:
+        """The last stage: the HTML report, figures and exports (:func:`chassisopt.report.write_report`).
+
+        It only reads the study; any error in it is recorded as the stage's failure and
+        returned, never raised, so it cannot lose what the stages before it computed.
+        """
+        from .report import write_report
+
+        try:
+            written = write_report(self, output=output)
+            info = {"html": str(written.html), "files": len(written.files), "missing": written.missing,
+                    "seconds": written.seconds}
+            status = "done"
+        except Exception as exc:  # noqa: BLE001 - a report failure must never abort the study
+            info = {"error": f"{type(exc).__name__}: {exc}"}
+            status = "failed"
+        if store is not None:
+            store.set_stage("report", status, **info)
+        else:
+            with self.store() as own:
+                own.set_stage("report", status, **info)
+        return StageResult("report", info, None, computed=status == "done")
 
     def _simulate(self, store: Store, executor: Executor, batch_size: int | None, timeout: float | None,
                   on_batch: Callable[[BatchRecord, int, int], None] | None, role: str | None = None
@@ -434,8 +501,8 @@ class Study:
         ConfigError
             An earlier stage is not finished.
         """
-        if name not in STAGES[2:]:
-            raise ConfigError(f"stage: {name!r} is not one of {', '.join(STAGES[2:])}")
+        if name not in _COMPUTING[2:]:
+            raise ConfigError(f"stage: {name!r} is not one of {', '.join(_COMPUTING[2:])}")
         if store is None:
             with self.store() as own:
                 self._check_store(own)
@@ -455,8 +522,13 @@ class Study:
             return StageResult(name, st[1])
         store.set_stage(name, "running", digest=digest)
         self.artifacts.mkdir(parents=True, exist_ok=True)
-        result, info = getattr(self, f"_stage_{name}")(store, executor=executor, batch_size=batch_size,
-                                                       timeout=timeout, on_batch=on_batch)
+        try:
+            result, info = getattr(self, f"_stage_{name}")(store, executor=executor, batch_size=batch_size,
+                                                           timeout=timeout, on_batch=on_batch)
+        except ChassisoptError as exc:
+            # kept for the report and the dashboard: which stage stopped the study, and why
+            store.set_stage(name, "failed", digest=digest, error=str(exc))
+            raise
         output = hashlib.sha256(f"{digest}:{time.time_ns()}".encode()).hexdigest()[:16]
         store.set_stage(name, "done", digest=digest, output=output, **info)
         return StageResult(name, store.stage(name)[1], result, computed=True)

@@ -35,7 +35,9 @@ __all__ = [
     "RobustSpec",
     "VerifySpec",
     "DecideSpec",
+    "ReportSpec",
     "load_study_file",
+    "read_design_file",
     "parse_study",
 ]
 
@@ -54,6 +56,9 @@ class StudySection(_Strict):
     model: str = Field(min_length=1, description="built-in model name, or 'python:module:function'")
     seed: int = Field(0, ge=0, description="seeds the design of experiments and random roads")
     description: str = ""
+    reference_from: str | None = Field(None, min_length=1, description="a design file (the chosen.toml a "
+                                       "report writes), relative to the study file: its values become "
+                                       "the reference design and the values of the variables not varied")
 
 
 class ModelSection(_Strict):
@@ -206,6 +211,15 @@ class DecideSpec(_Strict):
         return self
 
 
+class ReportSpec(_Strict):
+    """``[report]``: what the report shows."""
+
+    pairs: list[tuple[str, str]] = Field(default_factory=list, description="pairs of objectives for the Pareto "
+                                         "projections; default: the most conflicting pairs")
+    cloud: int = Field(5_000, ge=0, le=200_000, description="candidates drawn per projection (decimated)")
+    static: bool = Field(True, description="also write the figures as PNG and PDF")
+
+
 class StudySpec(_Strict):
     """A whole study file."""
 
@@ -223,6 +237,7 @@ class StudySpec(_Strict):
     robust: RobustSpec = Field(default_factory=RobustSpec)
     verify: VerifySpec = Field(default_factory=VerifySpec)
     decide: DecideSpec = Field(default_factory=DecideSpec)
+    report: ReportSpec = Field(default_factory=ReportSpec)
 
 
 # -- error formatting -----------------------------------------------------------------
@@ -315,3 +330,37 @@ def load_study_file(path: str | Path) -> StudySpec:
     except tomllib.TOMLDecodeError as exc:
         raise StudyFileError(str(path), "", f"not valid TOML: {exc}") from None
     return parse_study(data, path=str(path))
+
+
+def read_design_file(path: str | Path, *, where: str = "study.reference_from") -> tuple[str, dict[str, float]]:
+    """Read a design file (``[design] model = ...`` and ``[design.values] NAME = value``).
+
+    Returns
+    -------
+    model : str
+        The model the design belongs to.
+    values : dict of str to float
+        Variable values, in the units of the model's variables.
+
+    Raises
+    ------
+    StudyFileError
+        Missing or unreadable file, or a field that is not as described.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise StudyFileError(str(path), where, "no such design file") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise StudyFileError(str(path), where, f"cannot be read as TOML ({exc})") from None
+    design = data.get("design")
+    if not isinstance(design, dict) or not isinstance(design.get("model"), str):
+        raise StudyFileError(str(path), "design.model", "missing: a design file names its model in [design]")
+    values = design.get("values")
+    if not isinstance(values, dict) or not values:
+        raise StudyFileError(str(path), "design.values", "missing: a table of variable = value")
+    for name, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise StudyFileError(str(path), f"design.values.{name}", f"must be a finite number, got {_fmt(value)}")
+    return design["model"], {n: float(v) for n, v in values.items()}

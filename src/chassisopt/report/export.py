@@ -1,0 +1,116 @@
+"""Exports: the study's tables as CSV / Parquet (Excel when ``openpyxl`` is installed) and the chosen design
+as a design file that a new study reads back as its reference (``[study] reference_from``).
+
+Tables (one file each, ``<name>.<format>``)
+
+=========== =====================================================================================
+designs     every exact run's design: role, position, key, status, message, variables
+indexes     the same rows with their index values (NaN where not ok)
+failures    every failed evaluation: role, design key, condition, status, message, variables
+pareto      the surrogate Pareto set: candidate, variables, predicted indexes, robustness, verified
+verified    the verified designs: variables, predicted and exact indexes, status, ranking, choice
+=========== =====================================================================================
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from . import query as q
+
+__all__ = ["export_tables", "design_file_text", "write_design_file", "TABLES", "FORMATS"]
+
+TABLES = ("designs", "indexes", "failures", "pareto", "verified")
+FORMATS = ("csv", "parquet", "xlsx")
+
+
+def _tables(r: q.StudyReader) -> dict[str, pd.DataFrame | None]:
+    frame = q.designs(r)
+    head = ["role", "position", "key", "status", "message"]
+    return {"designs": frame[head + [c for c in r.space.names if c in frame]],
+            "indexes": frame[["role", "position", "key", "status"] + [c for c in r.model.index_names if c in frame]],
+            "failures": q.failures(r), "pareto": q.front(r), "verified": q.verified(r)}
+
+
+def export_tables(r: q.StudyReader, folder: str | Path, formats: tuple[str, ...] = ("csv", "parquet")
+                  ) -> list[Path]:
+    """Write :data:`TABLES` (those the study has) in each of *formats* into *folder*; returns the paths.
+
+    Raises
+    ------
+    ConfigError
+        An unknown format, or ``xlsx`` without ``openpyxl`` installed.
+    """
+    from ..errors import ConfigError
+
+    for fmt in formats:
+        if fmt not in FORMATS:
+            raise ConfigError(f"--format: {fmt!r} is not one of {', '.join(FORMATS)}")
+        if fmt == "xlsx" and importlib.util.find_spec("openpyxl") is None:
+            raise ConfigError("--format: xlsx needs openpyxl (pip install openpyxl)")
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    tables = _tables(r)
+    for fmt in formats:
+        if fmt == "xlsx":
+            path = folder / "tables.xlsx"
+            with pd.ExcelWriter(path) as writer:
+                for name, frame in tables.items():
+                    if frame is not None:
+                        frame.to_excel(writer, sheet_name=name, index=False)
+            paths.append(path)
+            continue
+        for name, frame in tables.items():
+            if frame is None:
+                continue
+            path = folder / f"{name}.{fmt}"
+            if fmt == "csv":
+                frame.to_csv(path, index=False)
+            else:
+                frame.to_parquet(path, index=False)
+            paths.append(path)
+    return paths
+
+
+def _toml_key(name: str) -> str:
+    return name if name.replace("_", "").replace("-", "").isalnum() else json.dumps(name)
+
+
+def design_file_text(chosen: dict) -> str:
+    """The design file of :func:`~chassisopt.report.query.chosen_design`'s result (TOML text).
+
+    Values are written with ``repr`` (17 significant digits), so reading the file back gives the
+    exact float64 values of the verified design.
+    """
+    lines = [f"# chassisopt design file: the design chosen in study {chosen['study']!r} "
+             f"(pick {chosen['pick']!r}, verified design {chosen['verified_row']}).",
+             "# Use it as the reference of a new study:  [study] reference_from = \"chosen.toml\"",
+             "# or:  chassisopt init MODEL FOLDER --reference chosen.toml",
+             "", "[design]", f"model = {json.dumps(chosen['model'])}", f"study = {json.dumps(chosen['study'])}",
+             f"pick = {json.dumps(chosen['pick'])}",
+             f"average_improvement = {float(chosen['average_improvement'])!r}   # % over the reference",
+             "varied = [" + ", ".join(json.dumps(n) for n in chosen["varied"]) + "]",
+             "", "[design.values]   # every variable of the model, in its unit"]
+    for name, value in chosen["values"].items():
+        unit = chosen["units"].get(name, "")
+        lines.append(f"{_toml_key(name)} = {float(value)!r}" + (f"   # {unit}" if unit else ""))
+    if chosen["indexes"]:
+        lines += ["", "[design.indexes]   # exact values of the verified design (for information; not read back)"]
+        lines += [f"{_toml_key(n)} = {float(v)!r}" for n, v in chosen["indexes"].items() if v == v]
+    return "\n".join(lines) + "\n"
+
+
+def write_design_file(r: q.StudyReader, path: str | Path) -> Path | None:
+    """Write the chosen design as a design file; None (nothing written) before the ``decide`` stage."""
+    chosen = q.chosen_design(r)
+    if chosen is None:
+        return None
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(design_file_text(chosen), encoding="utf-8")
+    return path

@@ -1,0 +1,232 @@
+"""Interactive figures (plotly), one function per figure, each returning a ``plotly.graph_objects.Figure``.
+
+Every function takes an open :class:`~chassisopt.report.query.StudyReader` and
+returns None when the stage it shows has not run (the report then says what is
+missing). Values are shown in the units of their variable or index; the
+figures only read the query layer, so a notebook, the report and the dashboard
+draw the same pictures from the same numbers.
+
+Functions
+---------
+coverage_figure       histograms of the training designs per variable (ok and failed)
+correlation_figure    Spearman heat map, kept and dropped indexes marked
+parity_figure         exact against predicted on the validation designs, per output
+pareto_figure         one projection of the front on a pair of objectives (seed Fig. 6 and 8)
+parallel_figure       parallel coordinates of the Pareto designs over variables and objectives
+robustness_figure     robustness index over the front, with the robust level
+verification_figure   predicted against exact on the verified designs
+improvement_figure    Δ% against the reference of the chosen design (seed Tab. 10 as bars)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from . import query as q
+
+__all__ = ["coverage_figure", "correlation_figure", "parity_figure", "pareto_figure", "parallel_figure",
+           "robustness_figure", "verification_figure", "improvement_figure", "COLORS"]
+
+#: one colour per role, the same in the static figures
+COLORS = {"cloud": "#b8b8b8", "front": "#1f77b4", "verified": "#d62728", "predicted": "#ff9896",
+          "reference": "#000000", "chosen": "#2ca02c", "failed": "#d62728", "ok": "#1f77b4", "robust": "#2ca02c"}
+
+_LAYOUT = dict(template="plotly_white", margin=dict(l=60, r=20, t=50, b=50), font=dict(size=12))
+
+
+def _label(name: str, units: dict[str, str]) -> str:
+    unit = units.get(name, "")
+    return f"{name} [{unit}]" if unit and unit != "-" else name
+
+
+def _grid(n: int, cols: int = 3) -> tuple[int, int]:
+    cols = max(1, min(cols, n))
+    return math.ceil(n / cols), cols
+
+
+def coverage_figure(r: q.StudyReader) -> go.Figure | None:
+    """Histogram of each variable over the training designs, stacked by outcome (ok / failed)."""
+    frame = q.designs(r, "train")
+    if frame.empty:
+        return None
+    names = list(r.space.names)
+    rows, cols = _grid(len(names), 4)
+    units = r.units()
+    fig = make_subplots(rows=rows, cols=cols, subplot_titles=[_label(n, units) for n in names])
+    failed = frame["status"] != "ok"
+    for k, name in enumerate(names):
+        var = r.space[name]
+        bins = dict(start=var.lower, end=var.upper, size=(var.upper - var.lower) / 16)
+        for label, mask in (("ok", ~failed), ("failed", failed)):
+            fig.add_trace(go.Histogram(x=frame.loc[mask, name], xbins=bins, name=label, legendgroup=label,
+                                       marker_color=COLORS[label], showlegend=k == 0),
+                          row=k // cols + 1, col=k % cols + 1)
+    fig.update_layout(barmode="stack", height=220 * rows + 60,
+                      title=f"Design of experiments: {len(frame)} training designs ({int(failed.sum())} failed)",
+                      **_LAYOUT)
+    return fig
+
+
+def correlation_figure(r: q.StudyReader) -> go.Figure | None:
+    """Spearman rank correlation of the oriented objectives; dropped ones are marked ``(dropped)``."""
+    corr, red = q.correlation(r), q.reduction(r)
+    if corr is None or red is None:
+        return None
+    kept = set(red["kept"])
+    labels = [n if n in kept else f"{n} (dropped)" for n in corr.index]
+    text = np.where(np.isfinite(corr.to_numpy()), np.vectorize(lambda v: f"{v:.2f}")(np.nan_to_num(corr.to_numpy())),
+                    "")
+    fig = go.Figure(go.Heatmap(z=corr.to_numpy(), x=labels, y=labels, zmin=-1, zmax=1, colorscale="RdBu",
+                               reversescale=True, text=text, texttemplate="%{text}" if len(labels) <= 20 else None,
+                               colorbar=dict(title="Rs")))
+    size = max(420, 26 * len(labels) + 260)
+    fig.update_layout(title=f"Spearman rank correlation: {len(kept)} of {len(labels)} objectives kept "
+                            f"(Rs > {red['threshold']:g} is redundant)", height=size,
+                      yaxis=dict(autorange="reversed"), **_LAYOUT)
+    return fig
+
+
+def _parity_panels(title: str, pairs: list[tuple[str, np.ndarray, np.ndarray, str]], units: dict[str, str],
+                   x_title: str, y_title: str) -> go.Figure:
+    rows, cols = _grid(len(pairs), 3)
+    fig = make_subplots(rows=rows, cols=cols, subplot_titles=[f"{n} ({sub})" if sub else n
+                                                              for n, _, _, sub in pairs])
+    for k, (name, exact, pred, _) in enumerate(pairs):
+        row, col = k // cols + 1, k % cols + 1
+        finite = np.isfinite(exact) & np.isfinite(pred)
+        lo = float(np.min([exact[finite].min(), pred[finite].min()])) if finite.any() else 0.0
+        hi = float(np.max([exact[finite].max(), pred[finite].max()])) if finite.any() else 1.0
+        fig.add_trace(go.Scatter(x=[lo, hi], y=[lo, hi], mode="lines", line=dict(color="#888", dash="dash"),
+                                 showlegend=False, hoverinfo="skip"), row=row, col=col)
+        fig.add_trace(go.Scatter(x=exact, y=pred, mode="markers", marker=dict(size=5, color=COLORS["front"]),
+                                 name=name, showlegend=False,
+                                 hovertemplate=f"exact %{{x:.4g}}<br>predicted %{{y:.4g}} {units.get(name, '')}"),
+                      row=row, col=col)
+        fig.update_xaxes(title_text=x_title if row == rows else None, row=row, col=col)
+        fig.update_yaxes(title_text=y_title if col == 1 else None, row=row, col=col)
+    fig.update_layout(title=title, height=300 * rows + 60, **_LAYOUT)
+    return fig
+
+
+def parity_figure(r: q.StudyReader) -> go.Figure | None:
+    """Exact against predicted values on the held-out validation designs, one panel per output."""
+    data = q.parity(r)
+    if data is None or data.empty:
+        return None
+    pairs = [(name, g["exact"].to_numpy(), g["predicted"].to_numpy(), str(g["kind"].iloc[0]))
+             for name, g in data.groupby("output", sort=False)]
+    return _parity_panels(f"Validation: predicted against exact on {data['position'].nunique()} held-out designs "
+                          "(chosen surrogate per output)", pairs, r.units(), "exact", "predicted")
+
+
+def pareto_figure(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000) -> go.Figure | None:
+    """The front projected on objectives *a* and *b*: candidate cloud (decimated), surrogate front,
+    verified designs (predicted and exact), reference and chosen design."""
+    fr = q.front(r)
+    if fr is None:
+        return None
+    units = r.units()
+    fig = go.Figure()
+    cl = q.cloud(r, cloud_points)
+    if cl is not None and len(cl) and a in cl and b in cl:
+        fig.add_trace(go.Scatter(x=cl[a], y=cl[b], mode="markers", name=f"candidates (sample of {len(cl):,})",
+                                 marker=dict(size=3, color=COLORS["cloud"]), hoverinfo="skip"))
+    fig.add_trace(go.Scatter(x=fr[a], y=fr[b], mode="markers", name=f"surrogate Pareto set ({len(fr):,})",
+                             marker=dict(size=4, color=COLORS["front"]), customdata=fr["candidate"],
+                             hovertemplate="candidate %{customdata}<br>%{x:.4g}, %{y:.4g}<extra></extra>"))
+    ver = q.verified(r)
+    if ver is not None and f"{a}.exact" in ver and f"{b}.exact" in ver:
+        ok = ver["ok"]
+        fig.add_trace(go.Scatter(x=ver.loc[ok, f"{a}.exact"], y=ver.loc[ok, f"{b}.exact"], mode="markers",
+                                 name=f"verified, exact ({int(ok.sum())})",
+                                 marker=dict(size=7, color=COLORS["verified"], symbol="x")))
+    ref = q.reference_values(r)
+    if ref is not None:
+        fig.add_trace(go.Scatter(x=[ref[a]], y=[ref[b]], mode="markers", name="reference design",
+                                 marker=dict(size=14, color=COLORS["reference"], symbol="star")))
+    if ver is not None and ver["chosen"].any():
+        row = ver[ver["chosen"]].iloc[0]
+        fig.add_trace(go.Scatter(x=[row[f"{a}.exact"]], y=[row[f"{b}.exact"]], mode="markers",
+                                 name="chosen design", marker=dict(size=13, color=COLORS["chosen"],
+                                                                   symbol="diamond", line=dict(width=1))))
+    fig.update_layout(title=f"Pareto projection: {a} against {b}", xaxis_title=_label(a, units),
+                      yaxis_title=_label(b, units), height=480, legend=dict(orientation="h", y=-0.2), **_LAYOUT)
+    return fig
+
+
+def parallel_figure(r: q.StudyReader) -> go.Figure | None:
+    """Parallel coordinates of the surrogate Pareto designs over the variables and the kept objectives,
+    coloured by the robustness index where the robust stage ran."""
+    fr = q.front(r)
+    if fr is None or fr.empty:
+        return None
+    units = r.units()
+    names = list(r.space.names) + [o.name for o in r.kept_objectives() if o.name in fr]
+    dims = []
+    for n in names:
+        values = fr[n].to_numpy(dtype=float)
+        lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+        if n in r.space.names:  # variables on their whole study range: where the front sits in it
+            lo, hi = r.space[n].lower, r.space[n].upper
+        dims.append(dict(label=_label(n, units), values=values, range=[lo, hi] if hi > lo else [lo - 1, lo + 1]))
+    color = fr["robust_index"].to_numpy() if "robust_index" in fr else fr[names[-1]].to_numpy()
+    cbar = "robustness index" if "robust_index" in fr else names[-1]
+    # long names: slanted labels, and room above the axes for them
+    longest = max(len(d["label"]) for d in dims)
+    fig = go.Figure(go.Parcoords(dimensions=dims, labelangle=-30, labelside="top",
+                                 line=dict(color=color, colorscale="Viridis", showscale=True,
+                                           colorbar=dict(title=cbar))))
+    fig.update_layout(title=f"Parallel coordinates of the {len(fr):,} Pareto designs (variables, then objectives)",
+                      height=480 + 5 * longest,
+                      **{**_LAYOUT, "margin": dict(l=60, r=80, t=80 + 5 * longest, b=40)})
+    return fig
+
+
+def robustness_figure(r: q.StudyReader) -> go.Figure | None:
+    """Distribution of the minimum-sensitivity robustness index over the front, with the robust level."""
+    fr, info = q.front(r), q.robustness(r)
+    if fr is None or info is None or "robust_index" not in fr:
+        return None
+    idx = fr["robust_index"].to_numpy()
+    fig = go.Figure(go.Histogram(x=idx, nbinsx=40, marker_color=COLORS["front"], name="Pareto designs"))
+    fig.add_vline(x=info["level"], line=dict(color=COLORS["robust"], dash="dash"),
+                  annotation_text=f"level {info['level']:g}")
+    fig.update_layout(title=f"Robustness: {info['n_robust']:,} of {info['n_front']:,} Pareto designs robust "
+                            f"(tolerance {100 * info['tolerance']:g} % of each range)",
+                      xaxis_title="robustness index (worst index change / front spread)",
+                      yaxis_title="designs", height=380, **_LAYOUT)
+    return fig
+
+
+def verification_figure(r: q.StudyReader) -> go.Figure | None:
+    """Predicted against exact values of the verified designs, one panel per output."""
+    ver = q.verified(r)
+    info = r.done("verify")
+    if ver is None or info is None:
+        return None
+    ok = ver["ok"]
+    pairs = [(n, ver.loc[ok, f"{n}.exact"].to_numpy(), ver.loc[ok, f"{n}.predicted"].to_numpy(), "")
+             for n in info["outputs"]]
+    if not ok.any():
+        return None
+    return _parity_panels(f"Verification: predicted against exact on {int(ok.sum())} Pareto designs",
+                          pairs, r.units(), "exact", "predicted")
+
+
+def improvement_figure(r: q.StudyReader) -> go.Figure | None:
+    """Δ% against the reference per objective for the chosen design (negative is better for a minimised one)."""
+    table = q.improvement(r)
+    if table is None:
+        return None
+    colors = [COLORS["chosen"] if (k == "min" and d < 0) or (k == "max" and d > 0) else COLORS["verified"]
+              for k, d in zip(table["kind"], table["delta_pct"])]
+    fig = go.Figure(go.Bar(x=table["delta_pct"], y=table["objective"], orientation="h", marker_color=colors,
+                           hovertemplate="%{y}: %{x:+.2f} %<extra></extra>"))
+    fig.update_layout(title=f"{table.attrs['label']}: Δ% against the reference (average improvement "
+                            f"{table.attrs['average_improvement']:.2f} %)", xaxis_title="Δ% (green: better)",
+                      height=120 + 28 * len(table), yaxis=dict(autorange="reversed"), **_LAYOUT)
+    return fig

@@ -1,0 +1,690 @@
+"""The read-only query layer over a study: what the report and the dashboard show.
+
+Every function takes an open :class:`StudyReader` and returns a pandas
+DataFrame or a JSON-able dict; none writes the study. The reader opens the study
+database read-only (SQLite WAL), so it never blocks a running ``chassisopt run``
+and sees each batch as soon as it is stored. The values are the stored ones,
+unrounded: figures and tables format them, never change them.
+
+What a stage left is read from the store (``stages`` table) and the arrays
+beside it (``artifacts/*.npz``, ``artifacts/surrogates``); a stage that is
+missing, failed, unfinished or out of date is reported by :func:`missing`
+instead of raising, so a report of a partial study still opens.
+
+Functions
+---------
+setup, variables, conditions, constraints, objectives   the study set-up
+stages, missing                                         what ran, what did not and why
+design_frame, designs, failures, progress               exact runs (one row per design)
+coverage                                                the design of experiments' coverage of the space
+correlation, reduction                                  Spearman reduction
+validation, parity                                      surrogate validation (seed Tab. 9) and parity data
+front, cloud, objective_pairs                           the surrogate Pareto set and the candidate cloud
+robustness                                              minimum-sensitivity summary
+verified, verification_errors                           predicted against exact
+improvement, chosen_design                              the seed's Tab. 10 and the chosen design
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import platform
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..decide import improvement_table
+from ..errors import ChassisoptError
+
+__all__ = [
+    "StudyReader", "open_study", "STAGE_LABELS",
+    "setup", "variables", "conditions", "constraints", "objectives", "stages", "missing",
+    "design_frame", "designs", "failures", "progress", "coverage", "correlation", "reduction",
+    "validation", "parity", "front", "cloud", "objective_pairs", "robustness", "verified",
+    "verification_errors", "improvement", "chosen_design",
+]
+
+#: what each stage gives, in words, for the "what is missing" notes
+STAGE_LABELS = {
+    "doe": "design of experiments",
+    "simulate": "exact simulations",
+    "reduce": "Spearman reduction",
+    "fit": "surrogate fit and validation",
+    "search": "candidate search (surrogate Pareto front)",
+    "robust": "robustness check",
+    "verify": "verification by the exact model",
+    "decide": "improvement table and chosen design",
+}
+
+
+class StudyReader:
+    """A study opened for reading: its file, its model, and its database read-only.
+
+    Parameters
+    ----------
+    study : Study
+        An opened study (:meth:`chassisopt.Study.open`).
+
+    Notes
+    -----
+    Results are cached per reader; :meth:`refresh` forgets them (a dashboard
+    watching a running study calls it on each poll).
+    """
+
+    def __init__(self, study) -> None:
+        from ..store import Store
+
+        self.study = study
+        self.store = Store(study.db_path, readonly=True)
+        self._cache: dict[str, object] = {}
+
+    # -- plumbing ------------------------------------------------------------------
+    def close(self) -> None:
+        self.store.close()
+
+    def __enter__(self) -> "StudyReader":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def refresh(self) -> None:
+        """Forget cached results (read the store again on the next query)."""
+        self._cache.clear()
+
+    @property
+    def model(self):
+        return self.study.model
+
+    @property
+    def space(self):
+        return self.study.space
+
+    def stage(self, name: str) -> tuple[str, dict] | None:
+        """``(status, info)`` of a stage as stored, or None."""
+        return self.store.stage(name)
+
+    def done(self, name: str) -> dict | None:
+        """The stored info of a finished, up-to-date stage; None otherwise (see :func:`missing`)."""
+        key = f"done:{name}"
+        if key not in self._cache:
+            st = self.store.stage(name)
+            ok = st is not None and st[0] == "done" and _current(self, name, st[1])
+            self._cache[key] = st[1] if ok else None
+        return self._cache[key]  # type: ignore[return-value]
+
+    def artifact(self, name: str) -> dict[str, np.ndarray] | None:
+        """The arrays of ``artifacts/<name>.npz`` (a dict), or None when absent."""
+        key = f"npz:{name}"
+        if key not in self._cache:
+            path = self.study.artifacts / f"{name}.npz"
+            if path.exists():
+                with np.load(path) as z:
+                    self._cache[key] = {k: z[k] for k in z.files}
+            else:
+                self._cache[key] = None
+        return self._cache[key]  # type: ignore[return-value]
+
+    def table(self, role: str | None = None):
+        """``(roles, keys, X, Y, status, message)`` of the exact runs (see :meth:`Store.table`)."""
+        key = f"table:{role}"
+        if key not in self._cache:
+            self._cache[key] = self.store.table([(c.name, len(c.indexes)) for c in self.model.conditions], role)
+        return self._cache[key]
+
+    def outputs(self) -> tuple[str, ...]:
+        """Indexes the surrogates predict (kept objectives and constrained indexes), as the search stored them."""
+        info = self.done("search") or self.done("fit")
+        if info is not None:
+            return tuple(info["outputs"])
+        return self.study.surrogate_outputs(self.store)
+
+    def kept_objectives(self):
+        return self.study.kept_objectives(self.store)
+
+    def units(self) -> dict[str, str]:
+        units = {f: i.unit for f, i in self.model.indexes}
+        units.update({v.name: v.unit for v in self.space})
+        return units
+
+
+def open_study(path: str | Path) -> StudyReader:
+    """Open a study file or folder for reading (use as a context manager).
+
+    Raises
+    ------
+    StudyFileError
+        The study file is missing or invalid.
+    StoreError
+        The study has no database yet.
+    """
+    from ..study import Study
+
+    return StudyReader(Study.open(path))
+
+
+def _current(r: StudyReader, name: str, info: dict) -> bool:
+    """A finished stage is current when its inputs equal what the study file asks now."""
+    if name in ("doe", "simulate"):
+        return r.store.get_meta("digest") == r.study.digest()
+    try:
+        return info.get("digest") == r.study._stage_digest(r.store, name)
+    except (KeyError, TypeError):
+        return False
+
+
+# -- set-up ---------------------------------------------------------------------------
+def _version(dist: str) -> str:
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def setup(r: StudyReader) -> dict:
+    """The study set-up: name, model, seed, budgets, versions (JSON-able)."""
+    spec = r.study.spec
+    return {
+        "name": spec.study.name, "description": spec.study.description, "model": r.model.name,
+        "study_file": str(r.study.path), "seed": spec.study.seed,
+        "reference_from": spec.study.reference_from,
+        "n_variables": len(r.space), "n_conditions": len(r.model.conditions),
+        "n_indexes": len(r.model.index_names),
+        "budgets": {"doe.n": spec.doe.n, "doe.method": spec.doe.method, "doe.validation": spec.doe.validation,
+                    "fit.kinds": list(spec.fit.kinds), "fit.folds": spec.fit.folds, "search.n": spec.search.n,
+                    "robust.tolerance": spec.robust.tolerance, "robust.level": spec.robust.level,
+                    "verify.max_designs": spec.verify.max_designs, "decide.pick": spec.decide.pick,
+                    "reduce.threshold": spec.reduce.threshold},
+        "versions": {"chassisopt": _version("chassisopt"), "python": platform.python_version(),
+                     **{d: _version(d) for d in ("numpy", "scipy", "pandas", "plotly", "matplotlib")},
+                     "store schema": r.store.get_meta("schema")},
+        "generated": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+    }
+
+
+def variables(r: StudyReader) -> pd.DataFrame:
+    """Design variables: name, unit, lower, upper, reference, description."""
+    return pd.DataFrame([{"variable": v.name, "unit": v.unit, "lower": v.lower, "upper": v.upper,
+                          "reference": v.reference, "description": v.description} for v in r.space])
+
+
+def conditions(r: StudyReader) -> pd.DataFrame:
+    """Running conditions and their indexes (one row per index)."""
+    rows = []
+    for c in r.model.conditions:
+        for i in c.indexes:
+            rows.append({"condition": c.name, "index": i.name, "full_name": f"{c.name}.{i.name}" if c.name
+                         else i.name, "unit": i.unit, "sense": i.sense, "description": i.description,
+                         "condition_description": getattr(c, "description", "")})
+    return pd.DataFrame(rows, columns=["condition", "index", "full_name", "unit", "sense", "description",
+                                       "condition_description"])
+
+
+def objectives(r: StudyReader) -> pd.DataFrame:
+    """Every objective: sense, target, and whether the Spearman reduction kept it."""
+    kept = {o.name for o in r.kept_objectives()} if r.done("reduce") else None
+    units = r.units()
+    return pd.DataFrame([{"objective": o.name, "unit": units.get(o.name, ""), "sense": o.sense,
+                          "target": o.target, "kept": (o.name in kept) if kept is not None else None}
+                         for o in r.study.objectives()], columns=["objective", "unit", "sense", "target", "kept"])
+
+
+def constraints(r: StudyReader) -> pd.DataFrame:
+    """Constraints: name, unit, min, max."""
+    units = r.units()
+    return pd.DataFrame([{"constraint": c.name, "unit": units.get(c.name, ""), "min": c.min, "max": c.max}
+                         for c in r.study.constraints()], columns=["constraint", "unit", "min", "max"])
+
+
+# -- stages and what is missing -----------------------------------------------------------
+def stages(r: StudyReader) -> pd.DataFrame:
+    """One row per stage: status (done, running, failed, out of date, not run), when, error."""
+    from ..study import STAGES
+
+    rows = []
+    for name in STAGES:
+        st = r.stage(name)
+        if st is None:
+            status, updated, error = "not run", None, ""
+        else:
+            status, error = st[0], st[1].get("error", "")
+            if status == "done" and name != "report" and not _current(r, name, st[1]):
+                status = "out of date"
+            row = r.store._conn.execute("SELECT updated FROM stages WHERE name = ?", (name,)).fetchone()
+            updated = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(row[0])) if row else None
+        rows.append({"stage": name, "what": STAGE_LABELS.get(name, name), "status": status,
+                     "updated_utc": updated, "error": error})
+    return pd.DataFrame(rows)
+
+
+def missing(r: StudyReader) -> list[dict]:
+    """Stages whose results are not there, each with why and what to run.
+
+    Returns
+    -------
+    list of dict
+        ``{"stage", "what", "status", "why", "fix"}`` per missing stage, in order;
+        empty when every stage up to ``decide`` is done and current.
+    """
+    from ..study import STAGES
+
+    out = []
+    path = r.study.path
+    first_missing = None
+    for name in STAGES:
+        if name == "report":
+            continue
+        st = r.stage(name)
+        cmd = "run" if name in ("doe", "simulate") else name
+        if st is None:
+            status = "not run"
+            why = (f"needs the {STAGE_LABELS[first_missing]} first" if first_missing
+                   else "the study was stopped before this stage")
+        elif st[0] == "failed":
+            status, why = "failed", st[1].get("error", "failed without a message")
+        elif st[0] == "running":
+            status, why = "unfinished", "started but never finished (interrupted, or running now)"
+        elif not _current(r, name, st[1]):
+            status, why = "out of date", "the study file changed since this stage ran"
+        else:
+            continue
+        first_missing = first_missing or name
+        out.append({"stage": name, "what": STAGE_LABELS[name], "status": status, "why": why,
+                    "fix": f"chassisopt {cmd} {path}"})
+    return out
+
+
+# -- exact runs ---------------------------------------------------------------------------
+def design_frame(roles: Sequence[str], keys: Sequence[str], X: np.ndarray, Y: np.ndarray,
+                 status: Sequence[str], message: Sequence[str], variable_names: Sequence[str],
+                 index_names: Sequence[str]) -> pd.DataFrame:
+    """Exact runs as one row per design: role, position in its role, key, status, message, variables, indexes."""
+    positions: dict[str, int] = {}
+    pos = []
+    for role in roles:
+        pos.append(positions.get(role, 0))
+        positions[role] = pos[-1] + 1
+    frame = pd.DataFrame({"role": list(roles), "position": pos, "key": list(keys), "status": list(status),
+                          "message": list(message)})
+    if len(keys):
+        values = {name: X[:, j] for j, name in enumerate(variable_names)}
+        values.update({name: Y[:, j] for j, name in enumerate(index_names)})
+        frame = pd.concat([frame, pd.DataFrame(values)], axis=1)
+    return frame
+
+
+def designs(r: StudyReader, role: str | None = None) -> pd.DataFrame:
+    """Every stored design (or those of one role) with its status and index values (NaN where not ok)."""
+    return design_frame(*r.table(role), r.space.names, r.model.index_names)
+
+
+def failures(r: StudyReader) -> pd.DataFrame:
+    """Every failed evaluation: role(s), design key, condition, status, message, and the design's variables."""
+    roles, keys, X, _, _, _ = r.table()
+    where: dict[str, tuple[list[str], np.ndarray]] = {}
+    for role, key, x in zip(roles, keys, X):
+        entry = where.setdefault(key, ([], x))
+        if role not in entry[0]:
+            entry[0].append(role)
+    rows = []
+    for design, condition, status, message in r.store.failures():
+        if design not in where:  # a design no role holds any more (replaced verification set)
+            continue
+        role_list, x = where[design]
+        rows.append({"role": ",".join(role_list), "key": design, "condition": condition, "status": status,
+                     "message": message, **dict(zip(r.space.names, map(float, x)))})
+    return pd.DataFrame(rows, columns=["role", "key", "condition", "status", "message", *r.space.names])
+
+
+def progress(r: StudyReader) -> dict:
+    """Evaluation counts (ok, failed by status, pending) and the stage now running, for a monitor."""
+    _, keys, _ = r.store.designs()
+    counts = r.store.status_counts()
+    expected = len(set(keys)) * len(r.model.conditions)
+    running = [n for n, s in r.store.stages().items() if s == "running"]
+    return {"counts": counts, "finished": int(sum(counts.values())), "expected": expected,
+            "pending": max(expected - int(sum(counts.values())), 0),
+            "running_stage": running[-1] if running else None,
+            "last_failure": list(r.store.last_failure() or []) or None}
+
+
+def coverage(r: StudyReader) -> dict:
+    """How well the training designs cover the space.
+
+    Returns
+    -------
+    dict
+        ``n_train``, ``n_ok`` (succeeded in every condition), ``discrepancy``
+        (centred L2 discrepancy of the training designs in the unit cube; lower is
+        more uniform), ``discrepancy_random`` (the same for as many uniform random
+        points, seeded, as a yardstick), ``min_distance`` (smallest distance
+        between two designs in the unit cube), and ``per_variable``: a DataFrame of
+        the min and max of each variable over the training designs, as a share
+        of its range.
+    """
+    from scipy.stats import qmc
+
+    roles, _, X, _, status, _ = r.table("train")
+    if not len(roles):
+        return {"n_train": 0, "n_ok": 0, "discrepancy": float("nan"), "discrepancy_random": float("nan"),
+                "min_distance": float("nan"), "per_variable": pd.DataFrame()}
+    U = r.space.to_unit(X)
+    U = np.clip(U, 0.0, 1.0)
+    rand = np.random.default_rng(0).random(U.shape)
+    from scipy.spatial.distance import pdist
+
+    per = pd.DataFrame({"variable": list(r.space.names), "unit": [v.unit for v in r.space],
+                        "min": X.min(axis=0), "max": X.max(axis=0),
+                        "covered_share": U.max(axis=0) - U.min(axis=0)})
+    return {"n_train": int(len(roles)), "n_ok": int(sum(s == "ok" for s in status)),
+            "discrepancy": float(qmc.discrepancy(U)), "discrepancy_random": float(qmc.discrepancy(rand)),
+            "min_distance": float(pdist(U).min()) if len(U) > 1 else float("nan"), "per_variable": per}
+
+
+# -- reduction ----------------------------------------------------------------------------
+def correlation(r: StudyReader) -> pd.DataFrame | None:
+    """Spearman rank correlation of the oriented objectives (square DataFrame), or None before ``reduce``."""
+    info, z = r.done("reduce"), r.artifact("reduce")
+    if info is None or z is None:
+        return None
+    return pd.DataFrame(z["correlation"], index=info["names"], columns=info["names"])
+
+
+def reduction(r: StudyReader) -> dict | None:
+    """Kept and dropped objectives: ``kept``, ``dropped`` (name -> the kept one representing it, and Rs),
+    ``conflicting`` pairs with their Rs, ``threshold``; None before ``reduce``."""
+    info = r.done("reduce")
+    corr = correlation(r)
+    if info is None or corr is None:
+        return None
+    dropped = pd.DataFrame([{"dropped": d, "represented_by": k, "rs": float(corr.loc[d, k])}
+                            for d, k in info["represented_by"].items()], columns=["dropped", "represented_by", "rs"])
+    conflicting = pd.DataFrame([{"a": a, "b": b, "rs": rs} for a, b, rs in info["conflicting"]],
+                               columns=["a", "b", "rs"])
+    return {"kept": list(info["kept"]), "names": list(info["names"]), "dropped": dropped,
+            "conflicting": conflicting, "threshold": info["threshold"]}
+
+
+# -- surrogates ---------------------------------------------------------------------------
+def validation(r: StudyReader) -> dict | None:
+    """The validation of the surrogates (the seed's Tab. 9) as stored by ``fit``; None before it.
+
+    Returns
+    -------
+    dict
+        ``summary`` (DataFrame: one row per kind: mean/std/max |%err|, R², CoP, fit time),
+        ``per_output`` (DataFrame: output, kind, measure, errors, R², CoP, chosen),
+        ``choice`` (output -> chosen kind), ``failed`` (kind -> why), ``text`` (the
+        seed's layout), ``n_train``, ``n_validation``.
+    """
+    info = r.done("fit")
+    if info is None:
+        return None
+    summary = pd.DataFrame([{"kind": k, **v} for k, v in info["summary"].items()])
+    choice = dict(zip(info["outputs"], info["choice"]))
+    rows = []
+    for key, values in info["per_output"].items():
+        output, _, kind = key.partition("|")
+        rows.append({"output": output, "kind": kind, **values, "chosen": choice.get(output) == kind})
+    return {"summary": summary, "per_output": pd.DataFrame(rows), "choice": choice, "failed": dict(info["failed"]),
+            "text": info["table"], "n_train": info["n_train"], "n_validation": info["n_validation"]}
+
+
+def parity(r: StudyReader) -> pd.DataFrame | None:
+    """Exact against predicted values of the validation designs, per output, for the chosen surrogates.
+
+    Returns
+    -------
+    DataFrame or None
+        Columns ``output``, ``kind``, ``exact``, ``predicted``, ``position``
+        (the design's position in the validation set); None before ``fit``.
+    """
+    info = r.done("fit")
+    if info is None or not (r.study.artifacts / "surrogates").exists():
+        return None
+    if "parity" in r._cache:
+        return r._cache["parity"]  # type: ignore[return-value]
+    outputs = list(info["outputs"])
+    roles, _, X, Y, status, _ = r.table("validation")
+    ok = np.array([s == "ok" for s in status], dtype=bool)
+    frames = []
+    if ok.any():
+        cols = [r.model.index_names.index(n) for n in outputs]
+        predicted = r.study.surrogates().predict(X[ok])
+        positions = np.flatnonzero(ok)
+        for j, name in enumerate(outputs):
+            frames.append(pd.DataFrame({"output": name, "kind": info["choice"][j], "exact": Y[ok][:, cols[j]],
+                                        "predicted": predicted[:, j], "position": positions}))
+    out = pd.concat(frames, ignore_index=True) if frames else \
+        pd.DataFrame(columns=["output", "kind", "exact", "predicted", "position"])
+    r._cache["parity"] = out
+    return out
+
+
+# -- search, robustness, verification -------------------------------------------------------
+def front(r: StudyReader) -> pd.DataFrame | None:
+    """The surrogate Pareto set: candidate id, variables, predicted indexes, robustness, verified flag.
+
+    Columns: ``candidate`` (position in the candidate sequence), every variable,
+    every surrogate output (predicted), ``robust_index`` and ``robust`` when the
+    robust stage is done, ``verified`` (re-simulated). None before ``search``.
+    """
+    info, z = r.done("search"), r.artifact("search")
+    if info is None or z is None:
+        return None
+    outputs = info["outputs"]
+    frame = pd.DataFrame({"candidate": z["ids"].astype(np.int64)})
+    values = {n: z["X"][:, j] for j, n in enumerate(r.space.names)}
+    values.update({n: z["Y"][:, j] for j, n in enumerate(outputs)})
+    frame = pd.concat([frame, pd.DataFrame(values)], axis=1)
+    rob = r.artifact("robust") if r.done("robust") else None
+    if rob is not None and len(rob["index"]) == len(frame):
+        frame["robust_index"] = rob["index"]
+        frame["robust"] = rob["robust"].astype(bool)
+    ver = r.artifact("verify") if r.done("verify") else None
+    verified = np.zeros(len(frame), dtype=bool)
+    if ver is not None:
+        verified[ver["rows"]] = True
+    frame["verified"] = verified
+    return frame
+
+
+def cloud(r: StudyReader, max_points: int | None = None, *, rng: int = 0) -> pd.DataFrame | None:
+    """The uniform sample of evaluated candidates the search kept (variables and predicted indexes).
+
+    Parameters
+    ----------
+    max_points : int, optional
+        Decimate to at most this many rows (a seeded uniform subsample) for display;
+        the front and the verified designs are never decimated.
+    """
+    info, z = r.done("search"), r.artifact("search")
+    if info is None or z is None:
+        return None
+    X, Y = z["cloud_X"], z["cloud_Y"]
+    if max_points is not None and len(X) > max_points:
+        keep = np.sort(np.random.default_rng(rng).choice(len(X), max_points, replace=False))
+        X, Y = X[keep], Y[keep]
+    values = {n: X[:, j] for j, n in enumerate(r.space.names)}
+    values.update({n: Y[:, j] for j, n in enumerate(info["outputs"])})
+    return pd.DataFrame(values)
+
+
+def objective_pairs(r: StudyReader, n_pairs: int = 4) -> list[tuple[str, str]]:
+    """Pairs of objectives to project the front on.
+
+    Those named in the study file (``[report] pairs``) first; otherwise the most
+    conflicting pairs of kept objectives (lowest Spearman Rs), each objective in
+    at most two pairs while others remain.
+    """
+    chosen = [tuple(p) for p in r.study.spec.report.pairs]
+    if chosen:
+        return chosen  # type: ignore[return-value]
+    kept = [o.name for o in r.kept_objectives()]
+    if len(kept) < 2:
+        return []
+    corr = correlation(r)
+    pairs = [(a, b) for i, a in enumerate(kept) for b in kept[i + 1:]]
+    if corr is not None:
+        pairs.sort(key=lambda p: (np.nan_to_num(corr.loc[p[0], p[1]], nan=1.0)))
+    out: list[tuple[str, str]] = []
+    uses: dict[str, int] = {}
+    for a, b in pairs:
+        if len(out) >= n_pairs:
+            break
+        if uses.get(a, 0) < 2 and uses.get(b, 0) < 2:
+            out.append((a, b))
+            uses[a], uses[b] = uses.get(a, 0) + 1, uses.get(b, 0) + 1
+    for p in pairs:  # fewer objectives than pairs wanted: take what is left
+        if len(out) >= n_pairs:
+            break
+        if p not in out:
+            out.append(p)
+    return out
+
+
+def robustness(r: StudyReader) -> dict | None:
+    """The robust stage's summary (tolerance, level, robust count, front per level, Monte Carlo check)."""
+    info = r.done("robust")
+    if info is None:
+        return None
+    keys = ("n_robust", "n_front", "tolerance", "level", "front_per_level", "monte_carlo_designs",
+            "monte_carlo_ratio_median", "monte_carlo_ratio_max")
+    return {k: info[k] for k in keys if k in info}
+
+
+def verified(r: StudyReader) -> pd.DataFrame | None:
+    """The verified designs: front row, variables, predicted and exact indexes, status, verified front, ranking.
+
+    Columns: ``front_row`` (row of :func:`front`), ``candidate``, variables,
+    ``<index>.predicted`` and ``<index>.exact`` per surrogate output, ``ok``,
+    ``on_verified_front``, ``feasible`` (meets every constraint on its exact
+    values), ``k_optimality`` (for the designs the decision ranked), ``chosen``,
+    ``balanced``, ``knee``. None before ``verify``.
+    """
+    if r.done("verify") is None or r.artifact("verify") is None:
+        return None
+    z = r.artifact("verify")
+    outputs = list(r.done("verify")["outputs"])
+    search = r.artifact("search")
+    frame = pd.DataFrame({"front_row": z["rows"].astype(np.int64),
+                          "candidate": search["ids"][z["rows"]].astype(np.int64) if search is not None else -1})
+    values = {n: z["X"][:, j] for j, n in enumerate(r.space.names)}
+    for j, n in enumerate(outputs):
+        values[f"{n}.predicted"] = z["Y_pred"][:, j]
+        values[f"{n}.exact"] = z["Y_exact"][:, j]
+    frame = pd.concat([frame, pd.DataFrame(values)], axis=1)
+    frame["ok"] = z["ok"].astype(bool)
+    frame["on_verified_front"] = z["front"].astype(bool)
+    feasible = frame["ok"].to_numpy().copy()
+    for c in r.study.constraints():
+        col = z["Y_exact"][:, outputs.index(c.name)] if c.name in outputs else z["X"][:, r.space.index(c.name)]
+        feasible &= c.satisfied(col)
+    frame["feasible"] = feasible
+    dec = r.done("decide")
+    kopt = np.full(len(frame), -1, dtype=np.int64)
+    for flags in ("chosen", "balanced", "knee"):
+        frame[flags] = False
+    if dec is not None:
+        for row, k in dec.get("k_optimality", {}).items():
+            kopt[int(row)] = k
+        frame.loc[dec["chosen_row"], "chosen"] = True
+        frame.loc[dec["balanced_row"], "balanced"] = True
+        if "knee_row" in dec:
+            frame.loc[dec["knee_row"], "knee"] = True
+    frame["k_optimality"] = kopt
+    return frame
+
+
+def verification_errors(r: StudyReader) -> pd.DataFrame | None:
+    """Mean and max |%err| of the prediction per output over the verified designs, as ``verify`` stored them."""
+    info = r.done("verify")
+    if info is None:
+        return None
+    return pd.DataFrame({"output": info["outputs"], "mean_abs_err": info["mean_error"],
+                         "max_abs_err": info["max_error"]})
+
+
+def reference_values(r: StudyReader) -> pd.Series | None:
+    """Exact index values of the reference design (None when it has not succeeded)."""
+    roles, _, _, Y, status, _ = r.table("reference")
+    if not roles or status[0] != "ok":
+        return None
+    return pd.Series(Y[0], index=list(r.model.index_names))
+
+
+def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
+    """The seed's Tab. 10 for the chosen (or the ``balanced``) design, from the stored exact values.
+
+    Columns: ``condition``, ``index``, ``objective`` (full name), ``unit``,
+    ``kind`` (min, max, target), ``reference``, ``design``, ``delta_pct``
+    (Δ% against the reference, or against the target for a target objective).
+    The table's ``attrs`` hold ``label`` and ``average_improvement`` (%).
+    None before ``decide``.
+    """
+    dec = r.done("decide")
+    if dec is None or r.artifact("verify") is None:
+        return None
+    outputs = list(r.done("verify")["outputs"])
+    ref = reference_values(r)
+    if ref is None:
+        return None
+    row = dec["chosen_row"] if which == "chosen" else dec["balanced_row"]
+    y = r.artifact("verify")["Y_exact"][row]
+    label = f"chosen design ({dec['pick']})" if which == "chosen" else "other pick"
+    table = improvement_table(y, ref[outputs].to_numpy(), outputs, r.kept_objectives(), r.units(), label=label)
+    frame = pd.DataFrame({"condition": [n.rpartition(".")[0] for n in table.names],
+                          "index": [n.rpartition(".")[2] for n in table.names], "objective": list(table.names),
+                          "unit": list(table.units), "kind": list(table.kind), "reference": table.reference,
+                          "design": table.design, "delta_pct": table.delta})
+    frame.attrs.update(label=label, average_improvement=table.average_improvement, text=table.to_text())
+    return frame
+
+
+def chosen_design(r: StudyReader) -> dict | None:
+    """The chosen design: ``values`` of every model variable (the study's and the fixed ones), ``units``,
+    ``verified_row``, ``pick``, and its exact index values; None before ``decide``."""
+    dec = r.done("decide")
+    if dec is None:
+        return None
+    x = np.array([dec["x_chosen"][n] for n in r.space.names])
+    full = _full_design(r.model, x)
+    outputs = list(r.done("verify")["outputs"]) if r.done("verify") else []
+    y = r.artifact("verify")["Y_exact"][dec["chosen_row"]] if r.artifact("verify") is not None else []
+    return {"study": r.study.spec.study.name, "model": r.study.spec.study.model, "pick": dec["pick"],
+            "verified_row": dec["chosen_row"], "varied": list(r.space.names), "values": full,
+            "units": _full_units(r.model), "indexes": dict(zip(outputs, map(float, y))),
+            "average_improvement": dec["average_improvement"]}
+
+
+def _full_design(model, x: np.ndarray) -> dict[str, float]:
+    """A study design as values of every variable of the underlying model (the fixed ones included)."""
+    if hasattr(model, "expand") and hasattr(model, "model"):
+        names = model.model.space.names
+        return dict(zip(names, map(float, model.expand(x[None, :])[0])))
+    return dict(zip(model.space.names, map(float, x)))
+
+
+def _full_units(model) -> dict[str, str]:
+    space = model.model.space if hasattr(model, "model") and hasattr(model, "expand") else model.space
+    return {v.name: v.unit for v in space}
+
+
+def _safe(fn, *args, **kwargs):
+    """Call a query; a broken artifact becomes (None, the reason) instead of an exception."""
+    try:
+        return fn(*args, **kwargs), None
+    except (ChassisoptError, OSError, KeyError, ValueError, IndexError) as exc:
+        return None, f"{type(exc).__name__}: {exc}"
+
+
+def oriented_front(r: StudyReader) -> np.ndarray | None:
+    """Oriented objectives of the surrogate front (smaller is better), columns as :func:`objectives` kept."""
+    z = r.artifact("search")
+    return None if z is None or r.done("search") is None else z["F"]
+
+
+__all__ += ["reference_values", "oriented_front"]
