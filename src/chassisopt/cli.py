@@ -163,6 +163,12 @@ def describe_stage(name: str, info: dict) -> str:
         for n, m, x in zip(info["outputs"], info["mean_error"], info["max_error"]):
             lines.append(f"  {n:<40s} mean {m:6.2f} %  max {x:6.2f} %")
         return "\n".join(lines)
+    if name == "report":
+        if "error" in info:
+            return f"Report: failed: {info['error']}"
+        missing = "; ".join(f"{m['what']}: {m['status']}" for m in info.get("missing", []))
+        return (f"Report: {info['html']} ({info['files']} files, {info['seconds']:.1f} s)"
+                + (f"\n  incomplete: {missing}" if missing else ""))
     if name == "decide":
         ranking = ""
         if "k_optimality" in info:  # results stored by older versions have no ranking
@@ -221,14 +227,29 @@ def models_cmd() -> None:
 @_guard
 def init_cmd(model: str = typer.Argument(..., help="built-in model name (see `chassisopt models`)"),
              path: Path = typer.Argument(..., help="study folder, or a .toml file path"),
-             force: bool = typer.Option(False, "--force", help="overwrite an existing study file")) -> None:
+             force: bool = typer.Option(False, "--force", help="overwrite an existing study file"),
+             reference: Optional[Path] = typer.Option(None, "--reference", help="a design file (a report's "
+                                                      "chosen.toml): the new study's reference, ranges around it")
+             ) -> None:
     """Write a ready, commented study file for a built-in model."""
     from .templates import study_template
 
     file = path if path.suffix == ".toml" else path / "study.toml"
     if file.exists() and not force:
         raise ConfigError(f"{file}: already exists (use --force to overwrite)")
-    text = study_template(model, name=file.parent.name if file.name == "study.toml" else file.stem)
+    if reference is not None and reference.is_file():
+        # a copy beside the study file: the new study stays whole when the old report is rewritten
+        copy = file.parent / "reference.toml"
+        file.parent.mkdir(parents=True, exist_ok=True)
+        if copy.resolve() != reference.resolve():
+            if copy.exists() and not force:
+                raise ConfigError(f"{copy}: already exists (use --force to overwrite)")
+            import shutil
+
+            shutil.copyfile(reference, copy)
+        reference = copy
+    text = study_template(model, name=file.parent.name if file.name == "study.toml" else file.stem,
+                          reference_from=reference, study_folder=file.parent)
     file.parent.mkdir(parents=True, exist_ok=True)
     file.write_text(text, encoding="utf-8")
     typer.echo(f"wrote {file}; next: chassisopt run {file}")
@@ -254,7 +275,7 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
             timeout: Optional[float] = typer.Option(None, min=0.001, help="seconds per batch"),
             restart: bool = typer.Option(False, "--restart", help="move the old study.db aside and start again"),
             until: Optional[str] = typer.Option(None, help="last stage to run (doe, simulate, reduce, fit, "
-                                                           "search, robust, verify, decide)"),
+                                                           "search, robust, verify, decide, report)"),
             ) -> None:
     """Run every unfinished stage of a study (resumable)."""
     s = _open(study)
@@ -287,12 +308,44 @@ def status_cmd(study: Path = typer.Argument(..., help="study file or folder")) -
 @app.command("export")
 @_guard
 def export_cmd(study: Path = typer.Argument(..., help="study file or folder"),
-               format: str = typer.Option("csv", "--format", help="csv | parquet"),
-               output: Optional[Path] = typer.Option(None, "--output", "-o", help="output file")) -> None:
-    """Export designs, statuses and indexes as CSV or Parquet."""
+               format: str = typer.Option("csv", "--format", help="csv | parquet (with --all: also xlsx)"),
+               output: Optional[Path] = typer.Option(None, "--output", "-o",
+                                                     help="output file (with --all: a folder)"),
+               all_tables: bool = typer.Option(False, "--all", help="every table (designs, indexes, failures, "
+                                               "pareto, verified) and the chosen design as chosen.toml")) -> None:
+    """Export designs, statuses and indexes as CSV or Parquet (--all: every results table)."""
     s = _open(study)
-    out = s.export(format, output)
-    typer.echo(f"wrote {out}")
+    if not all_tables:
+        out = s.export(format, output)
+        typer.echo(f"wrote {out}")
+        return
+    from .report import StudyReader, export_tables, write_design_file
+
+    folder = output or s.folder / "export"
+    with StudyReader(s) as r:
+        paths = export_tables(r, folder, (format,))
+        chosen = write_design_file(r, folder / "chosen.toml")
+    for p in paths + ([chosen] if chosen else []):
+        typer.echo(f"wrote {p}")
+    if chosen is None:
+        typer.echo("no chosen design yet (the decide stage has not run): chosen.toml not written")
+
+
+@app.command("report")
+@_guard
+def report_cmd(study: Path = typer.Argument(..., help="study file or folder"),
+               output: Optional[Path] = typer.Option(None, "--output", "-o",
+                                                     help="folder to write into (default <study>/report)"),
+               static: Optional[bool] = typer.Option(None, "--static/--no-static",
+                                                     help="PNG and PDF figures (default: report.static)")) -> None:
+    """Write the HTML report, the figures, the exported tables and chosen.toml (read-only on the study)."""
+    from .report import write_report
+
+    s = _open(study)
+    written = write_report(s, output=output, static=static)
+    typer.echo(f"wrote {written.html} and {len(written.files) - 1} more files ({written.seconds:.1f} s)")
+    for m in written.missing:
+        typer.echo(f"  missing: {m['what']} ({m['status']}): {m['why']}; run `{m['fix']}`")
 
 
 @app.command("demo")

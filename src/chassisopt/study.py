@@ -763,21 +763,9 @@ class Study:
 
     def dataframe(self):
         """Designs, statuses and index values as a pandas DataFrame (one row per design)."""
-        import pandas as pd
+        from .report.query import design_frame
 
-        roles, keys, X, Y, status, message = self.results()
-        positions: dict[str, int] = {}
-        pos = []
-        for r in roles:
-            pos.append(positions.get(r, 0))
-            positions[r] = pos[-1] + 1
-        frame = pd.DataFrame({"role": roles, "position": pos, "key": keys, "status": status, "message": message})
-        if len(keys):
-            for j, name in enumerate(self.space.names):
-                frame[name] = X[:, j]
-            for j, name in enumerate(self.model.index_names):
-                frame[name] = Y[:, j]
-        return frame
+        return design_frame(*self.results(), self.space.names, self.model.index_names)
 
     def export(self, fmt: str, output: str | Path | None = None) -> Path:
         """Write the results table as ``results.csv`` or ``results.parquet``; returns the path."""

@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+import json
+import os
+from pathlib import Path
+
+from .errors import ConfigError
 from .registry import builtin_model
 from .simulate.base import Model
+from .studyfile import read_design_file
 
 __all__ = ["study_template"]
 
@@ -15,10 +21,24 @@ def _num(value: float) -> str:
 
 def study_template(model_name: str, *, name: str | None = None, n: int | None = None,
                    validation: int | None = None, seed: int = 1, executor: str = "processes",
-                   candidates: int = 1_000_000, verify: int = 200) -> str:
-    """The text of a study file for built-in model *model_name*, every variable and condition listed."""
+                   candidates: int = 1_000_000, verify: int = 200, reference_from: str | Path | None = None,
+                   study_folder: str | Path = ".") -> str:
+    """The text of a study file for built-in model *model_name*, every variable and condition listed.
+
+    With *reference_from* (a design file, e.g. the ``chosen.toml`` of a report), the study reads its
+    reference design from that file (``[study] reference_from``) and its ranges lie around it.
+    """
     entry = builtin_model(model_name)
     model: Model = entry.build()
+    chosen: dict[str, float] = {}
+    if reference_from is not None:
+        design_model, chosen = read_design_file(reference_from, where="--reference")
+        if design_model != model_name:
+            raise ConfigError(f"--reference: {reference_from} is a design of {design_model!r}, not of {model_name!r}")
+        for var in chosen:
+            if var not in model.space:
+                raise ConfigError(f"--reference: {reference_from}: {model_name} has no variable {var!r}")
+        reference_from = os.path.relpath(Path(reference_from).resolve(), Path(study_folder).resolve())
     n = n or entry.doe_n
     validation = entry.validation if validation is None else validation
     lines = [
@@ -30,6 +50,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         f'name = "{name or model_name.replace("_", "-")}"',
         f'model = "{model_name}"',
         f"seed = {seed}                 # seeds the Sobol design and the random road",
+        *([f"reference_from = {json.dumps(Path(reference_from).as_posix())}   # the reference design "
+           "(a report's chosen.toml)"] if reference_from is not None else []),
         "",
         "[model]",
         "# running conditions to simulate (default: all of them)",
@@ -52,9 +74,10 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
                      "the admissible range given in its comment.")
     for var in model.space:
         lower, upper = var.lower, var.upper
+        centre = chosen.get(var.name, var.reference)
         if entry.study_range is not None:
-            lower = max(var.lower, var.reference * (1 - entry.study_range))
-            upper = min(var.upper, var.reference * (1 + entry.study_range))
+            lower = max(var.lower, centre * (1 - entry.study_range))
+            upper = min(var.upper, centre * (1 + entry.study_range))
         lines += [
             "",
             f"[variables.{var.name}]",
@@ -62,7 +85,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
             + f" (admissible {_num(var.lower)} to {_num(var.upper)} {var.unit})",
             f"lower = {_num(lower)}",
             f"upper = {_num(upper)}",
-            f"reference = {_num(var.reference)}",
+            f"# reference = {_num(centre)}: from {reference_from}" if var.name in chosen
+            else f"reference = {_num(var.reference)}",
             f'unit = "{var.unit}"',
         ]
     lines += [

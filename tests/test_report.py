@@ -1,0 +1,409 @@
+"""The report: it opens in a real browser, its numbers are the store's, and a partial study still gets one."""
+
+import hashlib
+import html.parser
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from chassisopt import Study
+from chassisopt.cli import app
+from chassisopt.errors import ConfigError
+from chassisopt.report import Section, figures, query, register_section, static, write_report
+from chassisopt.report import html as report_html_module
+from chassisopt.store import Store
+from chassisopt.templates import study_template
+
+from conftest import write_study
+
+CHROMIUM = Path("/usr/bin/chromium")
+ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
+
+
+def _small_quarter_car(folder: Path, *, static_figures: bool = True) -> Path:
+    """The quarter-car example at reduced size: 2 conditions, 32 + 16 runs, 20 000 candidates, 12 verified."""
+    text = study_template("quarter_car", name="qc-small", n=32, validation=16, executor="serial",
+                          candidates=20_000, verify=12)
+    text = text.replace('conditions = ["cleat_30", "cleat_50", "pothole_40", "pothole_80", "pothole_120", '
+                        '"rough_60"]', 'conditions = ["cleat_30", "pothole_40"]')
+    text = text.replace('kinds = ["linear", "quadratic", "kriging", "neural"]', 'kinds = ["linear", "quadratic"]')
+    text = text.replace("folds = 5", "folds = 0").replace('[fit.params.kriging]\nhyperparameters = "per_output"', "")
+    if not static_figures:
+        text += "\n[report]\nstatic = false\n"
+    return write_study(folder, text)
+
+
+@pytest.fixture(scope="module")
+def qc(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("qc")
+    study = Study.open(_small_quarter_car(folder))
+    run = study.run()
+    return study, run
+
+
+class _Tables(html.parser.HTMLParser):
+    """Every ``table[data-table]`` of a page: rows of (text, data-value) cells, and the header."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tables: dict[str, dict] = {}
+        self._table = None
+        self._cell = None
+        self._row = None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "table" and "data-table" in a:
+            self._table = self.tables.setdefault(a["data-table"], {"columns": [], "rows": []})
+        elif self._table is not None and tag == "tr":
+            self._row = []
+        elif self._table is not None and tag in ("td", "th"):
+            self._cell = [tag, "", a.get("data-value")]
+
+    def handle_endtag(self, tag):
+        if tag == "table":
+            self._table = None
+        elif self._table is not None and tag in ("td", "th") and self._cell is not None:
+            self._row.append(self._cell)
+            self._cell = None
+        elif self._table is not None and tag == "tr" and self._row is not None:
+            if all(c[0] == "th" for c in self._row):
+                self._table["columns"] = [c[1] for c in self._row]
+            else:
+                self._table["rows"].append([(c[1], c[2]) for c in self._row])
+            self._row = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell[1] += data
+
+
+def _tables(page: Path) -> dict[str, pd.DataFrame]:
+    """Each table as a DataFrame of exact values (data-value) where numeric, text elsewhere."""
+    parser = _Tables()
+    parser.feed(page.read_text(encoding="utf-8"))
+    out = {}
+    for name, t in parser.tables.items():
+        rows = [[float(v) if v is not None else text for text, v in row] for row in t["rows"]]
+        out[name] = pd.DataFrame(rows, columns=t["columns"])
+        out[name].attrs["cells"] = t["rows"]
+    return out
+
+
+def _launch(playwright, user_data_dir):
+    return playwright.chromium.launch_persistent_context(
+        user_data_dir, executable_path=str(CHROMIUM), headless=True, viewport={"width": 1280, "height": 900},
+        args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+              "--disable-component-update", "--disable-sync"])
+
+
+# -- the report of the quarter-car example --------------------------------------------------
+def test_run_ends_with_the_report_and_every_part_is_written(qc):
+    study, run = qc
+    assert "report" in run.stages and run.stages["report"].computed
+    out = study.folder / "report"
+    page = out / "report.html"
+    assert page.stat().st_size < 25e6
+    text = page.read_text(encoding="utf-8")
+    assert "https://" not in text.split("<body>", 1)[1].split("<script")[0]  # nothing fetched from the network
+    assert "Every stage of the method is done" in text
+    for name in ("designs", "indexes", "failures", "pareto", "verified"):
+        assert (out / "tables" / f"{name}.csv").exists() and (out / "tables" / f"{name}.parquet").exists()
+    for name in ("coverage", "correlation", "parity", "pareto_1", "parallel", "robustness", "verification",
+                 "improvement"):
+        for fmt in ("png", "pdf"):
+            assert (out / "figures" / f"{name}.{fmt}").stat().st_size > 5_000
+    with study.store(readonly=True) as store:
+        assert store.stage("report")[0] == "done"
+
+
+def test_report_opens_in_headless_chromium_with_every_figure_rendered(qc, tmp_path):
+    sync_api = pytest.importorskip("playwright.sync_api", reason="the browser tests need playwright (the test extra)")
+    if not CHROMIUM.exists():
+        pytest.skip("Debian's chromium is not installed (apt-get install chromium; .ci/run does it)")
+    study, _ = qc
+    page_path = study.folder / "report" / "report.html"
+    with query.open_study(study.folder) as r:
+        _, expected, _ = report_html_module.report_html(r)
+    assert len(expected) >= 10
+    with sync_api.sync_playwright() as p:
+        browser = _launch(p, tempfile.mkdtemp(dir=tmp_path))
+        try:
+            page = browser.new_page()
+            problems = []
+            page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
+            page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+            page.on("request", lambda req: problems.append(f"request {req.url}")
+                    if not req.url.startswith(("file:", "data:", "blob:", "about:")) else None)
+            page.goto(page_path.as_uri(), wait_until="load")
+            rendered = page.evaluate("""() => Array.from(document.querySelectorAll('div.figure')).map(d => {
+                const plot = d.querySelector('.js-plotly-plot');
+                return {name: d.dataset.figure, drawn: !!(plot && plot._fullLayout && plot._fullData.length),
+                        svg: d.querySelectorAll('svg.main-svg').length, height: d.getBoundingClientRect().height,
+                        marks: d.querySelectorAll('path.point, g.point, image, canvas').length};
+            })""")
+            ARTIFACTS.mkdir(exist_ok=True)
+            for target in (tmp_path / "report.png", ARTIFACTS / "report-quarter-car.png"):
+                page.screenshot(path=str(target), full_page=True)
+        finally:
+            browser.close()
+    assert problems == []
+    assert [f["name"] for f in rendered] == expected
+    for f in rendered:
+        assert f["drawn"] and f["svg"] >= 1 and f["height"] > 200 and f["marks"] > 0, f
+    assert (tmp_path / "report.png").stat().st_size > 50_000
+
+
+def test_every_number_in_the_report_tables_equals_the_store(qc):
+    study, _ = qc
+    tables = _tables(study.folder / "report" / "report.html")
+    # shown text: the exact value to 5 significant digits
+    for name, frame in tables.items():
+        for row in frame.attrs["cells"]:
+            for text, value in row:
+                if value is not None and value != "nan":
+                    assert float(text) == pytest.approx(float(f"{float(value):.5g}"), rel=1e-12), (name, text)
+    with Store(study.db_path, readonly=True) as store:
+        fit, verify, decide, search = (store.stage(n)[1] for n in ("fit", "verify", "decide", "search"))
+        conds = [(c.name, len(c.indexes)) for c in study.model.conditions]
+        roles, _, _, Y, status, _ = store.table(conds, "reference")
+    names = list(study.model.index_names)
+    with np.load(study.artifacts / "verify.npz") as z:
+        y_chosen = z["Y_exact"][decide["chosen_row"]]
+    imp = tables["improvement"]
+    outputs = verify["outputs"]
+    assert len(imp) == len(decide["delta"])
+    for _, row in imp.iterrows():
+        full = f"{row['condition']}.{row['index']}"
+        assert row["reference"] == Y[0, names.index(full)]
+        assert row["design"] == y_chosen[outputs.index(full)]
+        assert row["Δ%"] == pytest.approx(decide["delta"][full], rel=1e-12)
+    val = tables["validation"].set_index("kind")
+    for kind, summary in fit["summary"].items():
+        assert val.loc[kind, "Mean ABS Err. [%]"] == summary["mean_abs_err"]
+        assert val.loc[kind, "Max ABS Err. [%]"] == summary["max_abs_err"]
+        assert val.loc[kind, "R²"] == summary["r2"]
+    ver = tables["verification"]
+    assert ver["mean_abs_err"].tolist() == verify["mean_error"]
+    assert ver["max_abs_err"].tolist() == verify["max_error"]
+    kv = dict(zip(tables["search"]["item"], tables["search"]["value"]))
+    assert kv["candidates"] == search["n_candidates"] and kv["Pareto-optimal"] == search["n_front"]
+    chosen = tables["chosen_design"].set_index("variable")
+    for name, value in decide["x_chosen"].items():
+        assert chosen.loc[name, "chosen"] == value
+    variables = tables["variables"].set_index("variable")
+    for v in study.space:
+        assert (variables.loc[v.name, "lower"], variables.loc[v.name, "upper"]) == (v.lower, v.upper)
+
+
+def test_exports_hold_the_whole_front_and_every_verified_design(qc):
+    study, _ = qc
+    out = study.folder / "report" / "tables"
+    with Store(study.db_path, readonly=True) as store:
+        n_front, n_verified = store.stage("search")[1]["n_front"], store.stage("verify")[1]["n_verified"]
+    pareto = pd.read_parquet(out / "pareto.parquet")
+    assert len(pareto) == n_front and pareto["verified"].sum() == n_verified
+    with np.load(study.artifacts / "search.npz") as z:
+        np.testing.assert_array_equal(pareto[list(study.space.names)].to_numpy(), z["X"])
+    verified = pd.read_csv(out / "verified.csv")
+    assert len(verified) == n_verified and verified["chosen"].sum() == 1
+    designs = pd.read_parquet(out / "designs.parquet")
+    pd.testing.assert_frame_equal(designs, study.dataframe()[designs.columns.tolist()])
+
+
+def test_figures_are_functions_returning_figure_objects(qc):
+    import matplotlib.figure
+    import plotly.graph_objects as go
+
+    study, _ = qc
+    with query.open_study(study.folder) as r:
+        a, b = query.objective_pairs(r)[0]
+        fig = figures.pareto_figure(r, a, b, cloud_points=1000)
+        assert isinstance(fig, go.Figure)
+        names = [t.name for t in fig.data]
+        assert any(n.startswith("surrogate Pareto set") for n in names) and "reference design" in names
+        front = next(t for t in fig.data if t.name.startswith("surrogate Pareto set"))
+        assert len(front.x) == r.done("search")["n_front"]  # the front is never decimated
+        cloud = next(t for t in fig.data if t.name.startswith("candidates"))
+        assert len(cloud.x) == 1000
+        assert isinstance(static.pareto_plot(r, a, b), matplotlib.figure.Figure)
+
+
+def test_the_chosen_design_comes_back_as_the_reference_of_a_new_study(qc, tmp_path):
+    study, _ = qc
+    chosen = study.folder / "report" / "chosen.toml"
+    with Store(study.db_path, readonly=True) as store:
+        x = store.stage("decide")[1]["x_chosen"]
+    result = CliRunner().invoke(app, ["init", "quarter_car", str(tmp_path / "next"), "--reference", str(chosen)])
+    assert result.exit_code == 0, result.output
+    new = Study.open(tmp_path / "next")
+    assert new.spec.study.reference_from == "reference.toml"
+    np.testing.assert_array_equal(new.space.reference[0], [x[n] for n in new.space.names])
+    for v in new.space:  # ranges around the chosen value
+        assert v.lower < x[v.name] < v.upper
+    # a study varying two variables keeps the others at the chosen values, not the model's
+    two = study_template("quarter_car", name="two").split("[variables.spring_stiffness]")[0]
+    two = two.replace('seed = 1 ', f'reference_from = "{chosen.as_posix()}"\nseed = 1 ')
+    two += "[variables.spring_stiffness]\nlower = 15.0\nupper = 32.0\n"
+    new = Study.open(write_study(tmp_path, two))
+    assert new.space.names == ("spring_stiffness",)
+    assert new.space.reference[0, 0] == x["spring_stiffness"]
+    full = new.model.expand(new.space.reference)[0]
+    np.testing.assert_array_equal(full, [x[n] for n in new.model.model.space.names])
+
+
+def test_a_design_file_of_another_model_is_refused_in_one_line(qc, tmp_path):
+    study, _ = qc
+    bad = tmp_path / "other.toml"
+    bad.write_text((study.folder / "report" / "chosen.toml").read_text().replace('model = "quarter_car"',
+                                                                                 'model = "zdt1"'))
+    with pytest.raises(ConfigError, match=r"study.reference_from: .* is a design of 'zdt1', not of 'quarter_car'"):
+        Study.open(write_study(tmp_path, f'[study]\nname = "x"\nmodel = "quarter_car"\n'
+                                         f'reference_from = "{bad.as_posix()}"\n'))
+
+
+def test_report_reads_the_study_without_writing_it(qc, tmp_path):
+    study, _ = qc
+    before = hashlib.sha256(study.db_path.read_bytes()).hexdigest()
+    write_report(study, output=tmp_path / "again", static=False)
+    assert hashlib.sha256(study.db_path.read_bytes()).hexdigest() == before
+    result = CliRunner().invoke(app, ["report", str(study.folder), "-o", str(tmp_path / "cli"), "--no-static"])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "cli" / "report.html").exists() and not (tmp_path / "cli" / "figures").exists()
+
+
+def test_a_registered_section_appears_in_the_report(qc, tmp_path):
+    import plotly.graph_objects as go
+
+    study, _ = qc
+
+    def layouts(reader):
+        table = pd.DataFrame({"layout": ["three mounts", "two mounts + rod"], "hypervolume": [0.61, 0.72]})
+        return Section("Layout comparison", ["two layouts compared"], [("metrics", table)],
+                       [("front", go.Figure(go.Scatter(x=[1, 2], y=[2, 1])))])
+
+    register_section(layouts)
+    try:
+        text = write_report(study, output=tmp_path, static=False).html.read_text(encoding="utf-8")
+    finally:
+        report_html_module._SECTIONS.remove(layouts)
+    assert "Layout comparison" in text and 'data-figure="extra-' in text and "0.72" in text
+
+
+# -- partial studies --------------------------------------------------------------------------
+FAULTY = """
+[study]
+name = "faults"
+model = "python:faulty_model:evaluate"
+seed = 3
+
+[variables.selector]
+lower = 0.0
+upper = 0.8          # below the band where the model hangs
+
+[variables.x]
+lower = -1.0
+upper = 1.0
+
+[indexes.y1]
+unit = "m"
+[indexes.y2]
+unit = "N"
+
+[doe]
+n = 64
+validation = 16
+
+[run]
+executor = "serial"
+batch_size = 16
+
+[fit]
+kinds = ["quadratic"]
+folds = 0
+
+[search]
+n = 4096
+
+[verify]
+max_designs = 8
+
+[report]
+static = false
+{extra}
+"""
+
+
+def test_a_study_with_failures_lists_every_failure_with_its_message(study_dir):
+    study = Study.open(write_study(study_dir, FAULTY.format(extra="")))
+    study.run()
+    text = (study_dir / "report" / "report.html").read_text(encoding="utf-8")
+    with Store(study.db_path, readonly=True) as store:
+        fails = store.failures()
+    assert fails
+    n_designs = len({f[0] for f in fails})
+    assert f"{len(fails):,} evaluations failed, on {n_designs:,} designs" in text
+    for message in {f[3] for f in fails}:
+        assert message.replace("'", "&#x27;").replace('"', "&quot;") in text
+    table = _tables(study_dir / "report" / "report.html")["failures"]
+    assert len(table) == len(fails)
+    assert pd.read_csv(study_dir / "report" / "tables" / "failures.csv")["message"].tolist() == [f[3] for f in fails]
+
+
+def test_an_empty_feasible_set_gives_a_report_that_says_which_constraint_binds(study_dir):
+    study = Study.open(write_study(study_dir, FAULTY.format(extra="[constraints]\ny1 = { max = -5.0 }")))
+    with pytest.raises(ConfigError, match="no candidate meets every constraint"):
+        study.run()
+    page = study_dir / "report" / "report.html"
+    text = page.read_text(encoding="utf-8")
+    assert 'data-missing="search"' in text and "no candidate meets every constraint: y1 violated by 100.0 %" in text
+    assert "This report is incomplete" in text
+    for later in ("robust", "verify", "decide"):
+        assert f'data-missing="{later}"' in text
+    assert "needs the candidate search (surrogate Pareto front) first" in text
+    assert not (study_dir / "report" / "chosen.toml").exists()
+    with Store(study.db_path, readonly=True) as store:
+        assert store.stage("search")[0] == "failed"
+        assert store.stage("fit")[0] == "done"  # nothing computed before is lost
+
+
+def test_a_study_stopped_before_verification_says_the_front_is_unverified(study_dir):
+    study = Study.open(write_study(study_dir, FAULTY.format(extra="")))
+    study.run(until="robust")
+    written = write_report(study)
+    assert [m["stage"] for m in written.missing] == ["verify", "decide"]
+    assert written.missing[0]["why"] == "the study was stopped before this stage"
+    text = written.html.read_text(encoding="utf-8")
+    assert "no design has been verified with the exact model yet" in text
+    assert 'data-figure="parallel"' in text and 'data-figure="pareto_1"' in text
+    assert f"chassisopt verify {study.path}" in text
+
+
+def test_a_report_failure_never_loses_the_computed_stages(study_dir, monkeypatch):
+    import chassisopt.report
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(chassisopt.report, "write_report", broken)
+    study = Study.open(write_study(study_dir, FAULTY.format(extra="")))
+    run = study.run()
+    assert run.stages["report"].info == {"error": "RuntimeError: disk full"}
+    with Store(study.db_path, readonly=True) as store:
+        assert all(store.stage(n)[0] == "done" for n in ("reduce", "fit", "search", "robust", "verify", "decide"))
+        assert store.stage("report")[0] == "failed"
+
+
+def test_export_all_writes_every_table_and_the_chosen_design(qc, tmp_path):
+    study, _ = qc
+    result = CliRunner().invoke(app, ["export", str(study.folder), "--all", "--format", "parquet",
+                                      "-o", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [f"{n}.parquet" for n in ("designs", "indexes", "failures", "pareto", "verified")] + ["chosen.toml"])
+    bad = CliRunner().invoke(app, ["export", str(study.folder), "--all", "--format", "json", "-o", str(tmp_path)])
+    assert bad.exit_code == 2 and "'json' is not one of csv, parquet, xlsx" in bad.output
