@@ -149,9 +149,14 @@ def test_report_opens_in_headless_chromium_with_every_figure_rendered(qc, tmp_pa
             ARTIFACTS.mkdir(exist_ok=True)
             for target in (tmp_path / "report.png", ARTIFACTS / "report-quarter-car.png"):
                 page.screenshot(path=str(target), full_page=True)
+            # printed: the navigation goes, the figures stay
+            page.emulate_media(media="print")
+            nav_shown = page.evaluate("getComputedStyle(document.querySelector('nav')).display") != "none"
+            page.pdf(path=str(ARTIFACTS / "report-quarter-car.pdf"), format="A4", print_background=True)
         finally:
             browser.close()
     assert problems == []
+    assert not nav_shown and (ARTIFACTS / "report-quarter-car.pdf").stat().st_size > 100_000
     assert [f["name"] for f in rendered] == expected
     for f in rendered:
         assert f["drawn"] and f["svg"] >= 1 and f["height"] > 200 and f["marks"] > 0, f

@@ -38,6 +38,20 @@ COLORS = {"cloud": "#b8b8b8", "front": "#1f77b4", "verified": "#d62728", "predic
 _LAYOUT = dict(template="plotly_white", margin=dict(l=60, r=20, t=50, b=50), font=dict(size=12))
 
 
+#: traces with more points than this are drawn with WebGL (an SVG of 10^5 points stalls a browser)
+WEBGL_ABOVE = 10_000
+
+
+def _display(values) -> np.ndarray:
+    """Values for drawing, as float32: half the page size, and 7 digits are plenty on a screen
+    (the tables and exports keep the exact float64 values)."""
+    return np.asarray(values, dtype=np.float32)
+
+
+def _scatter(n: int):
+    return go.Scattergl if n > WEBGL_ABOVE else go.Scatter
+
+
 def _label(name: str, units: dict[str, str]) -> str:
     unit = units.get(name, "")
     return f"{name} [{unit}]" if unit and unit != "-" else name
@@ -133,14 +147,20 @@ def pareto_figure(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000)
     fig = go.Figure()
     cl = q.cloud(r, cloud_points)
     if cl is not None and len(cl) and a in cl and b in cl:
-        fig.add_trace(go.Scatter(x=cl[a], y=cl[b], mode="markers", name=f"candidates (sample of {len(cl):,})",
-                                 marker=dict(size=3, color=COLORS["cloud"]), hoverinfo="skip"))
-    fig.add_trace(go.Scatter(x=fr[a], y=fr[b], mode="markers", name=f"surrogate Pareto set ({len(fr):,})",
-                             marker=dict(size=4, color=COLORS["front"]), customdata=fr["candidate"],
-                             hovertemplate="candidate %{customdata}<br>%{x:.4g}, %{y:.4g}<extra></extra>"))
+        fig.add_trace(_scatter(len(cl))(x=_display(cl[a]), y=_display(cl[b]), mode="markers",
+                                        name=f"candidates (sample of {len(cl):,})",
+                                        marker=dict(size=3, color=COLORS["cloud"]), hoverinfo="skip"))
+    fig.add_trace(_scatter(len(fr))(x=_display(fr[a]), y=_display(fr[b]), mode="markers",
+                                    name=f"surrogate Pareto set ({len(fr):,})",
+                                    marker=dict(size=4, color=COLORS["front"]),
+                                    customdata=fr["candidate"].to_numpy(dtype=np.int32),
+                                    hovertemplate="candidate %{customdata}<br>%{x:.4g}, %{y:.4g}<extra></extra>"))
     ver = q.verified(r)
     if ver is not None and f"{a}.exact" in ver and f"{b}.exact" in ver:
         ok = ver["ok"]
+        fig.add_trace(go.Scatter(x=ver[f"{a}.predicted"], y=ver[f"{b}.predicted"], mode="markers",
+                                 name=f"verified, predicted ({len(ver)})",
+                                 marker=dict(size=7, color=COLORS["predicted"], symbol="circle-open")))
         fig.add_trace(go.Scatter(x=ver.loc[ok, f"{a}.exact"], y=ver.loc[ok, f"{b}.exact"], mode="markers",
                                  name=f"verified, exact ({int(ok.sum())})",
                                  marker=dict(size=7, color=COLORS["verified"], symbol="x")))
@@ -168,12 +188,12 @@ def parallel_figure(r: q.StudyReader) -> go.Figure | None:
     names = list(r.space.names) + [o.name for o in r.kept_objectives() if o.name in fr]
     dims = []
     for n in names:
-        values = fr[n].to_numpy(dtype=float)
+        values = _display(fr[n])
         lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
         if n in r.space.names:  # variables on their whole study range: where the front sits in it
             lo, hi = r.space[n].lower, r.space[n].upper
         dims.append(dict(label=_label(n, units), values=values, range=[lo, hi] if hi > lo else [lo - 1, lo + 1]))
-    color = fr["robust_index"].to_numpy() if "robust_index" in fr else fr[names[-1]].to_numpy()
+    color = _display(fr["robust_index"] if "robust_index" in fr else fr[names[-1]])
     cbar = "robustness index" if "robust_index" in fr else names[-1]
     # long names: slanted labels, and room above the axes for them
     longest = max(len(d["label"]) for d in dims)

@@ -125,6 +125,8 @@ def pareto_plot(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000):
     ver = q.verified(r)
     if ver is not None and f"{a}.exact" in ver and f"{b}.exact" in ver:
         ok = ver["ok"]
+        ax.scatter(ver[f"{a}.predicted"], ver[f"{b}.predicted"], s=20, facecolors="none",
+                   edgecolors=COLORS["predicted"], label=f"verified, predicted ({len(ver)})")
         ax.scatter(ver.loc[ok, f"{a}.exact"], ver.loc[ok, f"{b}.exact"], s=20, marker="x", color=COLORS["verified"],
                    label=f"verified, exact ({int(ok.sum())})")
         if ver["chosen"].any():
