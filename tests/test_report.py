@@ -121,20 +121,18 @@ def test_run_ends_with_the_report_and_every_part_is_written(qc):
         assert store.stage("report")[0] == "done"
 
 
-def test_report_opens_in_headless_chromium_with_every_figure_rendered(qc, tmp_path):
+def _open_in_chromium(page_path: Path, tmp_path: Path, name: str) -> dict:
+    """Open a report page in Debian's chromium; console errors, page errors, network requests, the figures
+    as drawn, a screenshot and a print to PDF (both kept under test-artifacts/)."""
     sync_api = pytest.importorskip("playwright.sync_api", reason="the browser tests need playwright (the test extra)")
     if not CHROMIUM.exists():
         pytest.skip("Debian's chromium is not installed (apt-get install chromium; .ci/run does it)")
-    study, _ = qc
-    page_path = study.folder / "report" / "report.html"
-    with query.open_study(study.folder) as r:
-        _, expected, _ = report_html_module.report_html(r)
-    assert len(expected) >= 10
+    ARTIFACTS.mkdir(exist_ok=True)
+    problems: list[str] = []
     with sync_api.sync_playwright() as p:
         browser = _launch(p, tempfile.mkdtemp(dir=tmp_path))
         try:
             page = browser.new_page()
-            problems = []
             page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
             page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
             page.on("request", lambda req: problems.append(f"request {req.url}")
@@ -146,21 +144,30 @@ def test_report_opens_in_headless_chromium_with_every_figure_rendered(qc, tmp_pa
                         svg: d.querySelectorAll('svg.main-svg').length, height: d.getBoundingClientRect().height,
                         marks: d.querySelectorAll('path.point, g.point, image, canvas').length};
             })""")
-            ARTIFACTS.mkdir(exist_ok=True)
-            for target in (tmp_path / "report.png", ARTIFACTS / "report-quarter-car.png"):
-                page.screenshot(path=str(target), full_page=True)
+            missing = page.evaluate("Array.from(document.querySelectorAll('[data-missing]')).map(d => d.innerText)")
+            page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
             # printed: the navigation goes, the figures stay
             page.emulate_media(media="print")
             nav_shown = page.evaluate("getComputedStyle(document.querySelector('nav')).display") != "none"
-            page.pdf(path=str(ARTIFACTS / "report-quarter-car.pdf"), format="A4", print_background=True)
+            page.pdf(path=str(ARTIFACTS / f"{name}.pdf"), format="A4", print_background=True)
         finally:
             browser.close()
-    assert problems == []
-    assert not nav_shown and (ARTIFACTS / "report-quarter-car.pdf").stat().st_size > 100_000
-    assert [f["name"] for f in rendered] == expected
-    for f in rendered:
+    return {"problems": problems, "rendered": rendered, "missing": missing, "nav_shown": nav_shown,
+            "screenshot": ARTIFACTS / f"{name}.png", "pdf": ARTIFACTS / f"{name}.pdf"}
+
+
+def test_report_opens_in_headless_chromium_with_every_figure_rendered(qc, tmp_path):
+    study, _ = qc
+    with query.open_study(study.folder) as r:
+        _, expected, _ = report_html_module.report_html(r)
+    assert len(expected) >= 10
+    seen = _open_in_chromium(study.folder / "report" / "report.html", tmp_path, "report-quarter-car")
+    assert seen["problems"] == [] and seen["missing"] == []
+    assert [f["name"] for f in seen["rendered"]] == expected
+    for f in seen["rendered"]:
         assert f["drawn"] and f["svg"] >= 1 and f["height"] > 200 and f["marks"] > 0, f
-    assert (tmp_path / "report.png").stat().st_size > 50_000
+    assert seen["screenshot"].stat().st_size > 50_000
+    assert not seen["nav_shown"] and seen["pdf"].stat().st_size > 100_000
 
 
 def test_every_number_in_the_report_tables_equals_the_store(qc):
@@ -374,6 +381,12 @@ def test_an_empty_feasible_set_gives_a_report_that_says_which_constraint_binds(s
     with Store(study.db_path, readonly=True) as store:
         assert store.stage("search")[0] == "failed"
         assert store.stage("fit")[0] == "done"  # nothing computed before is lost
+    # a user's model with failures and no front: the page still opens cleanly and says what is missing
+    seen = _open_in_chromium(page, study_dir, "report-infeasible")
+    assert seen["problems"] == []
+    assert [f["name"] for f in seen["rendered"]] == ["coverage", "correlation", "parity"]
+    assert all(f["drawn"] and f["marks"] > 0 for f in seen["rendered"])
+    assert len(seen["missing"]) == 4 and "no candidate meets every constraint" in seen["missing"][0]
 
 
 def test_a_study_stopped_before_verification_says_the_front_is_unverified(study_dir):
@@ -412,3 +425,15 @@ def test_export_all_writes_every_table_and_the_chosen_design(qc, tmp_path):
         [f"{n}.parquet" for n in ("designs", "indexes", "failures", "pareto", "verified")] + ["chosen.toml"])
     bad = CliRunner().invoke(app, ["export", str(study.folder), "--all", "--format", "json", "-o", str(tmp_path)])
     assert bad.exit_code == 2 and "'json' is not one of csv, parquet, xlsx" in bad.output
+
+
+def test_the_readme_report_example_runs(qc, tmp_path, monkeypatch, capsys):
+    study, _ = qc
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    section = text[text.index("## The report"):text.index("\n## ", text.index("## The report") + 5)]
+    code = section[section.index("```python") + 9:]
+    code = code[:code.index("```")].replace('"studies/qc"', repr(str(study.folder)))
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+    assert "[]" in capsys.readouterr().out  # nothing missing
+    assert (tmp_path / "front.html").exists() and (tmp_path / "front.pdf").exists()

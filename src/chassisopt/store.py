@@ -222,5 +222,10 @@ class Store:
         row = self._conn.execute("SELECT status, info FROM stages WHERE name = ?", (name,)).fetchone()
         return (row[0], json.loads(row[1])) if row else None
 
+    def stage_updated(self, name: str) -> float | None:
+        """When a stage's record was last written (seconds since the epoch), or None."""
+        row = self._conn.execute("SELECT updated FROM stages WHERE name = ?", (name,)).fetchone()
+        return row[0] if row else None
+
     def stages(self) -> dict[str, str]:
         return dict(self._conn.execute("SELECT name, status FROM stages ORDER BY updated"))

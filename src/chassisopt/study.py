@@ -205,6 +205,11 @@ def _check_index_names(model: Model, spec: StudySpec, path: str) -> None:
             if name not in objective_names:
                 raise StudyFileError(path, f"decide.{key}.{name}", f"not an objective"
                                      f"{suggest(name, objective_names)}")
+    for i, pair in enumerate(spec.report.pairs):
+        for name in pair:
+            if name not in objective_names:
+                raise StudyFileError(path, f"report.pairs[{i}]", f"{name!r} is not an objective"
+                                     f"{suggest(name, objective_names)}")
     if d.index is not None and d.index not in objective_names:
         raise StudyFileError(path, "decide.index", f"{d.index!r} is not an objective"
                              f"{suggest(d.index, objective_names)}")

@@ -33,6 +33,10 @@ __all__ = ["Section", "ReportFiles", "register_section", "report_html", "write_r
 #: rows shown per table in the page (the exports hold every row)
 MAX_TABLE_ROWS = 200
 
+#: column headings of the seed's Tab. 9
+_TAB9 = {"mean_abs_err": "Mean ABS Err. [%]", "std_abs_err": "Std ABS Err. [%]", "max_abs_err": "Max ABS Err. [%]",
+         "r2": "R²", "cop": "CoP", "fit_time_s": "Fit [s]"}
+
 
 @dataclass
 class Section:
@@ -264,12 +268,10 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
     parts.append(_missing_html(miss, ("fit",)))
     val = q.validation(r)
     if val is not None:
-        summary = val["summary"].rename(columns={"mean_abs_err": "Mean ABS Err. [%]", "std_abs_err":
-                                                 "Std ABS Err. [%]", "max_abs_err": "Max ABS Err. [%]",
-                                                 "r2": "R²", "cop": "CoP", "fit_time_s": "Fit [s]"})
+        summary = val["summary"].rename(columns=_TAB9)
         parts.append(table_html(summary, name="validation", caption=f"Validation on {val['n_validation']} designs "
                                 f"not used in training ({val['n_train']} training runs); absolute errors in %"))
-        per = val["per_output"]
+        per = val["per_output"].rename(columns=_TAB9)
         parts.append(table_html(per, name="validation_per_output", caption="Per output and kind (chosen: the kind "
                                 "the search uses)"))
         for kind, why in val["failed"].items():
@@ -292,6 +294,13 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
             parts.append('<div class="missing">The front below is the surrogates\' prediction only: no design '
                          "has been verified with the exact model yet.</div>")
         pairs = q.objective_pairs(r)
+        kept = {o.name for o in r.kept_objectives()}
+        for pair in r.study.spec.report.pairs:
+            dropped = [n for n in pair if n not in kept]
+            if dropped:
+                parts.append(f"<p>Pair {_esc(' / '.join(pair))} not shown: {_esc(', '.join(dropped))} was dropped "
+                             "by the Spearman reduction (the kept objective that represents it is in the "
+                             "reduction section).</p>")
         if not pairs:
             parts.append("<p>A single kept objective: no projection on pairs of objectives.</p>")
         for i, (a, b) in enumerate(pairs):

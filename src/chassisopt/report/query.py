@@ -1,7 +1,7 @@
 """The read-only query layer over a study: what the report and the dashboard show.
 
 Every function takes an open :class:`StudyReader` and returns a pandas
-DataFrame or a JSON-able dict; none writes the study. The reader opens the study
+DataFrame, or a dict of plain values and DataFrames; none writes the study. The reader opens the study
 database read-only (SQLite WAL), so it never blocks a running ``chassisopt run``
 and sees each batch as soon as it is stored. The values are the stored ones,
 unrounded: figures and tables format them, never change them.
@@ -253,8 +253,8 @@ def stages(r: StudyReader) -> pd.DataFrame:
             status, error = st[0], st[1].get("error", "")
             if status == "done" and name != "report" and not _current(r, name, st[1]):
                 status = "out of date"
-            row = r.store._conn.execute("SELECT updated FROM stages WHERE name = ?", (name,)).fetchone()
-            updated = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(row[0])) if row else None
+            when = r.store.stage_updated(name)
+            updated = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(when)) if when is not None else None
         rows.append({"stage": name, "what": STAGE_LABELS.get(name, name), "status": status,
                      "updated_utc": updated, "error": error})
     return pd.DataFrame(rows)
@@ -520,10 +520,11 @@ def objective_pairs(r: StudyReader, n_pairs: int = 4) -> list[tuple[str, str]]:
     conflicting pairs of kept objectives (lowest Spearman Rs), each objective in
     at most two pairs while others remain.
     """
+    kept = [o.name for o in r.kept_objectives()]
     chosen = [tuple(p) for p in r.study.spec.report.pairs]
     if chosen:
-        return chosen  # type: ignore[return-value]
-    kept = [o.name for o in r.kept_objectives()]
+        # an objective the Spearman reduction dropped has no surrogate, hence no front value
+        return [p for p in chosen if p[0] in kept and p[1] in kept]  # type: ignore[misc]
     if len(kept) < 2:
         return []
     corr = correlation(r)
