@@ -401,6 +401,19 @@ def test_a_study_stopped_before_verification_says_the_front_is_unverified(study_
     assert f"chassisopt verify {study.path}" in text
 
 
+def test_a_broken_artifact_costs_its_section_only(study_dir):
+    study = Study.open(write_study(study_dir, FAULTY.format(extra="")))
+    study.run()
+    (study.artifacts / "verify.npz").write_bytes(b"not an npz file")
+    written = write_report(study, output=study_dir / "again")
+    text = written.html.read_text(encoding="utf-8")
+    assert 'data-broken="verification"' in text and "This section could not be built" in text
+    assert any(p.startswith("table verified: ValueError") for p in written.problems)
+    assert "Parts of this report could not be written" in text
+    assert (study_dir / "again" / "tables" / "designs.csv").exists()
+    assert 'data-figure="parity"' in text and 'data-table="validation"' in text
+
+
 def test_a_report_failure_never_loses_the_computed_stages(study_dir, monkeypatch):
     import chassisopt.report
 

@@ -168,7 +168,8 @@ def describe_stage(name: str, info: dict) -> str:
             return f"Report: failed: {info['error']}"
         missing = "; ".join(f"{m['what']}: {m['status']}" for m in info.get("missing", []))
         return (f"Report: {info['html']} ({info['files']} files, {info['seconds']:.1f} s)"
-                + (f"\n  incomplete: {missing}" if missing else ""))
+                + (f"\n  incomplete: {missing}" if missing else "")
+                + "".join(f"\n  not written: {p}" for p in info.get("problems", [])))
     if name == "decide":
         ranking = ""
         if "k_optimality" in info:  # results stored by older versions have no ranking
@@ -346,6 +347,8 @@ def report_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     typer.echo(f"wrote {written.html} and {len(written.files) - 1} more files ({written.seconds:.1f} s)")
     for m in written.missing:
         typer.echo(f"  missing: {m['what']} ({m['status']}): {m['why']}; run `{m['fix']}`")
+    for problem in written.problems:
+        typer.echo(f"  not written: {problem}", err=True)
 
 
 @app.command("demo")

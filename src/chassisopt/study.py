@@ -425,7 +425,7 @@ class Study:
         try:
             written = write_report(self, output=output)
             info = {"html": str(written.html), "files": len(written.files), "missing": written.missing,
-                    "seconds": written.seconds}
+                    "problems": written.problems, "seconds": written.seconds}
             status = "done"
         except Exception as exc:  # noqa: BLE001 - a report failure must never abort the study
             info = {"error": f"{type(exc).__name__}: {exc}"}

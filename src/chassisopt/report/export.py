@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import pandas as pd
@@ -28,17 +29,22 @@ TABLES = ("designs", "indexes", "failures", "pareto", "verified")
 FORMATS = ("csv", "parquet", "xlsx")
 
 
-def _tables(r: q.StudyReader) -> dict[str, pd.DataFrame | None]:
-    frame = q.designs(r)
+def _tables(r: q.StudyReader) -> dict[str, Callable[[], pd.DataFrame | None]]:
     head = ["role", "position", "key", "status", "message"]
-    return {"designs": frame[head + [c for c in r.space.names if c in frame]],
-            "indexes": frame[["role", "position", "key", "status"] + [c for c in r.model.index_names if c in frame]],
-            "failures": q.failures(r), "pareto": q.front(r), "verified": q.verified(r)}
+    return {"designs": lambda: q.designs(r)[head + list(r.space.names)],
+            "indexes": lambda: q.designs(r)[head[:4] + list(r.model.index_names)],
+            "failures": lambda: q.failures(r), "pareto": lambda: q.front(r), "verified": lambda: q.verified(r)}
 
 
-def export_tables(r: q.StudyReader, folder: str | Path, formats: tuple[str, ...] = ("csv", "parquet")
-                  ) -> list[Path]:
+def export_tables(r: q.StudyReader, folder: str | Path, formats: tuple[str, ...] = ("csv", "parquet"), *,
+                  on_error: Callable[[str, Exception], None] | None = None) -> list[Path]:
     """Write :data:`TABLES` (those the study has) in each of *formats* into *folder*; returns the paths.
+
+    Parameters
+    ----------
+    on_error : callable, optional
+        Called with ``(table name, exception)`` for a table that cannot be built (a damaged
+        artifact), which is then skipped; by default the exception propagates.
 
     Raises
     ------
@@ -55,7 +61,14 @@ def export_tables(r: q.StudyReader, folder: str | Path, formats: tuple[str, ...]
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
-    tables = _tables(r)
+    tables: dict[str, pd.DataFrame | None] = {}
+    for name, build in _tables(r).items():
+        try:
+            tables[name] = build()
+        except Exception as exc:  # noqa: BLE001 - handed to the caller's handler, or raised
+            if on_error is None:
+                raise
+            on_error(f"table {name}", exc)
     for fmt in formats:
         if fmt == "xlsx":
             path = folder / "tables.xlsx"

@@ -79,6 +79,7 @@ class ReportFiles:
     files: list[Path]
     missing: list[dict]
     seconds: float
+    problems: list[str] = field(default_factory=list)
 
 
 # -- HTML pieces ----------------------------------------------------------------------------
@@ -160,15 +161,15 @@ class _Figures:
 
         if fig is None:
             return ""
-        self.names.append(name)
         div = pio.to_html(fig, full_html=False, include_plotlyjs=False, div_id=f"fig-{name}",
                           config={"displaylogo": False, "responsive": True})
+        self.names.append(name)
         return f'<div class="figure" data-figure="{_esc(name)}">{div}</div>'
 
 
 # -- the report -------------------------------------------------------------------------------
 def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: list[Path] | None = None,
-                base: Path | None = None) -> tuple[str, list[str], list[dict]]:
+                base: Path | None = None, problems: list[str] | None = None) -> tuple[str, list[str], list[dict]]:
     """The report page of an open study.
 
     Returns
@@ -194,6 +195,10 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         parts.append(f'<h2 id="{anchor}">{_esc(title)}</h2>')
 
     # -- what is missing, up front
+    if problems:
+        parts.append('<div class="missing" id="problems"><b>Parts of this report could not be written</b> (a '
+                     "damaged file in the study folder?):<ul>" + "".join(f"<li>{_esc(p)}</li>" for p in problems)
+                     + "</ul></div>")
     if miss:
         parts.append('<div class="missing" id="missing-summary"><b>This report is incomplete.</b><ul>'
                      + "".join(f"<li>{_esc(m['what'])}: {_esc(m['status'])} - {_esc(m['why'])} "
@@ -201,164 +206,174 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
     else:
         parts.append('<p class="ok" id="missing-summary">Every stage of the method is done and up to date.</p>')
 
-    # -- set-up
-    section("setup", "Study set-up")
-    parts.append(_kv_table({"study": info["name"], "model": info["model"], "study file": info["study_file"],
-                            "seed": info["seed"], "reference from": info["reference_from"] or "the model",
-                            **info["budgets"]}, "setup", "Study"))
-    parts.append(table_html(q.variables(r), name="variables", caption="Design variables and ranges"))
-    parts.append(table_html(q.conditions(r).drop(columns=["condition_description"]), name="conditions",
-                            caption="Running conditions and indexes"))
-    parts.append(table_html(q.objectives(r), name="objectives", caption="Objectives (kept: after the Spearman "
-                            "reduction)"))
-    cons = q.constraints(r)
-    parts.append(table_html(cons, name="constraints", caption="Constraints") if len(cons)
-                 else "<p>No constraints.</p>")
-    parts.append(_kv_table(info["versions"], "versions", "Versions"))
-    parts.append(table_html(q.stages(r), name="stages", caption="Stages"))
+    def _setup() -> None:
+        parts.append(_kv_table({"study": info["name"], "model": info["model"], "study file": info["study_file"],
+                                "seed": info["seed"], "reference from": info["reference_from"] or "the model",
+                                **info["budgets"]}, "setup", "Study"))
+        parts.append(table_html(q.variables(r), name="variables", caption="Design variables and ranges"))
+        parts.append(table_html(q.conditions(r).drop(columns=["condition_description"]), name="conditions",
+                                caption="Running conditions and indexes"))
+        parts.append(table_html(q.objectives(r), name="objectives", caption="Objectives (kept: after the Spearman "
+                                "reduction)"))
+        cons = q.constraints(r)
+        parts.append(table_html(cons, name="constraints", caption="Constraints") if len(cons)
+                     else "<p>No constraints.</p>")
+        parts.append(_kv_table(info["versions"], "versions", "Versions"))
+        parts.append(table_html(q.stages(r), name="stages", caption="Stages"))
 
-    # -- exact runs and coverage
-    section("doe", "Design of experiments and exact runs")
-    parts.append(_missing_html(miss, ("doe", "simulate")))
-    frame = q.designs(r)
-    if len(frame):
-        counts = frame.groupby(["role", "status"]).size().unstack(fill_value=0)
-        counts = counts.reset_index().rename(columns={"role": "role"})
-        parts.append(table_html(counts, name="run_counts", caption="Designs per role and outcome (a design is ok "
-                                "when every running condition is)"))
-        cov = q.coverage(r)
-        parts.append(_kv_table({"training designs": cov["n_train"], "ok in every condition": cov["n_ok"],
-                                "centred L2 discrepancy": cov["discrepancy"],
-                                "same for uniform random points": cov["discrepancy_random"],
-                                "smallest distance between designs (unit cube)": cov["min_distance"]},
-                               "coverage", "Coverage of the space by the training designs (lower discrepancy is "
-                               "more uniform)"))
-        parts.append(fig("coverage", F.coverage_figure(r)))
+    def _doe() -> None:
+        parts.append(_missing_html(miss, ("doe", "simulate")))
+        frame = q.designs(r)
+        if len(frame):
+            counts = frame.groupby(["role", "status"]).size().unstack(fill_value=0)
+            counts = counts.reset_index().rename(columns={"role": "role"})
+            parts.append(table_html(counts, name="run_counts", caption="Designs per role and outcome (a design is ok "
+                                    "when every running condition is)"))
+            cov = q.coverage(r)
+            parts.append(_kv_table({"training designs": cov["n_train"], "ok in every condition": cov["n_ok"],
+                                    "centred L2 discrepancy": cov["discrepancy"],
+                                    "same for uniform random points": cov["discrepancy_random"],
+                                    "smallest distance between designs (unit cube)": cov["min_distance"]},
+                                   "coverage", "Coverage of the space by the training designs (lower discrepancy is "
+                                   "more uniform)"))
+            parts.append(fig("coverage", F.coverage_figure(r)))
 
-    # -- failures
-    section("failures", "Failed evaluations")
-    fails = q.failures(r)
-    if len(fails):
-        n_designs = fails["key"].nunique()
-        parts.append(f'<p class="bad" id="failure-count">{len(fails):,} evaluations failed, on {n_designs:,} '
-                     "designs. A failed design never reaches the surrogates; its message says which running "
-                     "condition failed and why.</p>")
-        by = fails.groupby(["condition", "status"]).size().reset_index(name="evaluations")
-        parts.append(table_html(by, name="failure_counts", caption="Failures per condition and status"))
-        parts.append(table_html(fails, name="failures", caption="Failed evaluations with their messages"))
-    elif len(frame):
-        parts.append('<p class="ok" id="failure-count">No evaluation failed.</p>')
+    def _failures() -> None:
+        fails = q.failures(r)
+        if len(fails):
+            n_designs = fails["key"].nunique()
+            parts.append(f'<p class="bad" id="failure-count">{len(fails):,} evaluations failed, on {n_designs:,} '
+                         "designs. A failed design never reaches the surrogates; its message says which running "
+                         "condition failed and why.</p>")
+            by = fails.groupby(["condition", "status"]).size().reset_index(name="evaluations")
+            parts.append(table_html(by, name="failure_counts", caption="Failures per condition and status"))
+            parts.append(table_html(fails, name="failures", caption="Failed evaluations with their messages"))
+        elif r.table()[0]:
+            parts.append('<p class="ok" id="failure-count">No evaluation failed.</p>')
 
-    # -- reduction
-    section("reduction", "Spearman reduction")
-    parts.append(_missing_html(miss, ("reduce",)))
-    red = q.reduction(r)
-    if red is not None:
-        parts.append(f"<p>{len(red['kept'])} of {len(red['names'])} objectives kept: "
-                     f"{_esc(', '.join(red['kept']))}.</p>")
-        if len(red["dropped"]):
-            parts.append(table_html(red["dropped"], name="dropped", caption="Dropped objectives and the kept one "
-                                    "that represents each"))
-        if len(red["conflicting"]):
-            parts.append(table_html(red["conflicting"], name="conflicting", caption="Conflicting pairs"))
-        parts.append(fig("correlation", F.correlation_figure(r)))
+    def _reduction() -> None:
+        parts.append(_missing_html(miss, ("reduce",)))
+        red = q.reduction(r)
+        if red is not None:
+            parts.append(f"<p>{len(red['kept'])} of {len(red['names'])} objectives kept: "
+                         f"{_esc(', '.join(red['kept']))}.</p>")
+            if len(red["dropped"]):
+                parts.append(table_html(red["dropped"], name="dropped", caption="Dropped objectives and the kept one "
+                                        "that represents each"))
+            if len(red["conflicting"]):
+                parts.append(table_html(red["conflicting"], name="conflicting", caption="Conflicting pairs"))
+            parts.append(fig("correlation", F.correlation_figure(r)))
 
-    # -- surrogates
-    section("surrogates", "Surrogates: validation (Tab. 9 layout) and parity")
-    parts.append(_missing_html(miss, ("fit",)))
-    val = q.validation(r)
-    if val is not None:
-        summary = val["summary"].rename(columns=_TAB9)
-        parts.append(table_html(summary, name="validation", caption=f"Validation on {val['n_validation']} designs "
-                                f"not used in training ({val['n_train']} training runs); absolute errors in %"))
-        per = val["per_output"].rename(columns=_TAB9)
-        parts.append(table_html(per, name="validation_per_output", caption="Per output and kind (chosen: the kind "
-                                "the search uses)"))
-        for kind, why in val["failed"].items():
-            parts.append(f"<p>{_esc(kind)}: not fitted: {_esc(why)}</p>")
-        parts.append(f"<details><summary>The validation table as text</summary><pre>{_esc(val['text'])}</pre>"
-                     "</details>")
-        parts.append(fig("parity", F.parity_figure(r)))
+    def _surrogates() -> None:
+        parts.append(_missing_html(miss, ("fit",)))
+        val = q.validation(r)
+        if val is not None:
+            summary = val["summary"].rename(columns=_TAB9)
+            parts.append(table_html(summary, name="validation", caption=f"Validation on {val['n_validation']} designs "
+                                    f"not used in training ({val['n_train']} training runs); absolute errors in %"))
+            per = val["per_output"].rename(columns=_TAB9)
+            parts.append(table_html(per, name="validation_per_output", caption="Per output and kind (chosen: the kind "
+                                    "the search uses)"))
+            for kind, why in val["failed"].items():
+                parts.append(f"<p>{_esc(kind)}: not fitted: {_esc(why)}</p>")
+            parts.append(f"<details><summary>The validation table as text</summary><pre>{_esc(val['text'])}</pre>"
+                         "</details>")
+            parts.append(fig("parity", F.parity_figure(r)))
 
-    # -- search
-    section("front", "Pareto front")
-    parts.append(_missing_html(miss, ("search",)))
-    search_info = r.done("search")
-    fr = q.front(r)
-    if search_info is not None and fr is not None:
-        parts.append(_kv_table({"candidates": search_info["n_candidates"], "feasible": search_info["n_feasible"],
-                                "Pareto-optimal": search_info["n_front"],
-                                "objectives": search_info["objectives"], "seconds": search_info["seconds"]},
-                               "search", "Candidate search on the surrogates"))
-        if r.done("verify") is None:
-            parts.append('<div class="missing">The front below is the surrogates\' prediction only: no design '
-                         "has been verified with the exact model yet.</div>")
-        pairs = q.objective_pairs(r)
-        kept = {o.name for o in r.kept_objectives()}
-        for pair in r.study.spec.report.pairs:
-            dropped = [n for n in pair if n not in kept]
-            if dropped:
-                parts.append(f"<p>Pair {_esc(' / '.join(pair))} not shown: {_esc(', '.join(dropped))} was dropped "
-                             "by the Spearman reduction (the kept objective that represents it is in the "
-                             "reduction section).</p>")
-        if not pairs:
-            parts.append("<p>A single kept objective: no projection on pairs of objectives.</p>")
-        for i, (a, b) in enumerate(pairs):
-            parts.append(fig(f"pareto_{i + 1}", F.pareto_figure(r, a, b, cloud_points=cloud_points)))
-        parts.append(fig("parallel", F.parallel_figure(r)))
+    def _front() -> None:
+        parts.append(_missing_html(miss, ("search",)))
+        search_info = r.done("search")
+        fr = q.front(r)
+        if search_info is not None and fr is not None:
+            parts.append(_kv_table({"candidates": search_info["n_candidates"], "feasible": search_info["n_feasible"],
+                                    "Pareto-optimal": search_info["n_front"],
+                                    "objectives": search_info["objectives"], "seconds": search_info["seconds"]},
+                                   "search", "Candidate search on the surrogates"))
+            if r.done("verify") is None:
+                parts.append('<div class="missing">The front below is the surrogates\' prediction only: no design '
+                             "has been verified with the exact model yet.</div>")
+            pairs = q.objective_pairs(r)
+            kept = {o.name for o in r.kept_objectives()}
+            for pair in r.study.spec.report.pairs:
+                dropped = [n for n in pair if n not in kept]
+                if dropped:
+                    parts.append(f"<p>Pair {_esc(' / '.join(pair))} not shown: {_esc(', '.join(dropped))} was dropped "
+                                 "by the Spearman reduction (the kept objective that represents it is in the "
+                                 "reduction section).</p>")
+            if not pairs:
+                parts.append("<p>A single kept objective: no projection on pairs of objectives.</p>")
+            for i, (a, b) in enumerate(pairs):
+                parts.append(fig(f"pareto_{i + 1}", F.pareto_figure(r, a, b, cloud_points=cloud_points)))
+            parts.append(fig("parallel", F.parallel_figure(r)))
 
-    # -- robustness
-    section("robustness", "Robustness")
-    parts.append(_missing_html(miss, ("robust",)))
-    rob = q.robustness(r)
-    if rob is not None:
-        per_level = rob.pop("front_per_level", {})
-        parts.append(_kv_table(rob, "robustness", "Minimum-sensitivity robustness of the Pareto designs"))
-        if per_level:
-            parts.append(table_html(pd.DataFrame({"level": [float(k) for k in per_level],
-                                                  "robust designs": list(per_level.values())}),
-                                    name="robust_levels", caption="Front per robustness level"))
-        parts.append(fig("robustness", F.robustness_figure(r)))
+    def _robustness() -> None:
+        parts.append(_missing_html(miss, ("robust",)))
+        rob = q.robustness(r)
+        if rob is not None:
+            per_level = rob.pop("front_per_level", {})
+            parts.append(_kv_table(rob, "robustness", "Minimum-sensitivity robustness of the Pareto designs"))
+            if per_level:
+                parts.append(table_html(pd.DataFrame({"level": [float(k) for k in per_level],
+                                                      "robust designs": list(per_level.values())}),
+                                        name="robust_levels", caption="Front per robustness level"))
+            parts.append(fig("robustness", F.robustness_figure(r)))
 
-    # -- verification
-    section("verification", "Verification with the exact model")
-    parts.append(_missing_html(miss, ("verify",)))
-    verr = q.verification_errors(r)
-    if verr is not None:
-        vinfo = r.done("verify")
-        parts.append(f"<p>{vinfo['n_ok']} of {vinfo['n_verified']} verified designs ran; "
-                     f"{100 * vinfo['still_nondominated']:.0f} % stay non-dominated on their exact values "
-                     f"({vinfo['n_front']} on the verified front).</p>")
-        parts.append(table_html(verr, name="verification", caption="Predicted against exact: |%err| per output"))
-        for msg in vinfo.get("failures", []):
-            parts.append(f'<p class="bad">failed verification run: {_esc(msg)}</p>')
-        parts.append(fig("verification", F.verification_figure(r)))
+    def _verification() -> None:
+        parts.append(_missing_html(miss, ("verify",)))
+        verr = q.verification_errors(r)
+        if verr is not None:
+            vinfo = r.done("verify")
+            parts.append(f"<p>{vinfo['n_ok']} of {vinfo['n_verified']} verified designs ran; "
+                         f"{100 * vinfo['still_nondominated']:.0f} % stay non-dominated on their exact values "
+                         f"({vinfo['n_front']} on the verified front).</p>")
+            parts.append(table_html(verr, name="verification", caption="Predicted against exact: |%err| per output"))
+            for msg in vinfo.get("failures", []):
+                parts.append(f'<p class="bad">failed verification run: {_esc(msg)}</p>')
+            parts.append(fig("verification", F.verification_figure(r)))
 
-    # -- decision
-    section("decision", "Improvement over the reference (Tab. 10 layout) and the chosen design")
-    parts.append(_missing_html(miss, ("decide",)))
-    imp = q.improvement(r)
-    if imp is not None:
-        tab10 = imp.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"})
-        parts.append(table_html(tab10, name="improvement",
-                                caption=f"Improvement of the {imp.attrs['label']} with respect to the reference "
-                                        f"(Δ%; negative is better for indexes to minimise); average improvement "
-                                        f"{imp.attrs['average_improvement']:.2f} %"))
-        chosen = q.chosen_design(r)
-        vars_frame = pd.DataFrame({"variable": list(r.space.names),
-                                   "unit": [v.unit for v in r.space],
-                                   "reference": [v.reference for v in r.space],
-                                   "chosen": [chosen["values"][n] for n in r.space.names]})
-        parts.append(table_html(vars_frame, name="chosen_design", caption="The chosen design (written to "
-                                "chosen.toml: the reference of a new study)"))
-        other = q.improvement(r, "balanced")
-        if other is not None:
-            dec = r.done("decide")
-            other.attrs["label"] = "other pick"
-            parts.append(f"<details><summary>The other pick (verified design {dec['balanced_row']})</summary>"
-                         + table_html(other.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"}),
-                                      name="improvement_other") + "</details>")
-        parts.append(fig("improvement", F.improvement_figure(r)))
+    def _decision() -> None:
+        parts.append(_missing_html(miss, ("decide",)))
+        imp = q.improvement(r)
+        if imp is not None:
+            tab10 = imp.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"})
+            parts.append(table_html(tab10, name="improvement",
+                                    caption=f"Improvement of the {imp.attrs['label']} with respect to the reference "
+                                            f"(Δ%; negative is better for indexes to minimise); average improvement "
+                                            f"{imp.attrs['average_improvement']:.2f} %"))
+            chosen = q.chosen_design(r)
+            vars_frame = pd.DataFrame({"variable": list(r.space.names),
+                                       "unit": [v.unit for v in r.space],
+                                       "reference": [v.reference for v in r.space],
+                                       "chosen": [chosen["values"][n] for n in r.space.names]})
+            parts.append(table_html(vars_frame, name="chosen_design", caption="The chosen design (written to "
+                                    "chosen.toml: the reference of a new study)"))
+            other = q.improvement(r, "balanced")
+            if other is not None:
+                dec = r.done("decide")
+                parts.append(f"<details><summary>The {_esc(other.attrs['label'])} (verified design "
+                             f"{dec['balanced_row']}; average improvement {other.attrs['average_improvement']:.2f} %)"
+                             "</summary>"
+                             + table_html(other.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"}),
+                                          name="improvement_other") + "</details>")
+            parts.append(fig("improvement", F.improvement_figure(r)))
+
+    for anchor, title, build in (
+        ("setup", "Study set-up", _setup),
+        ("doe", "Design of experiments and exact runs", _doe),
+        ("failures", "Failed evaluations", _failures),
+        ("reduction", "Spearman reduction", _reduction),
+        ("surrogates", "Surrogates: validation (Tab. 9 layout) and parity", _surrogates),
+        ("front", "Pareto front", _front),
+        ("robustness", "Robustness", _robustness),
+        ("verification", "Verification with the exact model", _verification),
+        ("decision", "Improvement over the reference (Tab. 10 layout) and the chosen design", _decision),
+    ):
+        section(anchor, title)
+        try:
+            build()
+        except Exception as exc:  # noqa: BLE001 - one broken part must not lose the rest of the report
+            parts.append(f'<div class="missing" data-broken="{anchor}"><b>This section could not be built</b>: '
+                         f"{_esc(type(exc).__name__)}: {_esc(exc)}</div>")
 
     # -- registered sections (layout comparison, ...)
     for provider in _SECTIONS:
@@ -422,19 +437,28 @@ def write_report(study, *, output: str | Path | None = None, static: bool | None
         study = Study.open(study)
     out = Path(output) if output is not None else study.folder / "report"
     out.mkdir(parents=True, exist_ok=True)
+    problems: list[str] = []
+
+    def note(what: str, exc: Exception) -> None:
+        problems.append(f"{what}: {type(exc).__name__}: {exc}")
+
     with q.StudyReader(study) as r:
-        files = export_tables(r, out / "tables", formats)
-        chosen = write_design_file(r, out / "chosen.toml")
+        files = export_tables(r, out / "tables", formats, on_error=note)
+        if (out / "chosen.toml").exists():
+            (out / "chosen.toml").unlink()  # a stale choice from an earlier run must not be taken for this one
+        try:
+            chosen = write_design_file(r, out / "chosen.toml")
+        except Exception as exc:  # noqa: BLE001 - reported in the page
+            chosen = None
+            note("chosen.toml", exc)
         if chosen is not None:
             files.append(chosen)
-        elif (out / "chosen.toml").exists():
-            (out / "chosen.toml").unlink()  # a stale choice from an earlier run must not be taken for this one
         if study.spec.report.static if static is None else static:
-            files += save_static_figures(r, out / "figures", cloud_points=(study.spec.report.cloud
-                                                                            if cloud_points is None else cloud_points))
-        text, _, missing = report_html(r, cloud_points=cloud_points, files=files, base=out)
+            files += save_static_figures(r, out / "figures", on_error=note,
+                                         cloud_points=study.spec.report.cloud if cloud_points is None else cloud_points)
+        text, _, missing = report_html(r, cloud_points=cloud_points, files=files, base=out, problems=problems)
     page = out / "report.html"
     tmp = page.with_suffix(".html.tmp")
     tmp.write_text(text, encoding="utf-8")
     tmp.replace(page)  # a reader never sees half a page
-    return ReportFiles(page, [page, *files], missing, time.perf_counter() - start)
+    return ReportFiles(page, [page, *files], missing, time.perf_counter() - start, problems)

@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from ..decide import improvement_table
-from ..errors import ChassisoptError
+from ..errors import ConfigError
 
 __all__ = [
     "StudyReader", "open_study", "STAGE_LABELS",
@@ -618,7 +618,9 @@ def reference_values(r: StudyReader) -> pd.Series | None:
 
 
 def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
-    """The seed's Tab. 10 for the chosen (or the ``balanced``) design, from the stored exact values.
+    """The seed's Tab. 10 for the chosen design, or for the decide stage's second design
+    (``which="balanced"``: the best-balanced one, or the one with the largest mean improvement when
+    the pick is itself ``balanced``), from the stored exact values.
 
     Columns: ``condition``, ``index``, ``objective`` (full name), ``unit``,
     ``kind`` (min, max, target), ``reference``, ``design``, ``delta_pct``
@@ -626,6 +628,8 @@ def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
     The table's ``attrs`` hold ``label`` and ``average_improvement`` (%).
     None before ``decide``.
     """
+    if which not in ("chosen", "balanced"):
+        raise ConfigError(f"improvement: which must be 'chosen' or 'balanced', got {which!r}")
     dec = r.done("decide")
     if dec is None or r.artifact("verify") is None:
         return None
@@ -635,7 +639,9 @@ def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
         return None
     row = dec["chosen_row"] if which == "chosen" else dec["balanced_row"]
     y = r.artifact("verify")["Y_exact"][row]
-    label = f"chosen design ({dec['pick']})" if which == "chosen" else "other pick"
+    # the labels the decide stage gives its two designs
+    label = f"chosen design ({dec['pick']})" if which == "chosen" else (
+        "design with the largest mean improvement" if dec["pick"] == "balanced" else "best-balanced design")
     table = improvement_table(y, ref[outputs].to_numpy(), outputs, r.kept_objectives(), r.units(), label=label)
     frame = pd.DataFrame({"condition": [n.rpartition(".")[0] for n in table.names],
                           "index": [n.rpartition(".")[2] for n in table.names], "objective": list(table.names),
@@ -672,14 +678,6 @@ def _full_design(model, x: np.ndarray) -> dict[str, float]:
 def _full_units(model) -> dict[str, str]:
     space = model.model.space if hasattr(model, "model") and hasattr(model, "expand") else model.space
     return {v.name: v.unit for v in space}
-
-
-def _safe(fn, *args, **kwargs):
-    """Call a query; a broken artifact becomes (None, the reason) instead of an exception."""
-    try:
-        return fn(*args, **kwargs), None
-    except (ChassisoptError, OSError, KeyError, ValueError, IndexError) as exc:
-        return None, f"{type(exc).__name__}: {exc}"
 
 
 def oriented_front(r: StudyReader) -> np.ndarray | None:

@@ -9,6 +9,7 @@ from the same query layer and in the same colours as the interactive figures.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -233,21 +234,33 @@ def improvement_plot(r: q.StudyReader):
 
 def save_static_figures(r: q.StudyReader, folder: str | Path, *, formats: tuple[str, ...] = ("png", "pdf"),
                         pairs: list[tuple[str, str]] | None = None, cloud_points: int = 5000,
-                        dpi: int = 150) -> list[Path]:
-    """Write every static figure that has data as ``<folder>/<name>.<format>``; returns the paths."""
+                        dpi: int = 150, on_error: Callable[[str, Exception], None] | None = None) -> list[Path]:
+    """Write every static figure that has data as ``<folder>/<name>.<format>``; returns the paths.
+
+    *on_error* ``(figure name, exception)``, when given, is told of a figure that cannot be drawn
+    (a damaged artifact), which is then skipped; by default the exception propagates.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     pairs = q.objective_pairs(r) if pairs is None else pairs
-    figures = [("coverage", coverage_plot(r)), ("correlation", correlation_plot(r)), ("parity", parity_plot(r))]
-    figures += [(f"pareto_{i + 1}", pareto_plot(r, a, b, cloud_points=cloud_points)) for i, (a, b) in enumerate(pairs)]
-    figures += [("parallel", parallel_plot(r)), ("robustness", robustness_plot(r)),
-                ("verification", verification_plot(r)), ("improvement", improvement_plot(r))]
+    figures = [("coverage", lambda: coverage_plot(r)), ("correlation", lambda: correlation_plot(r)),
+               ("parity", lambda: parity_plot(r))]
+    figures += [(f"pareto_{i + 1}", lambda a=a, b=b: pareto_plot(r, a, b, cloud_points=cloud_points))
+                for i, (a, b) in enumerate(pairs)]
+    figures += [("parallel", lambda: parallel_plot(r)), ("robustness", lambda: robustness_plot(r)),
+                ("verification", lambda: verification_plot(r)), ("improvement", lambda: improvement_plot(r))]
     paths = []
-    for name, fig in figures:
-        if fig is None:
-            continue
-        for fmt in formats:
-            path = folder / f"{name}.{fmt}"
-            fig.savefig(path, dpi=dpi)
-            paths.append(path)
+    for name, draw in figures:
+        try:
+            fig = draw()
+            if fig is None:
+                continue
+            for fmt in formats:
+                path = folder / f"{name}.{fmt}"
+                fig.savefig(path, dpi=dpi)
+                paths.append(path)
+        except Exception as exc:  # noqa: BLE001 - handed to the caller's handler, or raised
+            if on_error is None:
+                raise
+            on_error(f"figure {name}", exc)
     return paths
