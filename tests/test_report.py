@@ -450,3 +450,14 @@ def test_the_readme_report_example_runs(qc, tmp_path, monkeypatch, capsys):
     exec(compile(code, "README.md", "exec"), {})
     assert "[]" in capsys.readouterr().out  # nothing missing
     assert (tmp_path / "front.html").exists() and (tmp_path / "front.pdf").exists()
+
+
+def test_excel_export_holds_one_sheet_per_table(qc, tmp_path):
+    pytest.importorskip("openpyxl", reason="Excel export needs the excel extra (openpyxl)")
+    study, _ = qc
+    result = CliRunner().invoke(app, ["export", str(study.folder), "--all", "--format", "xlsx", "-o", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    sheets = pd.read_excel(tmp_path / "tables.xlsx", sheet_name=None)
+    assert list(sheets) == ["designs", "indexes", "failures", "pareto", "verified"]
+    with Store(study.db_path, readonly=True) as store:
+        assert len(sheets["pareto"]) == store.stage("search")[1]["n_front"]

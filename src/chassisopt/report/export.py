@@ -57,7 +57,7 @@ def export_tables(r: q.StudyReader, folder: str | Path, formats: tuple[str, ...]
         if fmt not in FORMATS:
             raise ConfigError(f"--format: {fmt!r} is not one of {', '.join(FORMATS)}")
         if fmt == "xlsx" and importlib.util.find_spec("openpyxl") is None:
-            raise ConfigError("--format: xlsx needs openpyxl (pip install openpyxl)")
+            raise ConfigError("--format: xlsx needs openpyxl (pip install 'chassisopt[excel]')")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
