@@ -119,6 +119,8 @@ def test_run_ends_with_the_report_and_every_part_is_written(qc):
             assert (out / "figures" / f"{name}.{fmt}").stat().st_size > 5_000
     with study.store(readonly=True) as store:
         assert store.stage("report")[0] == "done"
+    again = study.run()  # nothing changed: the report is kept, not written again
+    assert not again.stages["report"].computed and again.stages["report"].info["html"] == str(page)
 
 
 def _open_in_chromium(page_path: Path, tmp_path: Path, name: str) -> dict:

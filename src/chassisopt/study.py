@@ -370,7 +370,9 @@ class Study:
         restart : bool
             Move an existing ``study.db`` aside (``study.db.<time>.bak``) first.
         until : str, optional
-            Last stage to run (default: all of :data:`STAGES`).
+            Last stage to run (default: all of :data:`STAGES`, ending with ``report``). When the
+            run goes to ``report`` and a stage fails, the report is still written (it says what
+            is missing and why) before the error is raised.
         on_stage : callable, optional
             Called with ``(stage name, result)`` as each later stage finishes.
         """
@@ -418,23 +420,34 @@ class Study:
         """The last stage: the HTML report, figures and exports (:func:`chassisopt.report.write_report`).
 
         It only reads the study; any error in it is recorded as the stage's failure and
-        returned, never raised, so it cannot lose what the stages before it computed.
+        returned, never raised, so it cannot lose what the stages before it computed. A report
+        written since the last change of any stage, of the runs and of the ``[report]`` section
+        is kept (``chassisopt report`` always writes it again).
         """
         from .report import write_report
 
+        if store is None:
+            with self.store() as own:
+                return self.run_report(store=own, output=output)
+        # what the report shows: every stage's outcome, the runs, the [report] section
+        seen = {n: (st[0], st[1].get("output"), st[1].get("error")) for n in _COMPUTING
+                if (st := store.stage(n)) is not None}
+        payload = json.dumps({"stages": seen, "runs": store.status_counts(), "report": self.spec.report.model_dump(),
+                              "digest": self.digest(), "output": str(output)}, sort_keys=True, default=str)
+        digest = hashlib.sha256(payload.encode()).hexdigest()[:16]
+        stored = store.stage("report")
+        if stored is not None and stored[0] == "done" and stored[1].get("digest") == digest \
+                and Path(stored[1].get("html", "")).exists():
+            return StageResult("report", stored[1])
         try:
             written = write_report(self, output=output)
             info = {"html": str(written.html), "files": len(written.files), "missing": written.missing,
-                    "problems": written.problems, "seconds": written.seconds}
+                    "problems": written.problems, "seconds": written.seconds, "digest": digest}
             status = "done"
         except Exception as exc:  # noqa: BLE001 - a report failure must never abort the study
             info = {"error": f"{type(exc).__name__}: {exc}"}
             status = "failed"
-        if store is not None:
-            store.set_stage("report", status, **info)
-        else:
-            with self.store() as own:
-                own.set_stage("report", status, **info)
+        store.set_stage("report", status, **info)
         return StageResult("report", info, None, computed=status == "done")
 
     def _simulate(self, store: Store, executor: Executor, batch_size: int | None, timeout: float | None,
