@@ -463,3 +463,13 @@ def test_excel_export_holds_one_sheet_per_table(qc, tmp_path):
     assert list(sheets) == ["designs", "indexes", "failures", "pareto", "verified"]
     with Store(study.db_path, readonly=True) as store:
         assert len(sheets["pareto"]) == store.stage("search")[1]["n_front"]
+
+
+def test_a_constraint_on_a_projected_index_is_drawn_at_its_limit(study_dir):
+    study = Study.open(write_study(study_dir, FAULTY.format(extra="[constraints]\ny1 = { max = 0.6 }")))
+    study.run(until="decide")
+    with query.open_study(study_dir) as r:
+        fig = figures.pareto_figure(r, "y1", "y2")
+        front = query.front(r)
+    assert [(s.x0, s.x1) for s in fig.layout.shapes] == [(0.6, 0.6)]
+    assert front["y1"].max() <= 0.6

@@ -173,6 +173,14 @@ def pareto_figure(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000)
         fig.add_trace(go.Scatter(x=[row[f"{a}.exact"]], y=[row[f"{b}.exact"]], mode="markers",
                                  name="chosen design", marker=dict(size=13, color=COLORS["chosen"],
                                                                    symbol="diamond", line=dict(width=1))))
+    for c in r.study.constraints():  # thresholds on the projected indexes
+        for bound in (c.min, c.max):
+            if bound is None:
+                continue
+            if c.name == a:
+                fig.add_vline(x=bound, line=dict(color="#555", dash="dot"), annotation_text=f"{c.name} limit")
+            elif c.name == b:
+                fig.add_hline(y=bound, line=dict(color="#555", dash="dot"), annotation_text=f"{c.name} limit")
     fig.update_layout(title=f"Pareto projection: {a} against {b}", xaxis_title=_label(a, units),
                       yaxis_title=_label(b, units), height=480, legend=dict(orientation="h", y=-0.2), **_LAYOUT)
     return fig

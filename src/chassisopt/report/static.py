@@ -138,6 +138,10 @@ def pareto_plot(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000):
     if ref is not None:
         ax.scatter([ref[a]], [ref[b]], s=160, marker="*", color=COLORS["reference"], label="reference design",
                    zorder=6)
+    for c in r.study.constraints():  # thresholds on the projected indexes
+        for bound in (c.min, c.max):
+            if bound is not None and c.name in (a, b):
+                (ax.axvline if c.name == a else ax.axhline)(bound, color="#555", ls=":", lw=1)
     ax.set_xlabel(_label(a, units), fontsize=8)
     ax.set_ylabel(_label(b, units), fontsize=8)
     ax.legend(fontsize=7)
