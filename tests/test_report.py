@@ -473,3 +473,19 @@ def test_a_constraint_on_a_projected_index_is_drawn_at_its_limit(study_dir):
         front = query.front(r)
     assert [(s.x0, s.x1) for s in fig.layout.shapes] == [(0.6, 0.6)]
     assert front["y1"].max() <= 0.6
+
+
+def test_every_query_gives_json_data_for_a_web_page(qc):
+    import json
+
+    study, _ = qc
+    with query.open_study(study.folder) as r:
+        results = {name: getattr(query, name)(r) for name in (
+            "setup", "variables", "conditions", "constraints", "objectives", "stages", "missing", "designs",
+            "failures", "progress", "coverage", "correlation", "reduction", "validation", "parity", "front",
+            "cloud", "objective_pairs", "robustness", "verified", "verification_errors", "improvement",
+            "chosen_design", "reference_values")}
+    for name, value in results.items():
+        assert value is not None, name
+        json.dumps(query.jsonable(value), allow_nan=False)
+    assert results["progress"]["pending"] == 0 and results["progress"]["finished"] == 2 * 61

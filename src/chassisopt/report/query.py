@@ -680,10 +680,35 @@ def _full_units(model) -> dict[str, str]:
     return {v.name: v.unit for v in space}
 
 
+def jsonable(value: object) -> object:
+    """A query's result as plain JSON data: DataFrames as lists of records, arrays as lists, NaN as None.
+
+    ``json.dumps(jsonable(query.validation(r)))`` works for every query of this module (what a web
+    page receives).
+    """
+    if isinstance(value, pd.DataFrame):
+        return [{str(k): jsonable(v) for k, v in row.items()} for row in value.to_dict(orient="records")]
+    if isinstance(value, pd.Series):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [jsonable(v) for v in value.tolist()]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    return value
+
+
 def oriented_front(r: StudyReader) -> np.ndarray | None:
     """Oriented objectives of the surrogate front (smaller is better), columns as :func:`objectives` kept."""
     z = r.artifact("search")
     return None if z is None or r.done("search") is None else z["F"]
 
 
-__all__ += ["reference_values", "oriented_front"]
+__all__ += ["reference_values", "oriented_front", "jsonable"]
