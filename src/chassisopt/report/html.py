@@ -150,6 +150,11 @@ def _missing_html(entries: list[dict], stages: tuple[str, ...]) -> str:
     return "".join(out)
 
 
+def _broken(anchor: str, exc: Exception) -> str:
+    return (f'<div class="missing" data-broken="{_esc(anchor)}"><b>This section could not be built</b>: '
+            f"{_esc(type(exc).__name__)}: {_esc(exc)}</div>")
+
+
 class _Figures:
     """Renders plotly figures into the page, plotly.js included once in the head."""
 
@@ -225,8 +230,8 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         parts.append(_missing_html(miss, ("doe", "simulate")))
         frame = q.designs(r)
         if len(frame):
-            counts = frame.groupby(["role", "status"]).size().unstack(fill_value=0)
-            counts = counts.reset_index().rename(columns={"role": "role"})
+            counts = frame.groupby(["role", "status"]).size().unstack(fill_value=0).reset_index()
+            counts.columns.name = None
             parts.append(table_html(counts, name="run_counts", caption="Designs per role and outcome (a design is ok "
                                     "when every running condition is)"))
             cov = q.coverage(r)
@@ -372,8 +377,7 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         try:
             build()
         except Exception as exc:  # noqa: BLE001 - one broken part must not lose the rest of the report
-            parts.append(f'<div class="missing" data-broken="{anchor}"><b>This section could not be built</b>: '
-                         f"{_esc(type(exc).__name__)}: {_esc(exc)}</div>")
+            parts.append(_broken(anchor, exc))
 
     # -- registered sections (layout comparison, ...)
     for provider in _SECTIONS:
@@ -386,9 +390,12 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
             continue
         anchor = f"extra-{len(toc)}"
         section(anchor, extra.title)
-        parts.extend(f"<p>{_esc(n)}</p>" for n in extra.notes)
-        parts.extend(table_html(t, name=f"{anchor}-{i}", caption=c) for i, (c, t) in enumerate(extra.tables))
-        parts.extend(fig(f"{anchor}-{name}", f) for name, f in extra.figures)
+        try:
+            parts.extend(f"<p>{_esc(n)}</p>" for n in extra.notes)
+            parts.extend(table_html(t, name=f"{anchor}-{i}", caption=c) for i, (c, t) in enumerate(extra.tables))
+            parts.extend(fig(f"{anchor}-{name}", f) for name, f in extra.figures)
+        except Exception as exc:  # noqa: BLE001 - one broken extension must not lose the report
+            parts.append(_broken(anchor, exc))
 
     if files:
         section("files", "Files")
