@@ -489,3 +489,20 @@ def test_every_query_gives_json_data_for_a_web_page(qc):
         assert value is not None, name
         json.dumps(query.jsonable(value), allow_nan=False)
     assert results["progress"]["pending"] == 0 and results["progress"]["finished"] == 2 * 61
+
+
+def test_a_compare_module_with_report_section_is_registered(monkeypatch):
+    import sys
+    import types
+
+    import chassisopt.report as report
+
+    fake = types.ModuleType("chassisopt.compare")
+    fake.report_section = lambda reader: None
+    monkeypatch.setitem(sys.modules, "chassisopt.compare", fake)
+    try:
+        report._register_layout_comparison()
+        assert fake.report_section in report_html_module._SECTIONS
+    finally:
+        if fake.report_section in report_html_module._SECTIONS:
+            report_html_module._SECTIONS.remove(fake.report_section)
