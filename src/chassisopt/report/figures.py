@@ -150,11 +150,13 @@ def pareto_figure(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000)
         fig.add_trace(_scatter(len(cl))(x=_display(cl[a]), y=_display(cl[b]), mode="markers",
                                         name=f"candidates (sample of {len(cl):,})",
                                         marker=dict(size=3, color=COLORS["cloud"]), hoverinfo="skip"))
+    # the candidate number on hover, where the page can afford a third array per point
+    hover = dict(customdata=fr["candidate"].to_numpy(dtype=np.int32),
+                 hovertemplate="candidate %{customdata}<br>%{x:.4g}, %{y:.4g}<extra></extra>") \
+        if len(fr) <= WEBGL_ABOVE else dict(hovertemplate="%{x:.4g}, %{y:.4g}<extra></extra>")
     fig.add_trace(_scatter(len(fr))(x=_display(fr[a]), y=_display(fr[b]), mode="markers",
                                     name=f"surrogate Pareto set ({len(fr):,})",
-                                    marker=dict(size=4, color=COLORS["front"]),
-                                    customdata=fr["candidate"].to_numpy(dtype=np.int32),
-                                    hovertemplate="candidate %{customdata}<br>%{x:.4g}, %{y:.4g}<extra></extra>"))
+                                    marker=dict(size=4, color=COLORS["front"]), **hover))
     ver = q.verified(r)
     if ver is not None and f"{a}.exact" in ver and f"{b}.exact" in ver:
         ok = ver["ok"]
