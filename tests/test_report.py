@@ -24,7 +24,7 @@ CHROMIUM = Path("/usr/bin/chromium")
 ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
 
 
-def _small_quarter_car(folder: Path, *, static_figures: bool = True) -> Path:
+def _small_quarter_car(folder: Path) -> Path:
     """The quarter-car example at reduced size: 2 conditions, 32 + 16 runs, 20 000 candidates, 12 verified."""
     text = study_template("quarter_car", name="qc-small", n=32, validation=16, executor="serial",
                           candidates=20_000, verify=12)
@@ -32,8 +32,6 @@ def _small_quarter_car(folder: Path, *, static_figures: bool = True) -> Path:
                         '"rough_60"]', 'conditions = ["cleat_30", "pothole_40"]')
     text = text.replace('kinds = ["linear", "quadratic", "kriging", "neural"]', 'kinds = ["linear", "quadratic"]')
     text = text.replace("folds = 5", "folds = 0").replace('[fit.params.kriging]\nhyperparameters = "per_output"', "")
-    if not static_figures:
-        text += "\n[report]\nstatic = false\n"
     return write_study(folder, text)
 
 
