@@ -1,6 +1,7 @@
 """The report: it opens in a real browser, its numbers are the store's, and a partial study still gets one."""
 
 import hashlib
+import shutil
 import html.parser
 import tempfile
 from pathlib import Path
@@ -504,3 +505,27 @@ def test_a_compare_module_with_report_section_is_registered(monkeypatch):
     finally:
         if fake.report_section in report_html_module._SECTIONS:
             report_html_module._SECTIONS.remove(fake.report_section)
+
+
+def test_a_front_above_front_points_is_drawn_as_densities_with_every_design_counted(qc, tmp_path):
+    import matplotlib.figure
+    import plotly.graph_objects as go
+
+    study, _ = qc
+    folder = tmp_path / "copy"
+    shutil.copytree(study.folder, folder, ignore=shutil.ignore_patterns("report"))
+    with (folder / "study.toml").open("a") as f:
+        f.write("\n[report]\nfront_points = 500\n")
+    with query.open_study(folder) as r:
+        assert query.missing(r) == []  # the [report] section changes no stage
+        n_front = len(query.front(r))
+        a, b = query.objective_pairs(r)[0]
+        density = next(t for t in figures.pareto_figure(r, a, b).data if isinstance(t, go.Heatmap))
+        assert np.nansum(np.asarray(density.z, dtype=float)) == n_front
+        parallel = figures.parallel_figure(r)
+        assert len(parallel.data[0].dimensions[0].values) == len(query.verified(r))
+        spread = figures.front_spread_figure(r)
+        assert spread is not None and "Spread of the" in spread.layout.title.text
+        assert isinstance(static.parallel_plot(r), matplotlib.figure.Figure)
+    text = write_report(Study.open(folder), static=False).html.read_text(encoding="utf-8")
+    assert 'data-figure="front_spread"' in text and "more than <code>[report] front_points</code>" in text

@@ -217,6 +217,8 @@ class ReportSpec(_Strict):
     pairs: list[tuple[str, str]] = Field(default_factory=list, description="pairs of objectives for the Pareto "
                                          "projections; default: the most conflicting pairs")
     cloud: int = Field(5_000, ge=0, le=200_000, description="candidates drawn per projection (decimated)")
+    front_points: int = Field(30_000, ge=100, le=1_000_000, description="fronts with more designs are drawn "
+                              "as densities in the page (every design counted) instead of one mark each")
     static: bool = Field(True, description="also write the figures as PNG and PDF")
 
 

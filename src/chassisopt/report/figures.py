@@ -13,6 +13,7 @@ correlation_figure    Spearman heat map, kept and dropped indexes marked
 parity_figure         exact against predicted on the validation designs, per output
 pareto_figure         one projection of the front on a pair of objectives (seed Fig. 6 and 8)
 parallel_figure       parallel coordinates of the Pareto designs over variables and objectives
+front_spread_figure   quantiles of a large front per variable and objective
 robustness_figure     robustness index over the front, with the robust level
 verification_figure   predicted against exact on the verified designs
 improvement_figure    Δ% against the reference of the chosen design (seed Tab. 10 as bars)
@@ -29,7 +30,7 @@ from plotly.subplots import make_subplots
 from . import query as q
 
 __all__ = ["coverage_figure", "correlation_figure", "parity_figure", "pareto_figure", "parallel_figure",
-           "robustness_figure", "verification_figure", "improvement_figure", "COLORS"]
+           "front_spread_figure", "robustness_figure", "verification_figure", "improvement_figure", "COLORS"]
 
 #: one colour per role, the same in the static figures
 COLORS = {"cloud": "#b8b8b8", "front": "#1f77b4", "verified": "#d62728", "predicted": "#ff9896",
@@ -50,6 +51,20 @@ def _display(values) -> np.ndarray:
 
 def _scatter(n: int):
     return go.Scattergl if n > WEBGL_ABOVE else go.Scatter
+
+
+def _front_points(r: q.StudyReader) -> int:
+    return r.study.spec.report.front_points
+
+
+def _density(x: np.ndarray, y: np.ndarray, name: str, bins: int = 160) -> go.Heatmap:
+    """Counts of designs per cell (empty cells transparent): every design counted, a few kB whatever their number."""
+    finite = np.isfinite(x) & np.isfinite(y)
+    counts, xe, ye = np.histogram2d(x[finite], y[finite], bins=bins)
+    z = np.where(counts > 0, counts, np.nan).T
+    return go.Heatmap(x=_display(0.5 * (xe[1:] + xe[:-1])), y=_display(0.5 * (ye[1:] + ye[:-1])), z=_display(z),
+                      colorscale="Blues", zmin=0, showscale=True, colorbar=dict(title="designs", x=1.02),
+                      name=name, showlegend=True, hovertemplate="%{z:.0f} designs<extra></extra>")
 
 
 def _label(name: str, units: dict[str, str]) -> str:
@@ -154,9 +169,13 @@ def pareto_figure(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000)
     hover = dict(customdata=fr["candidate"].to_numpy(dtype=np.int32),
                  hovertemplate="candidate %{customdata}<br>%{x:.4g}, %{y:.4g}<extra></extra>") \
         if len(fr) <= WEBGL_ABOVE else dict(hovertemplate="%{x:.4g}, %{y:.4g}<extra></extra>")
-    fig.add_trace(_scatter(len(fr))(x=_display(fr[a]), y=_display(fr[b]), mode="markers",
-                                    name=f"surrogate Pareto set ({len(fr):,})",
-                                    marker=dict(size=4, color=COLORS["front"]), **hover))
+    if len(fr) <= _front_points(r):
+        fig.add_trace(_scatter(len(fr))(x=_display(fr[a]), y=_display(fr[b]), mode="markers",
+                                        name=f"surrogate Pareto set ({len(fr):,})",
+                                        marker=dict(size=4, color=COLORS["front"]), **hover))
+    else:
+        # a mark per design would stall the browser: the density of every front design instead
+        fig.add_trace(_density(fr[a].to_numpy(), fr[b].to_numpy(), f"surrogate Pareto set ({len(fr):,})"))
     ver = q.verified(r)
     if ver is not None and f"{a}.exact" in ver and f"{b}.exact" in ver:
         ok = ver["ok"]
@@ -196,10 +215,21 @@ def parallel_figure(r: q.StudyReader) -> go.Figure | None:
         return None
     units = r.units()
     names = list(r.space.names) + [o.name for o in r.kept_objectives() if o.name in fr]
+    title = f"Parallel coordinates of the {len(fr):,} Pareto designs (variables, then objectives)"
+    whole = fr
+    if len(fr) > _front_points(r):
+        # one line per design would stall the browser: the verified designs as lines, the whole front
+        # as its spread per axis (front_spread_figure)
+        ver = q.verified(r)
+        if ver is None or ver.empty:
+            return None
+        fr = fr.iloc[ver["front_row"].to_numpy()]
+        title = (f"Parallel coordinates of the {len(fr):,} verified designs (predicted values); the spread of all "
+                 f"{len(whole):,} Pareto designs is in the next figure")
     dims = []
     for n in names:
         values = _display(fr[n])
-        lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+        lo, hi = float(np.nanmin(whole[n])), float(np.nanmax(whole[n]))
         if n in r.space.names:  # variables on their whole study range: where the front sits in it
             lo, hi = r.space[n].lower, r.space[n].upper
         dims.append(dict(label=_label(n, units), values=values, range=[lo, hi] if hi > lo else [lo - 1, lo + 1]))
@@ -210,9 +240,48 @@ def parallel_figure(r: q.StudyReader) -> go.Figure | None:
     fig = go.Figure(go.Parcoords(dimensions=dims, labelangle=-30, labelside="top",
                                  line=dict(color=color, colorscale="Viridis", showscale=True,
                                            colorbar=dict(title=cbar))))
-    fig.update_layout(title=f"Parallel coordinates of the {len(fr):,} Pareto designs (variables, then objectives)",
-                      height=480 + 5 * longest,
+    fig.update_layout(title=title, height=480 + 5 * longest,
                       **{**_LAYOUT, "margin": dict(l=60, r=80, t=80 + 5 * longest, b=40)})
+    return fig
+
+
+def front_spread_figure(r: q.StudyReader) -> go.Figure | None:
+    """Where the Pareto designs lie on each variable (share of its study range) and each objective (share
+    of its spread over the front): box plots from the quantiles of every front design, with the
+    reference and the chosen design marked. Drawn for fronts above ``[report] front_points``."""
+    fr = q.front(r)
+    if fr is None or len(fr) <= _front_points(r):
+        return None
+    names = list(r.space.names) + [o.name for o in r.kept_objectives() if o.name in fr]
+    ref, ver = q.reference_values(r), q.verified(r)
+    chosen = ver[ver["chosen"]].iloc[0] if ver is not None and ver["chosen"].any() else None
+    fig = go.Figure()
+    for n in names:
+        values = fr[n].to_numpy(dtype=float)
+        if n in r.space.names:
+            lo, hi = r.space[n].lower, r.space[n].upper
+        else:
+            lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+        span = hi - lo if hi > lo else 1.0
+        q0, q05, q25, q50, q75, q95, q100 = (np.nanpercentile(values, [0, 5, 25, 50, 75, 95, 100]) - lo) / span
+        fig.add_trace(go.Box(x=[n], q1=[q25], median=[q50], q3=[q75], lowerfence=[q05], upperfence=[q95],
+                             marker_color=COLORS["front"], name=n, showlegend=False,
+                             hovertemplate=f"{n}: 5/25/50/75/95 % of {len(fr):,} designs<extra></extra>"))
+        fig.add_trace(go.Scatter(x=[n, n], y=[q0, q100], mode="markers", marker=dict(symbol="line-ew-open", size=10,
+                                 color=COLORS["front"]), showlegend=False, hoverinfo="skip"))
+        marks = [("reference design", COLORS["reference"], "star",
+                  (ref[n] if n in ref.index else r.space[n].reference) if ref is not None else None)]
+        if chosen is not None:
+            marks.append(("chosen design", COLORS["chosen"], "diamond",
+                          chosen[n] if n in r.space.names else chosen.get(f"{n}.exact")))
+        for label, color, symbol, value in marks:
+            if value is not None and np.isfinite(value):
+                fig.add_trace(go.Scatter(x=[n], y=[(value - lo) / span], mode="markers", name=label,
+                                         legendgroup=label, showlegend=n == names[0],
+                                         marker=dict(size=11, color=color, symbol=symbol)))
+    fig.update_layout(title=f"Spread of the {len(fr):,} Pareto designs per variable and objective (box: 25-75 %, "
+                            "whiskers: 5-95 %, ticks: min and max)", yaxis_title="share of the range",
+                      height=520, xaxis=dict(tickangle=-40), **_LAYOUT)
     return fig
 
 

@@ -309,7 +309,14 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
                 parts.append("<p>A single kept objective: no projection on pairs of objectives.</p>")
             for i, (a, b) in enumerate(pairs):
                 parts.append(fig(f"pareto_{i + 1}", F.pareto_figure(r, a, b, cloud_points=cloud_points)))
+            if len(fr) > r.study.spec.report.front_points:
+                parts.append(f"<p>The front holds {len(fr):,} designs, more than <code>[report] front_points</code> "
+                             f"({r.study.spec.report.front_points:,}): the projections show the density of all of "
+                             "them (designs per cell) instead of one mark each, and the parallel coordinates show "
+                             "the verified designs over the spread of the whole front. Every design is in the "
+                             "exported <code>pareto</code> table and in the static figures.</p>")
             parts.append(fig("parallel", F.parallel_figure(r)))
+            parts.append(fig("front_spread", F.front_spread_figure(r)))
 
     def _robustness() -> None:
         parts.append(_missing_html(miss, ("robust",)))

@@ -168,7 +168,21 @@ def parallel_plot(r: q.StudyReader, *, max_lines: int | None = None):
     fig = _figure(max(7.0, 0.7 * len(names) + 2), 4.2)
     ax = fig.subplots()
     x = np.arange(len(names))
-    color = fr["robust_index"].to_numpy() if "robust_index" in fr and max_lines is None else None
+    if len(U) > r.study.spec.report.front_points:
+        # a line per design takes minutes to draw: the spread of every design per axis, the verified ones as lines
+        for (a, b), alpha, label in (((5, 95), 0.25, "5-95 %"), ((25, 75), 0.5, "25-75 %")):
+            p_lo, p_hi = np.nanpercentile(U, [a, b], axis=0)
+            ax.fill_between(x, p_lo, p_hi, color=COLORS["front"], alpha=alpha, lw=0,
+                            label=f"{label} of the {len(U):,} Pareto designs")
+        ax.plot(x, np.nanmedian(U, axis=0), color=COLORS["front"], lw=1.5, label="median")
+        ver = q.verified(r)
+        if ver is not None and len(ver):
+            W = (fr.iloc[ver["front_row"].to_numpy()][names].to_numpy(dtype=float) - lo) / np.where(hi > lo, hi - lo, 1)
+            ax.plot(x, W.T, color=COLORS["verified"], lw=0.5, alpha=0.6)
+            ax.plot([], [], color=COLORS["verified"], lw=0.5, label=f"verified designs ({len(W)})")
+        ax.legend(fontsize=7, loc="upper right")
+        U = U[:0]
+    color = fr["robust_index"].to_numpy() if "robust_index" in fr and max_lines is None and len(U) else None
     segs = [np.column_stack([x, u]) for u in U]
     lc = LineCollection(segs, linewidths=0.4, alpha=0.5, cmap="viridis" if color is not None else None,
                         colors=None if color is not None else COLORS["front"], rasterized=len(segs) > 500)
