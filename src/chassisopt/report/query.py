@@ -669,14 +669,17 @@ def chosen_design(r: StudyReader) -> dict | None:
 
 def _full_design(model, x: np.ndarray) -> dict[str, float]:
     """A study design as values of every variable of the underlying model (the fixed ones included)."""
-    if hasattr(model, "expand") and hasattr(model, "model"):
-        names = model.model.space.names
-        return dict(zip(names, map(float, model.expand(x[None, :])[0])))
+    from ..simulate.base import Restricted
+
+    if isinstance(model, Restricted):
+        return dict(zip(model.model.space.names, map(float, model.expand(x[None, :])[0])))
     return dict(zip(model.space.names, map(float, x)))
 
 
 def _full_units(model) -> dict[str, str]:
-    space = model.model.space if hasattr(model, "model") and hasattr(model, "expand") else model.space
+    from ..simulate.base import Restricted
+
+    space = model.model.space if isinstance(model, Restricted) else model.space
     return {v.name: v.unit for v in space}
 
 
