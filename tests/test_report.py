@@ -382,6 +382,8 @@ def test_an_empty_feasible_set_gives_a_report_that_says_which_constraint_binds(s
     with Store(study.db_path, readonly=True) as store:
         assert store.stage("search")[0] == "failed"
         assert store.stage("fit")[0] == "done"  # nothing computed before is lost
+    result = CliRunner().invoke(app, ["run", str(study_dir)])
+    assert result.exit_code == 2 and f"report (what is missing and why): {page}" in result.output
     # a user's model with failures and no front: the page still opens cleanly and says what is missing
     seen = _open_in_chromium(page, study_dir, "report-infeasible")
     assert seen["problems"] == []

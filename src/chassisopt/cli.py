@@ -284,8 +284,17 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
         raise ConfigError(f"--executor: {executor!r} is not one of serial, processes, dask")
     ex = s.executor(kind=executor, workers=workers, scheduler=scheduler)
     with _Progress("simulate") as progress:
-        report = s.run(executor=ex, batch_size=batch_size, timeout=timeout, on_batch=progress, restart=restart,
-                       until=until)
+        try:
+            report = s.run(executor=ex, batch_size=batch_size, timeout=timeout, on_batch=progress,
+                           restart=restart, until=until)
+        except ChassisoptError:
+            # a failed stage still leaves a report that says what is missing and why
+            if s.db_path.exists():
+                with s.store(readonly=True) as store:
+                    st = store.stage("report")
+                if st is not None and st[0] == "done":
+                    typer.echo(f"report (what is missing and why): {st[1]['html']}", err=True)
+            raise
     _print_summary(s, report)
     for name in report.stages:
         _print_stage(s, name)
