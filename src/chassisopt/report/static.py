@@ -21,16 +21,22 @@ __all__ = ["coverage_plot", "correlation_plot", "parity_plot", "pareto_plot", "p
            "verification_plot", "improvement_plot", "save_static_figures"]
 
 
-def _figure(width: float, height: float):
+def _figure(width: float, height: float, *, grid: bool = False):
     # the object-oriented API, never pyplot: no global state, no display backend needed
     from matplotlib.figure import Figure
 
-    return Figure(figsize=(width, height), layout="constrained")
+    # panel grids are spaced by hand: the constrained layout costs seconds per save on a grid
+    return Figure(figsize=(width, height), layout=None if grid else "constrained")
 
 
 def _axes_grid(fig, n: int, cols: int):
     rows = math.ceil(n / cols)
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    top = 1.0 - 0.55 / fig.get_figheight()  # room for the title, in inches
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.45 / fig.get_figheight() + 0.03, top=top,
+                        hspace=0.55, wspace=0.35)
+    for ax in axes:
+        ax.locator_params(nbins=5)
     for ax in axes[n:]:
         ax.set_visible(False)
     return axes[:n]
@@ -43,7 +49,7 @@ def coverage_plot(r: q.StudyReader):
         return None
     names, units = list(r.space.names), r.units()
     cols = min(4, len(names))
-    fig = _figure(3.0 * cols, 2.4 * math.ceil(len(names) / cols) + 0.5)
+    fig = _figure(3.0 * cols, 2.4 * math.ceil(len(names) / cols) + 0.5, grid=True)
     failed = (frame["status"] != "ok").to_numpy()
     for ax, name in zip(_axes_grid(fig, len(names), cols), names):
         var = r.space[name]
@@ -103,7 +109,7 @@ def parity_plot(r: q.StudyReader):
     pairs = [(n, g["exact"].to_numpy(), g["predicted"].to_numpy(), str(g["kind"].iloc[0]))
              for n, g in data.groupby("output", sort=False)]
     cols = min(3, len(pairs))
-    fig = _figure(3.3 * cols, 3.0 * math.ceil(len(pairs) / cols) + 0.4)
+    fig = _figure(3.3 * cols, 3.0 * math.ceil(len(pairs) / cols) + 0.4, grid=True)
     _parity_axes(fig, pairs, cols)
     fig.suptitle("Validation: predicted against exact (held-out designs)")
     return fig
@@ -225,7 +231,7 @@ def verification_plot(r: q.StudyReader):
     pairs = [(n, ver.loc[ok, f"{n}.exact"].to_numpy(), ver.loc[ok, f"{n}.predicted"].to_numpy(), "")
              for n in info["outputs"]]
     cols = min(3, len(pairs))
-    fig = _figure(3.3 * cols, 3.0 * math.ceil(len(pairs) / cols) + 0.4)
+    fig = _figure(3.3 * cols, 3.0 * math.ceil(len(pairs) / cols) + 0.4, grid=True)
     _parity_axes(fig, pairs, cols)
     fig.suptitle(f"Verification: predicted against exact on {int(ok.sum())} Pareto designs")
     return fig
