@@ -27,7 +27,7 @@ import numpy as np
 
 from .decide import choose_design, improvement_table
 from .doe import Design, design_of_experiments
-from .errors import ConfigError, StoreError, StudyFileError, suggest
+from .errors import ChassisoptError, ConfigError, StoreError, StudyFileError, suggest
 from .objectives import Constraint, Objective, constraints_from_spec, objectives_from_spec, orient
 from .pareto import k_optimality, knee_point, nondominated
 from .reduce import Reduction, reduce_indexes
@@ -40,11 +40,13 @@ from .simulate.function import FunctionModel, load_object
 from .space import DesignSpace, Variable
 from .store import Store, design_key
 from .verify import Verification, compare_verified, select_for_verification
-from .studyfile import StudySpec, load_study_file
+from .studyfile import StudySpec, load_study_file, read_design_file
 
 __all__ = ["Study", "build_model", "StudyStatus", "StageResult", "RunReport", "STAGES"]
 
-STAGES = ("doe", "simulate", "reduce", "fit", "search", "robust", "verify", "decide")
+STAGES = ("doe", "simulate", "reduce", "fit", "search", "robust", "verify", "decide", "report")
+#: the stages that compute; ``report`` only reads what they left (:mod:`chassisopt.report`)
+_COMPUTING = STAGES[:-1]
 #: the study-file sections each stage after ``simulate`` depends on (besides the stages before it)
 _STAGE_SECTIONS = {
     "reduce": ("objectives", "reduce"),
@@ -60,9 +62,11 @@ def _study_error(path: str, field: str, exc: Exception) -> StudyFileError:
     return StudyFileError(path, field, str(exc))
 
 
-def _space_for_builtin(spec: StudySpec, model: Model, path: str) -> DesignSpace:
+def _space_for_builtin(spec: StudySpec, model: Model, path: str,
+                       chosen: dict[str, float] | None = None) -> DesignSpace:
+    chosen = chosen or {}
     if not spec.variables:
-        return model.space
+        return DesignSpace(tuple(v.evolve(reference=chosen.get(v.name, v.reference)) for v in model.space))
     variables = []
     for name, v in spec.variables.items():
         where = f"variables.{name}"
@@ -76,9 +80,10 @@ def _space_for_builtin(spec: StudySpec, model: Model, path: str) -> DesignSpace:
             if not full.lower <= value <= full.upper:
                 raise StudyFileError(path, f"{where}.{attr}", f"{value:g} {full.unit} is outside the admissible "
                                      f"range [{full.lower:g}, {full.upper:g}] of {model.name}")
-        reference = full.reference if v.reference is None else v.reference
+        reference = chosen.get(name, full.reference) if v.reference is None else v.reference
         if not v.lower <= reference <= v.upper:
-            raise StudyFileError(path, f"{where}.reference", f"{reference:g} must lie in "
+            source = f" (from {spec.study.reference_from})" if v.reference is None and name in chosen else ""
+            raise StudyFileError(path, f"{where}.reference", f"{reference:g}{source} must lie in "
                                  f"[{v.lower:g}, {v.upper:g}] (the model's reference is {full.reference:g})")
         variables.append(full.evolve(lower=v.lower, upper=v.upper, reference=reference,
                                      description=v.description or full.description))
@@ -95,6 +100,7 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> M
         model admits; a Python model that cannot be imported.
     """
     name = spec.study.model
+    chosen = _reference_design(spec, folder, path)
     if name.startswith("python:"):
         try:
             obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve()))
@@ -112,11 +118,16 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> M
                 raise StudyFileError(path, "indexes", "a Python function model needs [indexes.NAME] tables, "
                                      "one per column of its output, in order")
             variables = tuple(
-                Variable(n, v.lower, v.upper, (v.lower + v.upper) / 2 if v.reference is None else v.reference,
+                Variable(n, v.lower, v.upper, chosen.get(n, (v.lower + v.upper) / 2) if v.reference is None
+                         else v.reference,
                          unit=v.unit or "-", description=v.description)
                 for n, v in spec.variables.items())
             indexes = tuple(Index(n, i.unit, i.sense, i.description) for n, i in spec.indexes.items())
             # a function's running conditions are whatever the study file names
+            for var in chosen:
+                if var not in spec.variables:
+                    raise StudyFileError(path, "study.reference_from", f"{spec.study.reference_from}: no "
+                                         f"variable {var!r} in [variables]{suggest(var, list(spec.variables))}")
             model = FunctionModel(obj, DesignSpace(variables), indexes, name=name,
                                   conditions=tuple(spec.model.conditions or ("",)))
             _check_index_names(model, spec, path)
@@ -138,8 +149,30 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> M
             field, _, rest = msg.partition(": ")
             raise StudyFileError(path, field if field.startswith("model.") else "model.parameters",
                                  rest or msg) from None
-    space = _space_for_builtin(spec, model, path)
-    return _restrict_conditions(Restricted(model, space), spec, path)
+    for var in chosen:
+        if var not in model.space:
+            raise StudyFileError(path, "study.reference_from", f"{spec.study.reference_from}: {model.name} has "
+                                 f"no variable {var!r}{suggest(var, model.space.names)}")
+    space = _space_for_builtin(spec, model, path, chosen)
+    fixed = {n: v for n, v in chosen.items() if n not in space.names}
+    try:
+        restricted = Restricted(model, space, fixed=fixed)
+    except ConfigError as exc:
+        raise _study_error(path, "study.reference_from", exc) from None
+    return _restrict_conditions(restricted, spec, path)
+
+
+def _reference_design(spec: StudySpec, folder: Path, path: str) -> dict[str, float]:
+    """Values of ``study.reference_from`` (a design file written by a report), checked against the model name."""
+    if spec.study.reference_from is None:
+        return {}
+    file = Path(spec.study.reference_from)
+    file = file if file.is_absolute() else folder / file
+    model, values = read_design_file(file)
+    if model != spec.study.model:
+        raise StudyFileError(path, "study.reference_from", f"{spec.study.reference_from} is a design of "
+                             f"{model!r}, not of {spec.study.model!r}")
+    return values
 
 
 def _restrict_conditions(model: Model, spec: StudySpec, path: str) -> Model:
@@ -171,6 +204,11 @@ def _check_index_names(model: Model, spec: StudySpec, path: str) -> None:
         for name in names:
             if name not in objective_names:
                 raise StudyFileError(path, f"decide.{key}.{name}", f"not an objective"
+                                     f"{suggest(name, objective_names)}")
+    for i, pair in enumerate(spec.report.pairs):
+        for name in pair:
+            if name not in objective_names:
+                raise StudyFileError(path, f"report.pairs[{i}]", f"{name!r} is not an objective"
                                      f"{suggest(name, objective_names)}")
     if d.index is not None and d.index not in objective_names:
         raise StudyFileError(path, "decide.index", f"{d.index!r} is not an objective"
@@ -332,7 +370,9 @@ class Study:
         restart : bool
             Move an existing ``study.db`` aside (``study.db.<time>.bak``) first.
         until : str, optional
-            Last stage to run (default: all of :data:`STAGES`).
+            Last stage to run (default: all of :data:`STAGES`, ending with ``report``). When the
+            run goes to ``report`` and a stage fails, the report is still written (it says what
+            is missing and why) before the error is raised.
         on_stage : callable, optional
             Called with ``(stage name, result)`` as each later stage finishes.
         """
@@ -356,14 +396,59 @@ class Study:
             summary, skipped = self._simulate(store, executor, batch_size, timeout, on_batch)
             report = RunReport(design, summary, skipped, 0.0, self.model.index_names)
             last = STAGES.index(until) if until else len(STAGES) - 1
-            for name in STAGES[2:last + 1]:
-                result = self.run_stage(name, store=store, executor=executor, batch_size=batch_size,
-                                        timeout=timeout, on_batch=on_batch)
-                report.stages[name] = result
+            try:
+                for name in _COMPUTING[2:last + 1]:
+                    result = self.run_stage(name, store=store, executor=executor, batch_size=batch_size,
+                                            timeout=timeout, on_batch=on_batch)
+                    report.stages[name] = result
+                    if on_stage is not None:
+                        on_stage(name, result)
+            except ChassisoptError:
+                # the report says what is missing and why, so it is written after a failed stage too
+                if STAGES[last] == "report":
+                    self.run_report(store=store)
+                raise
+            if STAGES[last] == "report":
+                result = self.run_report(store=store)
+                report.stages["report"] = result
                 if on_stage is not None:
-                    on_stage(name, result)
+                    on_stage("report", result)
         report.seconds = time.perf_counter() - start
         return report
+
+    def run_report(self, *, store: Store | None = None, output: str | Path | None = None) -> StageResult:
+        """The last stage: the HTML report, figures and exports (:func:`chassisopt.report.write_report`).
+
+        It only reads the study; any error in it is recorded as the stage's failure and
+        returned, never raised, so it cannot lose what the stages before it computed. A report
+        written since the last change of any stage, of the runs and of the ``[report]`` section
+        is kept (``chassisopt report`` always writes it again).
+        """
+        from .report import write_report
+
+        if store is None:
+            with self.store() as own:
+                return self.run_report(store=own, output=output)
+        # what the report shows: every stage's outcome, the runs, the [report] section
+        seen = {n: (st[0], st[1].get("output"), st[1].get("error")) for n in _COMPUTING
+                if (st := store.stage(n)) is not None}
+        payload = json.dumps({"stages": seen, "runs": store.status_counts(), "report": self.spec.report.model_dump(),
+                              "digest": self.digest(), "output": str(output)}, sort_keys=True, default=str)
+        digest = hashlib.sha256(payload.encode()).hexdigest()[:16]
+        stored = store.stage("report")
+        if stored is not None and stored[0] == "done" and stored[1].get("digest") == digest \
+                and Path(stored[1].get("html", "")).exists():
+            return StageResult("report", stored[1])
+        try:
+            written = write_report(self, output=output)
+            info = {"html": str(written.html), "files": len(written.files), "missing": written.missing,
+                    "problems": written.problems, "seconds": written.seconds, "digest": digest}
+            status = "done"
+        except Exception as exc:  # noqa: BLE001 - a report failure must never abort the study
+            info = {"error": f"{type(exc).__name__}: {exc}"}
+            status = "failed"
+        store.set_stage("report", status, **info)
+        return StageResult("report", info, None, computed=status == "done")
 
     def _simulate(self, store: Store, executor: Executor, batch_size: int | None, timeout: float | None,
                   on_batch: Callable[[BatchRecord, int, int], None] | None, role: str | None = None
@@ -434,8 +519,8 @@ class Study:
         ConfigError
             An earlier stage is not finished.
         """
-        if name not in STAGES[2:]:
-            raise ConfigError(f"stage: {name!r} is not one of {', '.join(STAGES[2:])}")
+        if name not in _COMPUTING[2:]:
+            raise ConfigError(f"stage: {name!r} is not one of {', '.join(_COMPUTING[2:])}")
         if store is None:
             with self.store() as own:
                 self._check_store(own)
@@ -455,8 +540,13 @@ class Study:
             return StageResult(name, st[1])
         store.set_stage(name, "running", digest=digest)
         self.artifacts.mkdir(parents=True, exist_ok=True)
-        result, info = getattr(self, f"_stage_{name}")(store, executor=executor, batch_size=batch_size,
-                                                       timeout=timeout, on_batch=on_batch)
+        try:
+            result, info = getattr(self, f"_stage_{name}")(store, executor=executor, batch_size=batch_size,
+                                                           timeout=timeout, on_batch=on_batch)
+        except ChassisoptError as exc:
+            # kept for the report and the dashboard: which stage stopped the study, and why
+            store.set_stage(name, "failed", digest=digest, error=str(exc))
+            raise
         output = hashlib.sha256(f"{digest}:{time.time_ns()}".encode()).hexdigest()[:16]
         store.set_stage(name, "done", digest=digest, output=output, **info)
         return StageResult(name, store.stage(name)[1], result, computed=True)
@@ -691,21 +781,9 @@ class Study:
 
     def dataframe(self):
         """Designs, statuses and index values as a pandas DataFrame (one row per design)."""
-        import pandas as pd
+        from .report.query import design_frame
 
-        roles, keys, X, Y, status, message = self.results()
-        positions: dict[str, int] = {}
-        pos = []
-        for r in roles:
-            pos.append(positions.get(r, 0))
-            positions[r] = pos[-1] + 1
-        frame = pd.DataFrame({"role": roles, "position": pos, "key": keys, "status": status, "message": message})
-        if len(keys):
-            for j, name in enumerate(self.space.names):
-                frame[name] = X[:, j]
-            for j, name in enumerate(self.model.index_names):
-                frame[name] = Y[:, j]
-        return frame
+        return design_frame(*self.results(), self.space.names, self.model.index_names)
 
     def export(self, fmt: str, output: str | Path | None = None) -> Path:
         """Write the results table as ``results.csv`` or ``results.parquet``; returns the path."""
