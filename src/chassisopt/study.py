@@ -95,6 +95,10 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> M
         model admits; a Python model that cannot be imported.
     """
     name = spec.study.model
+    if name in ("fmu", "batch"):
+        from .simulate.external import build_external_model
+
+        return _restrict_conditions(build_external_model(spec, folder=folder, path=path), spec, path)
     if name.startswith("python:"):
         try:
             obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve()))

@@ -10,6 +10,7 @@ whose one-line message names the file, the dotted field and the value::
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 import typing
 from pathlib import Path
@@ -23,6 +24,12 @@ __all__ = [
     "StudySpec",
     "StudySection",
     "ModelSection",
+    "FmuSpec",
+    "BatchSpec",
+    "BatchOutputSpec",
+    "ExternalConditionSpec",
+    "SignalIndexSpec",
+    "VariableLinkSpec",
     "VariableSpec",
     "IndexSpec",
     "ObjectiveSpec",
@@ -56,11 +63,117 @@ class StudySection(_Strict):
     description: str = ""
 
 
+# -- the user's own simulators: [model.fmu] and [model.batch] (study.model = "fmu" or "batch") --
+SignalName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_.\[\]()]*$", min_length=1, max_length=200)]
+_SAFE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+\-]*$")
+SafeValue = Annotated[str, Field(pattern=_SAFE.pattern, max_length=200)]
+
+
+class SignalIndexSpec(_Strict):
+    """``[model.fmu.indexes.NAME]`` / ``[model.batch.indexes.NAME]``: an index from an output signal."""
+
+    signal: SignalName
+    function: Literal["pp", "rms", "max", "min", "abs_max", "mean", "weighted_rms", "steady", "delay_50",
+                      "final", "value"]
+    unit: str = "-"
+    sense: Literal["min", "max"] = "min"
+    description: str = ""
+    start: float | None = Field(None, description="s, first sample used")
+    end: float | None = Field(None, description="s, last sample used")
+    weighting: Literal["Wk", "Wd"] | None = None
+    window: float = Field(0.5, gt=0, description="s, steady-state averaging window")
+    reference: SignalName | None = Field(None, description="delay_50: the input whose 50 % crossing is t = 0")
+    origin: float = Field(0.0, description="s, delay_50 time origin without a reference")
+    scale: float = Field(1.0, description="factor applied to the result (unit change)")
+    conditions: list[Identifier] | None = Field(None, min_length=1, description="conditions it belongs to "
+                                                "(default all)")
+
+    @model_validator(mode="after")
+    def _check(self) -> "SignalIndexSpec":
+        if self.function == "weighted_rms" and self.weighting is None:
+            raise ValueError("function 'weighted_rms' needs weighting = 'Wk' (vertical) or 'Wd' (horizontal)")
+        if self.start is not None and self.end is not None and not self.start < self.end:
+            raise ValueError(f"start ({self.start:g} s) must be before end ({self.end:g} s)")
+        return self
+
+
+class VariableLinkSpec(_Strict):
+    """``[model.fmu.variables.NAME]``: the simulator's name for a design variable and a unit factor."""
+
+    name: Identifier | None = Field(None, description="default: the variable's own name")
+    scale: float = Field(1.0, description="simulator value = scale x variable value (1000 for N/mm -> N/m)")
+
+
+class ExternalConditionSpec(_Strict):
+    """``[model.fmu.conditions.NAME]`` / ``[model.batch.conditions.NAME]``: a running condition."""
+
+    description: str = ""
+    parameters: dict[Identifier, Union[float, int, bool, str]] = Field(default_factory=dict)
+    stop_time: float | None = Field(None, gt=0, description="s, FMU only")
+    inputs: str | None = Field(None, min_length=1, description="FMU only: CSV of input signals (time first)")
+
+    @model_validator(mode="after")
+    def _safe(self) -> "ExternalConditionSpec":
+        for key, value in self.parameters.items():
+            if isinstance(value, str) and (not _SAFE.match(value) or ".." in value):
+                raise ValueError(f"parameters.{key} = {value!r} holds a shell or path character; a text value may "
+                                 "use letters, digits, '_', '.', '+', '-' and not start with '.' or '-'")
+        return self
+
+
+class FmuSpec(_Strict):
+    """``[model.fmu]``: an FMU (FMI 2.0/3.0) run through FMPy."""
+
+    path: str = Field(min_length=1, description="the .fmu file, relative to the study folder")
+    interface: Literal["auto", "model_exchange", "co_simulation"] = "auto"
+    solver: Literal["CVode", "Euler"] = "CVode"
+    output_interval: float = Field(gt=0, description="s, sampling of the recorded signals")
+    step_size: float | None = Field(None, gt=0, description="s, Euler step")
+    relative_tolerance: float | None = Field(None, gt=0, lt=1)
+    timeout: float | None = Field(None, gt=0, description="s per run")
+    start_time: float = 0.0
+    parameters: dict[SignalName, Union[float, int, bool]] = Field(default_factory=dict)
+    variables: dict[Identifier, VariableLinkSpec] = Field(default_factory=dict)
+    conditions: dict[Identifier, ExternalConditionSpec] = Field(min_length=1)
+    indexes: dict[Identifier, SignalIndexSpec] = Field(min_length=1)
+
+
+class BatchOutputSpec(_Strict):
+    """``[model.batch.outputs.NAME]``: a result file and its parser."""
+
+    file: SafeValue
+    format: Literal["table", "key_value", "python"] = "table"
+    delimiter: str | None = Field(None, min_length=1, max_length=1)
+    function: str | None = Field(None, pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$",
+                                 description="python: 'module:function', function(path) -> dict")
+
+
+class BatchSpec(_Strict):
+    """``[model.batch]``: a command-line solver run once per design in a fresh work folder."""
+
+    command: list[str] = Field(min_length=1, description="argument list, never a shell")
+    templates: dict[SafeValue, str] = Field(default_factory=dict, description="work-folder file -> template file")
+    files: list[str] = Field(default_factory=list, description="files copied unchanged into each work folder")
+    outputs: dict[Identifier, BatchOutputSpec] = Field(min_length=1)
+    time: Identifier = "time"
+    error_patterns: list[str] = Field(default_factory=list, description="regular expressions meaning failure")
+    logs: list[SafeValue] = Field(default_factory=list)
+    return_codes: list[int] = Field(default_factory=lambda: [0], min_length=1)
+    timeout: float | None = Field(None, gt=0, description="s per evaluation; the process group is killed")
+    work_folder: str = Field("runs", min_length=1)
+    keep: Literal["failed", "all", "none"] = "failed"
+    variables: dict[Identifier, VariableLinkSpec] = Field(default_factory=dict)
+    conditions: dict[Identifier, ExternalConditionSpec] = Field(min_length=1)
+    indexes: dict[Identifier, SignalIndexSpec] = Field(min_length=1)
+
+
 class ModelSection(_Strict):
     """``[model]``: options of the model."""
 
     conditions: list[Identifier] | None = Field(None, min_length=1, description="running conditions to simulate")
     parameters: dict[Identifier, Union[float, int, str, bool]] = Field(default_factory=dict)
+    fmu: FmuSpec | None = None
+    batch: BatchSpec | None = None
 
     @model_validator(mode="after")
     def _unique(self) -> "ModelSection":

@@ -18,15 +18,17 @@ import re
 from abc import abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, suggest
 from ..space import DesignSpace
 from .base import FAILED, OK, STATUSES, Condition, Evaluation, Model
 from .signals import SignalIndex
 
-__all__ = ["VariableLink", "ExternalCondition", "RunResult", "ExternalModel", "format_number", "SAFE_VALUE"]
+__all__ = ["VariableLink", "ExternalCondition", "RunResult", "ExternalModel", "format_number", "SAFE_VALUE",
+           "build_external_model"]
 
 #: A string value that may reach a simulator's input file or argument list: no shell
 #: metacharacter, no path separator, no leading dot or dash (hidden file, option).
@@ -221,3 +223,127 @@ class ExternalModel(Model):
             except (ValueError, ConfigError) as exc:
                 status[i], message[i] = FAILED, f"{where}: {exc}"
         return Evaluation(Y, status, message)
+
+
+# -- from a study file ------------------------------------------------------------------------
+def build_external_model(spec: object, *, folder: Path, path: str = "study.toml") -> ExternalModel:
+    """The FMU or batch-solver model a study file declares (``study.model = "fmu"`` or ``"batch"``).
+
+    Everything that can be checked before a run is checked here, so that
+    ``chassisopt validate`` catches it: the executable is found, every template
+    placeholder is defined, every FMU name exists in its modelDescription.xml.
+
+    Parameters
+    ----------
+    spec : StudySpec
+    folder : Path
+        The study folder (relative paths are resolved against it).
+    path : str
+        The study file, for messages.
+
+    Raises
+    ------
+    StudyFileError
+        With the dotted field and a one-line reason.
+    """
+    from ..errors import StudyFileError
+    from ..space import Variable
+    from .signals import signal_index_from_spec
+
+    kind = spec.study.model  # type: ignore[attr-defined]
+    section = getattr(spec.model, kind)  # type: ignore[attr-defined]
+    where = f"model.{kind}"
+    if section is None:
+        raise StudyFileError(path, where, f"study.model = {kind!r} needs a [{where}] table")
+    other = "batch" if kind == "fmu" else "fmu"
+    if getattr(spec.model, other) is not None:  # type: ignore[attr-defined]
+        raise StudyFileError(path, f"model.{other}", f"study.model is {kind!r}; remove the [model.{other}] table")
+    if spec.model.parameters:  # type: ignore[attr-defined]
+        raise StudyFileError(path, "model.parameters", f"an {kind} model takes its fixed values from "
+                             f"[{where}] (parameters of the FMU or of each condition)")
+    if spec.indexes:  # type: ignore[attr-defined]
+        raise StudyFileError(path, "indexes", f"an {kind} model declares its indexes as [{where}.indexes.NAME]")
+    if not spec.variables:  # type: ignore[attr-defined]
+        raise StudyFileError(path, "variables", f"an {kind} model needs [variables.NAME] tables (lower, upper)")
+    variables = tuple(
+        Variable(n, v.lower, v.upper, (v.lower + v.upper) / 2 if v.reference is None else v.reference,
+                 unit=v.unit or "-", description=v.description)
+        for n, v in spec.variables.items())  # type: ignore[attr-defined]
+    space = DesignSpace(variables)
+    links = {}
+    for var, link in section.variables.items():
+        if var not in space.names:
+            raise StudyFileError(path, f"{where}.variables.{var}", f"not a design variable"
+                                 f"{suggest(var, space.names)}; variables are {', '.join(space.names)}")
+        try:
+            links[var] = VariableLink(link.name or var, link.scale)
+        except ConfigError as exc:
+            raise StudyFileError(path, f"{where}.variables.{var}.scale", str(exc)) from None
+    names = list(section.conditions)
+    for ix_name, ix in section.indexes.items():
+        for i, c in enumerate(ix.conditions or ()):
+            if c not in names:
+                raise StudyFileError(path, f"{where}.indexes.{ix_name}.conditions[{i}]", f"no condition {c!r}"
+                                     f"{suggest(c, names)}; conditions are {', '.join(names)}")
+    conditions = []
+    for cname, c in section.conditions.items():
+        cwhere = f"{where}.conditions.{cname}"
+        try:
+            indexes = tuple(signal_index_from_spec(n, ix) for n, ix in section.indexes.items()
+                            if ix.conditions is None or cname in ix.conditions)
+        except ConfigError as exc:
+            raise StudyFileError(path, f"{where}.indexes", str(exc)) from None
+        if not indexes:
+            raise StudyFileError(path, cwhere, "no index belongs to this condition")
+        inputs = None
+        if kind == "batch":
+            for key in ("stop_time", "inputs"):
+                if getattr(c, key) is not None:
+                    raise StudyFileError(path, f"{cwhere}.{key}", "only an FMU condition takes it; a batch solver "
+                                         "reads its run length from its input files")
+        else:
+            if c.stop_time is None:
+                raise StudyFileError(path, f"{cwhere}.stop_time", "missing (an FMU condition needs its stop time, s)")
+            if c.inputs is not None:
+                from .fmu import read_input_table
+
+                try:
+                    inputs = read_input_table(_inside_folder(folder, c.inputs, f"{cwhere}.inputs", path))
+                except ConfigError as exc:
+                    raise StudyFileError(path, f"{cwhere}.inputs", str(exc)) from None
+        conditions.append(ExternalCondition(cname, indexes, dict(c.parameters), c.description, c.stop_time, inputs))
+    try:
+        if kind == "fmu":
+            from .fmu import FmuModel
+
+            fmu_path = _inside_folder(folder, section.path, f"{where}.path", path, escape=True)
+            if not fmu_path.is_file():
+                raise StudyFileError(path, f"{where}.path", f"FMU {section.path!r} not found in {folder}")
+            return FmuModel(fmu_path, space, conditions, links=links, parameters=dict(section.parameters),
+                            interface=section.interface, solver=section.solver,
+                            output_interval=section.output_interval, step_size=section.step_size,
+                            relative_tolerance=section.relative_tolerance, timeout=section.timeout,
+                            start_time=section.start_time, name=f"fmu:{Path(section.path).name}")
+        from .batch import BatchModel, OutputFile
+
+        outputs = [OutputFile(o.file, o.format, o.delimiter, o.function) for o in section.outputs.values()]
+        return BatchModel(section.command, space, conditions, outputs, folder=folder,
+                          templates=dict(section.templates), files=list(section.files), links=links,
+                          time=section.time, error_patterns=list(section.error_patterns), logs=list(section.logs),
+                          return_codes=list(section.return_codes), timeout=section.timeout,
+                          work_folder=section.work_folder, keep=section.keep)
+    except StudyFileError:
+        raise
+    except ConfigError as exc:
+        raise StudyFileError(path, where, str(exc)) from None
+
+
+def _inside_folder(folder: Path, relative: str, field_name: str, path: str, *, escape: bool = False) -> Path:
+    """*relative* against the study folder; refused if it leaves it (unless *escape*: read-only files)."""
+    from ..errors import StudyFileError
+
+    root = Path(folder).resolve()
+    target = (root / relative).resolve()
+    if not escape and target != root and root not in target.parents:
+        raise StudyFileError(path, field_name, f"{relative!r} leaves the study folder")
+    return target
