@@ -109,6 +109,8 @@ class ExternalConditionSpec(_Strict):
 
     description: str = ""
     parameters: dict[Identifier, Union[float, int, bool, str]] = Field(default_factory=dict)
+    discard: float | None = Field(None, ge=0, description="s; samples before it are left out of this condition's "
+                                  "indexes unless an index sets its own start (run-in, filter transient)")
     stop_time: float | None = Field(None, gt=0, description="s, FMU only")
     inputs: str | None = Field(None, min_length=1, description="FMU only: CSV of input signals (time first)")
 
@@ -130,6 +132,8 @@ class FmuSpec(_Strict):
     output_interval: float = Field(gt=0, description="s, sampling of the recorded signals")
     step_size: float | None = Field(None, gt=0, description="s, Euler step")
     relative_tolerance: float | None = Field(None, gt=0, lt=1)
+    max_step: float | None = Field(None, gt=0, description="s, CVode's largest step (default: the output "
+                                   "interval with input tables)")
     timeout: float | None = Field(None, gt=0, description="s per run")
     start_time: float = 0.0
     parameters: dict[SignalName, Union[float, int, bool]] = Field(default_factory=dict)

@@ -289,7 +289,7 @@ def build_external_model(spec: object, *, folder: Path, path: str = "study.toml"
     for cname, c in section.conditions.items():
         cwhere = f"{where}.conditions.{cname}"
         try:
-            indexes = tuple(signal_index_from_spec(n, ix) for n, ix in section.indexes.items()
+            indexes = tuple(signal_index_from_spec(n, ix, start=c.discard) for n, ix in section.indexes.items()
                             if ix.conditions is None or cname in ix.conditions)
         except ConfigError as exc:
             raise StudyFileError(path, f"{where}.indexes", str(exc)) from None
@@ -322,7 +322,8 @@ def build_external_model(spec: object, *, folder: Path, path: str = "study.toml"
             return FmuModel(fmu_path, space, conditions, links=links, parameters=dict(section.parameters),
                             interface=section.interface, solver=section.solver,
                             output_interval=section.output_interval, step_size=section.step_size,
-                            relative_tolerance=section.relative_tolerance, timeout=section.timeout,
+                            relative_tolerance=section.relative_tolerance, max_step=section.max_step,
+                            timeout=section.timeout,
                             start_time=section.start_time, name=f"fmu:{Path(section.path).name}")
         from .batch import BatchModel, OutputFile
 

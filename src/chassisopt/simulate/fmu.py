@@ -7,7 +7,7 @@ fixes the stop time; the indexes come from the recorded output signals
 (:mod:`chassisopt.simulate.signals`). Every name is checked against the FMU's
 ``modelDescription.xml`` when the model is built, i.e. at ``chassisopt validate``.
 
-Each run happens in a worker process (``python -m chassisopt.simulate.fmu``), one
+Each run happens in a worker process (:mod:`chassisopt.simulate._fmu_worker`), one
 per model and calling process, reused from run to run: an FMU that crashes
 takes only its worker with it, and one that hangs inside a native call is
 killed. A run that does not reach its stop time is never a short series taken as
@@ -22,7 +22,6 @@ import math
 import os
 import pickle
 import select
-import signal
 import struct
 import subprocess
 import sys
@@ -37,6 +36,7 @@ import numpy as np
 from ..errors import ConfigError, suggest
 from ..space import DesignSpace
 from .base import FAILED, OK, TIMEOUT
+from ._fmu_worker import _write_frame
 from .external import ExternalCondition, ExternalModel, RunResult, VariableLink
 
 __all__ = ["FmuModel", "read_input_table", "fmu_variables"]
@@ -142,6 +142,10 @@ class FmuModel(ExternalModel):
         Step of the Euler solver.
     relative_tolerance : float, optional
         CVode's (and a co-simulation FMU's) tolerance.
+    max_step : float, s, optional
+        CVode's largest step; default the output interval when the condition has
+        input tables (a short road event cannot be stepped over), else FMPy's
+        (a 50th of the run).
     timeout : float, s, optional
         Wall-clock limit of one run: past it the run stops and its row is a
         timeout; a worker stuck in the FMU is killed ``_GRACE`` s later.
@@ -163,7 +167,7 @@ class FmuModel(ExternalModel):
                  links: Mapping[str, VariableLink] | None = None, parameters: Mapping[str, float] | None = None,
                  interface: Interface = "auto", solver: str = "CVode", output_interval: float,
                  step_size: float | None = None, relative_tolerance: float | None = None,
-                 timeout: float | None = None, start_time: float = 0.0, name: str | None = None) -> None:
+                 max_step: float | None = None, timeout: float | None = None, start_time: float = 0.0, name: str | None = None) -> None:
         self.path = Path(path).resolve()
         super().__init__(space, conditions, links=links, name=name or f"fmu:{self.path.name}")
         self.fixed = {str(k): v for k, v in (parameters or {}).items()}
@@ -173,13 +177,15 @@ class FmuModel(ExternalModel):
         if solver not in ("CVode", "Euler"):
             raise ConfigError(f"{self.name}: solver must be 'CVode' or 'Euler', got {solver!r}")
         for label, value in (("output_interval", output_interval), ("step_size", step_size),
-                             ("relative_tolerance", relative_tolerance), ("timeout", timeout)):
+                             ("relative_tolerance", relative_tolerance), ("max_step", max_step),
+                             ("timeout", timeout)):
             if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"{self.name}: {label} must be a positive number, got {value!r}")
         self.solver = solver
         self.output_interval = float(output_interval)
         self.step_size = step_size
         self.relative_tolerance = relative_tolerance
+        self.max_step = max_step
         self.timeout = timeout
         self.start_time = float(start_time)
         self.digest = hashlib.sha256(self.path.read_bytes()).hexdigest()[:16] if self.path.is_file() else ""
@@ -249,7 +255,8 @@ class FmuModel(ExternalModel):
     def parameters(self) -> dict:
         return {**super().parameters(), "fmu_sha256": self.digest, "fixed": self.fixed, "fmi_type": self.fmi_type,
                 "solver": self.solver, "output_interval": self.output_interval, "step_size": self.step_size,
-                "relative_tolerance": self.relative_tolerance, "start_time": self.start_time}
+                "relative_tolerance": self.relative_tolerance, "max_step": self.max_step,
+                "start_time": self.start_time}
 
     def cost(self, condition: str) -> float:
         cond = self.external_conditions[self.condition(condition).name]
@@ -282,6 +289,10 @@ class FmuModel(ExternalModel):
             "inputs": condition.inputs, "start_time": self.start_time, "stop_time": float(condition.stop_time or 0),
             "output": outputs, "solver": self.solver, "output_interval": self.output_interval,
             "step_size": self.step_size, "relative_tolerance": self.relative_tolerance, "timeout": self.timeout,
+            # with input tables CVode must not step over more than an output interval (an input feature
+            # shorter than its step would go unseen)
+            "max_step": self.max_step if self.max_step is not None else (
+                self.output_interval if condition.inputs is not None else None),
         }
         if self._worker is None or not self._worker.alive():
             self._worker = _WorkerHandle()
@@ -310,13 +321,6 @@ class _Died(Exception):
     pass
 
 
-def _write_frame(fh, obj: object) -> None:
-    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    fh.write(struct.pack("<Q", len(data)))
-    fh.write(data)
-    fh.flush()
-
-
 def _read_exact(fd: int, n: int, deadline: float | None) -> bytes:
     chunks = []
     while n:
@@ -338,9 +342,10 @@ class _WorkerHandle:
     def __init__(self) -> None:
         self._log = tempfile.TemporaryFile()
         env = dict(os.environ)
-        # the child imports chassisopt from wherever this process did
+        # the child finds FMPy (and NumPy) wherever this process did
         env["PYTHONPATH"] = os.pathsep.join([p for p in sys.path if p] + [env.get("PYTHONPATH", "")])
-        self.proc = subprocess.Popen([sys.executable, "-m", "chassisopt.simulate.fmu", str(os.getpid())],
+        self.proc = subprocess.Popen([sys.executable, str(Path(__file__).with_name("_fmu_worker.py")),
+                                      str(os.getpid())],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log, env=env)
 
     def alive(self) -> bool:
@@ -376,101 +381,3 @@ class _WorkerHandle:
                 fh.close()  # type: ignore[union-attr]
             except OSError:
                 pass
-
-
-def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in the worker
-    """Linux: the kernel kills this worker when its parent dies, even by SIGKILL."""
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-    if os.getppid() != parent:
-        os._exit(0)
-
-
-def _size_input_derivatives() -> None:  # pragma: no cover - runs in the worker
-    """Make FMPy's input-derivative buffers as long as the inputs they serve.
-
-    FMPy 0.3 allocates 9 slots for the first-order input derivatives of a
-    co-simulation FMU whatever the number of real inputs, so that setting them
-    fails ("Can only assign sequence of same size") unless there are exactly 9.
-    The buffer is resized after FMPy built it; nothing else of FMPy is touched.
-    """
-    from fmpy import simulation
-
-    if getattr(simulation.Input, "_chassisopt_sized", False):
-        return
-    original = simulation.Input.__init__
-
-    def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
-        original(self, *args, **kwargs)
-        for k, info in enumerate(getattr(self, "continuous", [])):
-            if len(info.derivatives) != len(info.vrs):
-                kind = type(info.derivatives)._type_
-                self.continuous[k] = info._replace(derivatives=(kind * len(info.vrs))())
-
-    simulation.Input.__init__ = __init__
-    simulation.Input._chassisopt_sized = True
-
-
-def _simulate(request: dict, cache: dict) -> dict:  # pragma: no cover - runs in the worker
-    fmpy = _fmpy()
-    _size_input_derivatives()
-    key = (request["path"], request["digest"])
-    if key not in cache:
-        unzipdir = fmpy.extract(request["path"])
-        cache[key] = (unzipdir, fmpy.read_model_description(unzipdir))
-    unzipdir, md = cache[key]
-    stop = request["stop_time"]
-    started = _time.monotonic()
-    try:
-        result = fmpy.simulate_fmu(
-            unzipdir, model_description=md, fmi_type=request["fmi_type"], start_time=request["start_time"],
-            stop_time=stop, solver=request["solver"], step_size=request["step_size"],
-            relative_tolerance=request["relative_tolerance"], output_interval=request["output_interval"],
-            start_values=request["start_values"], input=request["inputs"], output=request["output"],
-            timeout=request["timeout"], record_events=False,
-            set_input_derivatives=request["fmi_type"] == "CoSimulation" and request["inputs"] is not None
-            and bool(md.coSimulation and md.coSimulation.canInterpolateInputs))
-    except Exception as exc:  # an FMI call that failed: the run's message
-        return {"status": FAILED, "message": f"{type(exc).__name__}: {exc}".strip()}
-    seconds = _time.monotonic() - started
-    t = np.asarray(result["time"], dtype=float)
-    reached = t.size > 0 and t[-1] >= stop - 1e-6 * max(request["output_interval"], 1e-9)
-    if not reached:
-        end = t[-1] if t.size else request["start_time"]
-        if request["timeout"] is not None and seconds >= request["timeout"]:
-            return {"status": TIMEOUT, "message": f"exceeded the time limit of {request['timeout']:g} s at "
-                                                  f"t = {end:g} s of {stop:g} s"}
-        return {"status": FAILED, "message": f"the FMU stopped at t = {end:g} s before the stop time {stop:g} s"}
-    return {"status": OK, "message": "", "time": t,
-            "outputs": {name: np.asarray(result[name], dtype=float) for name in request["output"]}}
-
-
-def _worker_main(parent: int) -> None:  # pragma: no cover - runs in the worker
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _die_with_parent(parent)
-    # the protocol owns the original stdout; anything the FMU prints goes to stderr
-    proto_out = os.fdopen(os.dup(1), "wb")
-    os.dup2(2, 1)
-    proto_in = sys.stdin.buffer
-    cache: dict = {}
-    while True:
-        head = proto_in.read(8)
-        if len(head) < 8:
-            return
-        (size,) = struct.unpack("<Q", head)
-        request = pickle.loads(proto_in.read(size))
-        try:
-            reply = _simulate(request, cache)
-        except Exception as exc:
-            reply = {"status": FAILED, "message": f"{type(exc).__name__}: {exc}"}
-        _write_frame(proto_out, reply)
-
-
-if __name__ == "__main__":  # pragma: no cover - the worker's entry point
-    _worker_main(int(sys.argv[1]) if len(sys.argv) > 1 else os.getppid())
-

@@ -51,6 +51,7 @@ __all__ = [
     "steady_value",
     "crossing_time",
     "delay_50",
+    "signal_index_from_spec",
 ]
 
 FUNCTIONS = ("pp", "rms", "max", "min", "abs_max", "mean", "weighted_rms", "steady", "delay_50", "final", "value")
@@ -319,11 +320,16 @@ class SignalIndex:
         return float(out) * self.scale
 
 
-def signal_index_from_spec(name: str, spec: object) -> SignalIndex:
-    """A :class:`SignalIndex` from a study file's index table (``SignalIndexSpec``)."""
+def signal_index_from_spec(name: str, spec: object, *, start: float | None = None) -> SignalIndex:
+    """A :class:`SignalIndex` from a study file's index table (``SignalIndexSpec``).
+
+    ``start`` (s) is the condition's default window start, used when the index sets none.
+    """
     sense: Sense = getattr(spec, "sense")
+    own_start = getattr(spec, "start")
     return SignalIndex(
         Index(name, spec.unit, sense, spec.description),  # type: ignore[attr-defined]
-        signal=spec.signal, function=spec.function, start=spec.start, end=spec.end,  # type: ignore[attr-defined]
+        signal=spec.signal, function=spec.function, start=start if own_start is None else own_start,
+        end=spec.end,  # type: ignore[attr-defined]
         weighting=spec.weighting, window=spec.window, reference=spec.reference,  # type: ignore[attr-defined]
         origin=spec.origin, scale=spec.scale)  # type: ignore[attr-defined]
