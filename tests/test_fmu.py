@@ -7,6 +7,7 @@ The slow check of the rough road (ISO 2631 weighted RMS over 30 s) runs with
 
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -28,9 +29,14 @@ from build_fmu import build_quarter_car_fmu  # noqa: E402
 OBSTACLES = ("cleat_30", "cleat_50", "pothole_40", "pothole_80", "pothole_120")
 
 
+pytest.importorskip("fmpy")
+
+
 @pytest.fixture(scope="session")
 def fmu_file(tmp_path_factory):
-    """The quarter-car FMU, compiled once per test session."""
+    """The quarter-car FMU, compiled once per test session (needs gcc or cc)."""
+    if not (os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")):
+        pytest.skip("no C compiler to build the test FMU")
     return build_quarter_car_fmu(tmp_path_factory.mktemp("fmu"))
 
 

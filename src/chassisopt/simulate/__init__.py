@@ -25,6 +25,10 @@ from .executors import (
 )
 from .checks import check_model
 from .function import FunctionModel, load_object
+from .external import ExternalCondition, ExternalModel, VariableLink
+from .signals import SignalIndex
+from .batch import BatchModel, OutputFile
+from .fmu import FmuModel
 
 __all__ = [
     "OK", "FAILED", "TIMEOUT", "INVALID", "STATUSES",
@@ -32,4 +36,5 @@ __all__ = [
     "BatchRecord", "SimulationSummary", "simulate",
     "Batch", "BatchFailure", "DaskExecutor", "Executor", "ProcessExecutor", "SerialExecutor", "make_executor",
     "FunctionModel", "load_object", "check_model",
+    "ExternalCondition", "ExternalModel", "VariableLink", "SignalIndex", "BatchModel", "OutputFile", "FmuModel",
 ]
