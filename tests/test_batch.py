@@ -332,3 +332,38 @@ def test_executable_path_keeps_its_symlink(tmp_path):
     study = Study.open(write(tmp_path, modes=("ok",)))
     assert study.model.executable == os.path.abspath(sys.executable)
     assert study.model.simulator_values(np.array([12.5])) == {"spring_stiffness": 12500.0}
+
+
+@pytest.mark.parametrize("old, new, field", [
+    ('mode = "ok"', 'mode = "ok;reboot"', "model.batch.conditions.ok"),
+    ("{{ mass }}", "{{ mas }}", "model.batch"),
+    ('function = "pp"', 'function = "p2p"', "model.batch.indexes.displacement_pp.function"),
+    ('file = "history.csv"', 'file = "history.csv"\nparser = "csv"', "model.batch.outputs.history.parser"),
+])
+def test_validate_command_reports_one_line(tmp_path, old, new, field):
+    from typer.testing import CliRunner
+
+    from chassisopt.cli import app
+
+    path = write(tmp_path, modes=("ok",))
+    for f in (path, tmp_path / "input.tpl"):
+        f.write_text(f.read_text().replace(old, new, 1))
+    result = CliRunner().invoke(app, ["validate", str(path)])
+    out = result.output.strip()
+    assert result.exit_code == 2, out
+    assert len(out.splitlines()) == 1 and "Traceback" not in out
+    assert out.startswith(f"error: {path}: {field}"), out
+
+
+def test_validate_command_accepts_the_batch_example(tmp_path):
+    from typer.testing import CliRunner
+
+    from chassisopt.cli import app
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "batch_solver"
+    for f in example.iterdir():
+        if f.is_file():
+            shutil.copy(f, tmp_path / f.name)
+    result = CliRunner().invoke(app, ["validate", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert "2 variables, 2 running conditions, 6 indexes" in result.output

@@ -179,17 +179,19 @@ def delay_50(y: np.ndarray, time: np.ndarray, *, reference: np.ndarray | None = 
     Returns
     -------
     ndarray of shape (n_designs,), s
-        NaN where a crossing is never reached.
+        NaN where a crossing is never reached or a signal shows no step.
     """
-    y = np.atleast_2d(np.asarray(y, dtype=float))
-    initial = y[:, 0]
-    target = initial + level * (steady_value(y, time, window=window) - initial)
-    t_response = crossing_time(y, time, target)
+    def crossing(sig: np.ndarray) -> np.ndarray:
+        initial = sig[:, 0]
+        step = steady_value(sig, time, window=window) - initial
+        out = crossing_time(sig, time, initial + level * step)
+        out[step == 0] = np.nan  # no step, no delay
+        return out
+
+    t_response = crossing(np.atleast_2d(np.asarray(y, dtype=float)))
     if reference is None:
         return t_response - origin
-    ref = np.atleast_2d(np.asarray(reference, dtype=float))
-    ref_target = ref[:, 0] + level * (steady_value(ref, time, window=window) - ref[:, 0])
-    return t_response - crossing_time(ref, time, ref_target)
+    return t_response - crossing(np.atleast_2d(np.asarray(reference, dtype=float)))
 
 
 @dataclass(frozen=True)
@@ -311,7 +313,8 @@ class SignalIndex:
                                   self.end)[None, :]
                 out = delay_50(yw[None, :], tw, reference=ref, origin=self.origin, window=self.window)[0]
                 if not np.isfinite(out):
-                    raise ValueError(f"{where}: {self.signal!r} never reaches 50 % of its steady value")
+                    raise ValueError(f"{where}: {self.signal!r} (or its reference) never reaches 50 % of its "
+                                     "steady value, or shows no step")
         else:
             yw = _window(y, t, self.start, self.end)
             out = {"pp": lambda a: peak_to_peak(a[None, :])[0], "rms": lambda a: rms(a[None, :])[0],
