@@ -367,3 +367,11 @@ def test_validate_command_accepts_the_batch_example(tmp_path):
     result = CliRunner().invoke(app, ["validate", str(tmp_path)])
     assert result.exit_code == 0, result.output
     assert "2 variables, 2 running conditions, 6 indexes" in result.output
+
+
+def test_batch_model_passes_check_model(tmp_path):
+    from chassisopt.simulate import check_model
+
+    study = Study.open(write(tmp_path, modes=("ok",)))
+    passed = check_model(study.model, n=2)
+    assert "names" in passed and len(passed) >= 4

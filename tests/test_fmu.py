@@ -350,3 +350,12 @@ def test_serial_executor_runs_the_fmu_too(tmp_path, fmu_file):
     study = Study.open(path)
     report = study.run(executor=SerialExecutor(), until="simulate")
     assert report.summary.by_status == {"ok": 3}
+
+
+def test_fmu_model_passes_check_model(tmp_path, fmu_file):
+    from chassisopt.simulate import check_model
+
+    path = quarter_car_study(tmp_path, fmu_file, conditions=("pothole_40",))
+    _without_unused_indexes(path)
+    passed = check_model(Study.open(path).model, n=2)
+    assert "names" in passed and len(passed) >= 4

@@ -122,8 +122,9 @@ def _simulate(request: dict, cache: dict) -> dict:
             relative_tolerance=request["relative_tolerance"], output_interval=request["output_interval"],
             start_values=request["start_values"], input=request["inputs"], output=request["output"],
             timeout=request["timeout"], record_events=False,
-            set_input_derivatives=request["fmi_type"] == "CoSimulation" and request["inputs"] is not None
-            and bool(md.coSimulation and md.coSimulation.canInterpolateInputs))
+            # FMPy sets input derivatives for FMI 2.0 co-simulation only
+            set_input_derivatives=md.fmiVersion == "2.0" and request["fmi_type"] == "CoSimulation"
+            and request["inputs"] is not None and bool(md.coSimulation and md.coSimulation.canInterpolateInputs))
     except Exception as exc:  # an FMI call that failed: the run's message
         return {"status": FAILED, "message": f"{type(exc).__name__}: {exc}".strip()}
     seconds = _time.monotonic() - started

@@ -13,6 +13,7 @@ with a message that says which condition and why.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import re
 from abc import abstractmethod
@@ -117,8 +118,6 @@ class ExternalCondition:
             params["stop_time"] = self.stop_time
         if self.inputs is not None:
             # the inputs change the results: their digest enters the model's fingerprint
-            import hashlib
-
             params["inputs_sha256"] = hashlib.sha256(np.ascontiguousarray(self.inputs).tobytes()).hexdigest()[:16]
         return Condition(self.name, tuple(i.index for i in self.indexes), self.description, params)
 
