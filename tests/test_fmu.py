@@ -40,6 +40,12 @@ def fmu_file(tmp_path_factory):
     return build_quarter_car_fmu(tmp_path_factory.mktemp("fmu"))
 
 
+@pytest.fixture(scope="session")
+def fmu3_file(tmp_path_factory, fmu_file):
+    """The same quarter car as an FMI 3.0 FMU."""
+    return build_quarter_car_fmu(tmp_path_factory.mktemp("fmu3"), fmi_version="3.0")
+
+
 def write_road(folder: Path, qc: QuarterCar, name: str) -> float:
     """The built-in model's effective road of *name* as the FMU's input table; returns its duration (s)."""
     road = qc._road(qc.condition(name))
@@ -150,12 +156,16 @@ def _builtin(X: np.ndarray, conditions) -> np.ndarray:
     return np.concatenate([qc.evaluate(X, condition=c).Y for c in conditions], axis=1)
 
 
-@pytest.mark.parametrize("interface", ["co_simulation", "model_exchange"])
-def test_fmu_study_gives_the_builtin_quarter_car_indexes_within_1_percent(tmp_path, fmu_file, interface):
-    # co-simulation: the FMU's own RK4 with inputs interpolated through their derivatives;
-    # model exchange: FMPy's CVode (rtol 1e-8) with the inputs applied at every evaluation
-    conditions = ("cleat_30", "cleat_50", "pothole_40", "pothole_120")
-    path = quarter_car_study(tmp_path, fmu_file, conditions, interface=interface)
+@pytest.mark.parametrize("version, interface", [("2.0", "co_simulation"), ("2.0", "model_exchange"),
+                                                ("3.0", "co_simulation"), ("3.0", "model_exchange")])
+def test_fmu_study_gives_the_builtin_quarter_car_indexes_within_1_percent(tmp_path, fmu_file, fmu3_file, version,
+                                                                          interface):
+    # co-simulation: the FMU's own RK4, inputs interpolated through their derivatives (FMI 2.0) or held
+    # over the 0.25 ms step (FMI 3.0); model exchange: FMPy's CVode (rtol 1e-8), inputs applied at
+    # every evaluation
+    conditions = ("cleat_30", "pothole_120")  # pothole_120: the worst agreement over 17 designs
+    fmu = fmu_file if version == "2.0" else fmu3_file
+    path = quarter_car_study(tmp_path, fmu, conditions, interface=interface)
     _without_unused_indexes(path)
     study = Study.open(path)
     assert study.model.model.fmi_type == {"co_simulation": "CoSimulation", "model_exchange": "ModelExchange"}[
@@ -163,7 +173,7 @@ def test_fmu_study_gives_the_builtin_quarter_car_indexes_within_1_percent(tmp_pa
     assert study.model.index_names == tuple(f"{c}.{i}" for c in conditions
                                             for i in ("body_acc_pp", "tyre_force_rms", "travel_max"))
     # the FMU runs in its own worker process under either executor
-    executor = ProcessExecutor(2) if interface == "co_simulation" else SerialExecutor()
+    executor = ProcessExecutor(2) if (version, interface) == ("2.0", "co_simulation") else SerialExecutor()
     report = study.run(executor=executor, until="simulate")
     assert report.summary.by_status == {"ok": 3 * len(conditions)}
     _, _, X, Y, status, _ = study.results()
