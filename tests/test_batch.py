@@ -375,3 +375,12 @@ def test_batch_model_passes_check_model(tmp_path):
     study = Study.open(write(tmp_path, modes=("ok",)))
     passed = check_model(study.model, n=2)
     assert "names" in passed and len(passed) >= 4
+
+
+def test_run_timeout_must_leave_the_solver_timeout_to_fire(tmp_path):
+    # [run] timeout kills a worker process, which would leave the solver's group running
+    msg = _error(tmp_path, "[run]\n", "[run]\ntimeout = 1.0\n")
+    assert "run.timeout: 1 s would stop the worker before the solver; set model.batch.timeout below it" in msg
+    path = write(tmp_path, modes=("ok",))
+    path.write_text(path.read_text().replace("[run]\n", "[run]\ntimeout = 5.0\n"))
+    assert Study.open(path).spec.run.timeout == 5.0

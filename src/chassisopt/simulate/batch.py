@@ -26,7 +26,8 @@ Past the per-evaluation time limit the whole process group is killed
 swept when the solver exits, so nothing it started outlives its evaluation. A
 process that starts a session of its own escapes any group and is not tracked.
 The executor's time limit (``[run] timeout``) kills a worker process, not the
-solver it waits on: keep the model's own ``timeout`` the one that fires.
+solver it waits on: keep the model's own ``timeout`` the one that fires (a study
+file whose ``[run] timeout`` is not above it is refused).
 """
 
 from __future__ import annotations

@@ -264,6 +264,14 @@ def build_external_model(spec: object, *, folder: Path, path: str = "study.toml"
         raise StudyFileError(path, "indexes", f"an {kind} model declares its indexes as [{where}.indexes.NAME]")
     if not spec.variables:  # type: ignore[attr-defined]
         raise StudyFileError(path, "variables", f"an {kind} model needs [variables.NAME] tables (lower, upper)")
+    run_timeout = spec.run.timeout  # type: ignore[attr-defined]
+    if run_timeout is not None and kind == "batch":
+        # the executor's limit kills a worker process, not the solver's process group it waits on
+        own = section.timeout
+        if own is None or own >= run_timeout:
+            raise StudyFileError(path, "run.timeout", f"{run_timeout:g} s would stop the worker before the solver; "
+                                 f"set {where}.timeout below it (it kills the solver's whole process group)"
+                                 + ("" if own is None else f", now {own:g} s"))
     variables = tuple(
         Variable(n, v.lower, v.upper, (v.lower + v.upper) / 2 if v.reference is None else v.reference,
                  unit=v.unit or "-", description=v.description)

@@ -29,7 +29,7 @@ import tempfile
 import time as _time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -55,6 +55,16 @@ def _fmpy():
     return fmpy
 
 
+def _model_description(path: Path) -> Any:
+    fmpy = _fmpy()
+    if not path.is_file():
+        raise ConfigError(f"FMU {str(path)!r} not found")
+    try:
+        return fmpy.read_model_description(str(path), validate=False)
+    except Exception as exc:  # a broken zip or XML: one line, the user's file is at fault
+        raise ConfigError(f"FMU {str(path)!r} cannot be read: {type(exc).__name__}: {exc}") from None
+
+
 def fmu_variables(path: str | Path) -> dict[str, object]:
     """The variables of an FMU by name (FMPy's ``ScalarVariable`` objects).
 
@@ -63,15 +73,7 @@ def fmu_variables(path: str | Path) -> dict[str, object]:
     ConfigError
         The file is missing or is not an FMU FMPy can read.
     """
-    fmpy = _fmpy()
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"FMU {str(path)!r} not found")
-    try:
-        md = fmpy.read_model_description(str(path), validate=False)
-    except Exception as exc:  # a broken zip or XML: one line, the user's file is at fault
-        raise ConfigError(f"FMU {str(path)!r} cannot be read: {type(exc).__name__}: {exc}") from None
-    return {v.name: v for v in md.modelVariables}
+    return {v.name: v for v in _model_description(Path(path)).modelVariables}
 
 
 def read_input_table(path: str | Path) -> np.ndarray:
@@ -147,8 +149,9 @@ class FmuModel(ExternalModel):
         input tables (a short road event cannot be stepped over), else FMPy's
         (a 50th of the run).
     timeout : float, s, optional
-        Wall-clock limit of one run: past it the run stops and its row is a
-        timeout; a worker stuck in the FMU is killed ``_GRACE`` s later.
+        Wall-clock limit of one run: past it FMPy stops the run and its row is a
+        timeout; a worker stuck inside an FMU call is killed ``_GRACE`` (2 s) plus
+        10 % of the limit later.
     start_time : float, s
     name : str, optional
 
@@ -167,7 +170,8 @@ class FmuModel(ExternalModel):
                  links: Mapping[str, VariableLink] | None = None, parameters: Mapping[str, float] | None = None,
                  interface: Interface = "auto", solver: str = "CVode", output_interval: float,
                  step_size: float | None = None, relative_tolerance: float | None = None,
-                 max_step: float | None = None, timeout: float | None = None, start_time: float = 0.0, name: str | None = None) -> None:
+                 max_step: float | None = None, timeout: float | None = None, start_time: float = 0.0,
+                 name: str | None = None) -> None:
         self.path = Path(path).resolve()
         super().__init__(space, conditions, links=links, name=name or f"fmu:{self.path.name}")
         self.fixed = {str(k): v for k, v in (parameters or {}).items()}
@@ -194,9 +198,8 @@ class FmuModel(ExternalModel):
 
     # -- validation ------------------------------------------------------------------
     def _check(self, interface: Interface) -> str:
-        fmpy = _fmpy()
-        variables = fmu_variables(self.path)
-        md = fmpy.read_model_description(str(self.path), validate=False)
+        md = _model_description(self.path)
+        variables = {v.name: v for v in md.modelVariables}
         if interface == "auto":
             fmi_type = "CoSimulation" if md.coSimulation is not None else "ModelExchange"
         else:
