@@ -100,7 +100,8 @@ class SignalIndexSpec(_Strict):
 class VariableLinkSpec(_Strict):
     """``[model.fmu.variables.NAME]``: the simulator's name for a design variable and a unit factor."""
 
-    name: Identifier | None = Field(None, description="default: the variable's own name")
+    name: SignalName | None = Field(None, description="default: the variable's own name (a batch placeholder "
+                                    "must be an identifier)")
     scale: float = Field(1.0, description="simulator value = scale x variable value (1000 for N/mm -> N/m)")
 
 
@@ -108,7 +109,7 @@ class ExternalConditionSpec(_Strict):
     """``[model.fmu.conditions.NAME]`` / ``[model.batch.conditions.NAME]``: a running condition."""
 
     description: str = ""
-    parameters: dict[Identifier, Union[float, int, bool, str]] = Field(default_factory=dict)
+    parameters: dict[SignalName, Union[float, int, bool, str]] = Field(default_factory=dict)
     discard: float | None = Field(None, ge=0, description="s; samples before it are left out of this condition's "
                                   "indexes unless an index sets its own start (run-in, filter transient)")
     stop_time: float | None = Field(None, gt=0, description="s, FMU only")

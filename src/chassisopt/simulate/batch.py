@@ -371,6 +371,9 @@ class BatchModel(ExternalModel):
                 raise ConfigError(f"{self.name}: placeholder name {target!r} must be an identifier")
         for cond in self.external_conditions.values():
             for key, value in cond.parameters.items():
+                if not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", key):
+                    raise ConfigError(f"{self.name}: condition {cond.name}: parameter name {key!r} must be an "
+                                      "identifier (it is a template placeholder)")
                 if key in variables:
                     raise ConfigError(f"{self.name}: condition {cond.name}: parameter {key!r} is also a design "
                                       "variable's placeholder")
