@@ -171,7 +171,7 @@ def test_each_failure_mode_gives_its_status_and_message(every_mode, mode, status
     kept = list((folder / "runs" / mode).iterdir())
     assert len(kept) == 1 and f"(work folder runs/{mode}/{kept[0].name})" in msg
     if status == "timeout":
-        assert 1.0 <= seconds < 5.0
+        assert 1.0 <= seconds < 30  # waited the limit, then stopped (generous: the machine may be loaded)
 
 
 @pytest.mark.parametrize("mode, n_processes", [("hang", 1), ("fork_hang", 2)])

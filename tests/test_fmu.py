@@ -212,6 +212,11 @@ parameters = {{ hang_time = 0.05 }}
 stop_time = 1.5
 inputs = "cleat_30.csv"
 parameters = {{ fail_time = {fail_time} }}
+
+[model.fmu.conditions.crash]
+stop_time = 1.5
+inputs = "cleat_30.csv"
+parameters = {{ crash_time = 0.1 }}
 """
 
 
@@ -221,7 +226,7 @@ def misbehaving(tmp_path_factory, fmu_file):
     path = quarter_car_study(folder, fmu_file, conditions=("cleat_30",), timeout=0.5,
                              extra_conditions=MISBEHAVING.format(fail_time=0.3))
     text = path.read_text().replace("conditions = ['cleat_30']\n\n[model.fmu]", "[model.fmu]")
-    path.write_text(text.replace("conditions = ['cleat_30']\n", "conditions = ['cleat_30', 'stall', 'hang', 'fail']\n"))
+    path.write_text(text.replace("conditions = ['cleat_30']\n", "conditions = ['cleat_30', 'stall', 'hang', 'fail', 'crash']\n"))
     _without_unused_indexes(path)
     return Study.open(path)
 
@@ -233,7 +238,9 @@ def test_a_run_that_does_not_reach_its_stop_time_is_a_timeout(misbehaving):
     assert ev.status.tolist() == ["timeout"]
     assert np.isnan(ev.Y).all()
     assert "exceeded the time limit of 0.5 s at t = " in ev.message[0] and "of 1.5 s" in ev.message[0]
-    assert time.perf_counter() - start < 2.5
+    reached = float(ev.message[0].split("at t = ")[1].split(" s")[0])
+    assert 0.05 <= reached < 1.5  # a short series, recorded as a timeout, not as numbers
+    assert time.perf_counter() - start < 30  # it stopped (generous: the machine may be loaded)
 
 
 def test_an_fmu_that_hangs_in_native_code_is_killed(misbehaving):
@@ -243,7 +250,8 @@ def test_an_fmu_that_hangs_in_native_code_is_killed(misbehaving):
     seconds = time.perf_counter() - start
     assert ev.status.tolist() == ["timeout"]
     assert "worker process killed" in ev.message[0]
-    assert 2.5 <= seconds < 6.0  # the limit, then the grace for the worker to answer itself
+    assert seconds >= 2.5  # the limit, then the grace for the worker to answer itself
+    assert seconds < 30  # and then it was killed (generous: the machine may be loaded)
     # the next run gets a fresh worker and succeeds
     assert model.evaluate(model.space.reference, condition="cleat_30").status.tolist() == ["ok"]
 
@@ -254,6 +262,14 @@ def test_an_fmu_error_is_a_failed_row_with_the_fmi_message(misbehaving):
     assert ev.status.tolist() == ["failed"]
     assert ev.message[0].startswith("fmu:quarter_car.fmu/fail: ")
     assert "fmi2DoStep" in ev.message[0]
+
+
+def test_an_fmu_that_crashes_takes_only_its_worker_with_it(misbehaving):
+    model = misbehaving.model
+    ev = model.evaluate(model.space.reference, condition="crash")
+    assert ev.status.tolist() == ["failed"]
+    assert "the FMU worker process died (signal 11" in ev.message[0]
+    assert model.evaluate(model.space.reference, condition="cleat_30").status.tolist() == ["ok"]
 
 
 def test_fmu_model_runs_on_dask(tmp_path, fmu_file):

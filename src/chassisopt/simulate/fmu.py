@@ -308,6 +308,7 @@ class FmuModel(ExternalModel):
             return RunResult(TIMEOUT, f"exceeded the time limit of {self.timeout:g} s inside the FMU "
                                       "(worker process killed)")
         except _Died as exc:
+            self._worker.close()
             self._worker = None
             return RunResult(FAILED, f"the FMU worker process died ({exc})")
         if reply["status"] != OK:
