@@ -8,6 +8,7 @@ a copy of the original stdout; what the FMU itself prints goes to stderr.
 
 from __future__ import annotations
 
+import importlib
 import os
 import pickle
 import signal
@@ -102,16 +103,23 @@ def _inputs_in_cvode() -> None:
 _CVODE_MAX_STEP: list[float | None] = [None]
 
 
+def _load(request: dict, cache: dict) -> tuple:
+    """The FMU of *request* extracted and its model description read, once per worker."""
+    import fmpy
+
+    key = (request["path"], request["digest"])
+    if key not in cache:
+        unzipdir = fmpy.extract(request["path"])
+        cache[key] = (unzipdir, fmpy.read_model_description(unzipdir))
+    return cache[key]
+
+
 def _simulate(request: dict, cache: dict) -> dict:
     import fmpy
 
     _size_input_derivatives()
     _inputs_in_cvode()
-    key = (request["path"], request["digest"])
-    if key not in cache:
-        unzipdir = fmpy.extract(request["path"])
-        cache[key] = (unzipdir, fmpy.read_model_description(unzipdir))
-    unzipdir, md = cache[key]
+    unzipdir, md = _load(request, cache)
     stop = request["stop_time"]
     _CVODE_MAX_STEP[0] = request["max_step"]
     started = _time.monotonic()
@@ -147,6 +155,11 @@ def _worker_main(parent: int) -> None:
     proto_out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)
     proto_in = sys.stdin.buffer
+    # imported before "ready", so that no run's time limit pays for them
+    for module in ("fmpy.simulation", "fmpy.sundials"):
+        importlib.import_module(module)
+
+    _write_frame(proto_out, {"status": OK, "ready": True})
     cache: dict = {}
     while True:
         head = proto_in.read(8)
@@ -155,7 +168,11 @@ def _worker_main(parent: int) -> None:
         (size,) = struct.unpack("<Q", head)
         request = pickle.loads(proto_in.read(size))
         try:
-            reply = _simulate(request, cache)
+            if request.get("load"):
+                _load(request, cache)
+                reply = {"status": OK}
+            else:
+                reply = _simulate(request, cache)
         except Exception as exc:
             reply = {"status": FAILED, "message": f"{type(exc).__name__}: {exc}"}
         _write_frame(proto_out, reply)

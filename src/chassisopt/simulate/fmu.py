@@ -27,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time as _time
+import typing
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -45,6 +46,8 @@ Interface = Literal["auto", "model_exchange", "co_simulation"]
 _FMI_TYPE = {"model_exchange": "ModelExchange", "co_simulation": "CoSimulation"}
 #: seconds a worker gets beyond the run's time limit to return a partial result itself
 _GRACE = 2.0
+#: seconds a worker may take to start (import FMPy) and to extract an FMU, outside any run's limit
+_STARTUP = 300.0
 
 
 def _fmpy():
@@ -273,6 +276,9 @@ class FmuModel(ExternalModel):
 
     def close(self) -> None:
         """Stop this process's FMU worker (a later run starts a new one)."""
+        self._close_worker()
+
+    def _close_worker(self) -> None:
         if self._worker is not None:
             self._worker.close()
             self._worker = None
@@ -297,19 +303,26 @@ class FmuModel(ExternalModel):
             "max_step": self.max_step if self.max_step is not None else (
                 self.output_interval if condition.inputs is not None else None),
         }
-        if self._worker is None or not self._worker.alive():
-            self._worker = _WorkerHandle()
         deadline = None if self.timeout is None else self.timeout + _GRACE + 0.1 * self.timeout
         try:
+            if self._worker is None or not self._worker.alive():
+                self._worker = _WorkerHandle()
+            if self.digest not in self._worker.loaded:
+                # start-up and extraction are not the run's: they get their own, generous limit
+                got = self._worker.request({"load": True, "path": str(self.path), "digest": self.digest},
+                                           _STARTUP)
+                if got["status"] != OK:
+                    return RunResult(FAILED, f"the FMU cannot be loaded: {got['message']}")
+                self._worker.loaded.add(self.digest)
             reply = self._worker.request(request, deadline)
-        except _Hung:
-            self._worker.close()
-            self._worker = None
+        except _Hung as exc:
+            self._close_worker()
+            if exc.args:
+                return RunResult(FAILED, str(exc.args[0]))
             return RunResult(TIMEOUT, f"exceeded the time limit of {self.timeout:g} s inside the FMU "
                                       "(worker process killed)")
         except _Died as exc:
-            self._worker.close()
-            self._worker = None
+            self._close_worker()
             return RunResult(FAILED, f"the FMU worker process died ({exc})")
         if reply["status"] != OK:
             return RunResult(reply["status"], reply["message"])
@@ -341,7 +354,7 @@ def _read_exact(fd: int, n: int, deadline: float | None) -> bytes:
 
 
 class _WorkerHandle:
-    """A ``python -m chassisopt.simulate.fmu`` child speaking length-prefixed pickles over its pipes."""
+    """A ``_fmu_worker.py`` child speaking length-prefixed pickles over its pipes."""
 
     def __init__(self) -> None:
         self._log = tempfile.TemporaryFile()
@@ -351,6 +364,13 @@ class _WorkerHandle:
         self.proc = subprocess.Popen([sys.executable, str(Path(__file__).with_name("_fmu_worker.py")),
                                       str(os.getpid())],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log, env=env)
+        #: digests of the FMUs this worker has extracted
+        self.loaded: set[str] = set()
+        try:
+            self._receive(_time.monotonic() + _STARTUP)
+        except _Hung:
+            self.close()
+            raise _Hung(f"the FMU worker process did not start within {_STARTUP:g} s") from None
 
     def alive(self) -> bool:
         return self.proc.poll() is None
@@ -364,17 +384,30 @@ class _WorkerHandle:
         return lines[-1][:300] if lines else ""
 
     def request(self, payload: dict, timeout: float | None) -> dict:
-        deadline = None if timeout is None else _time.monotonic() + timeout
+        """Send *payload* and return the reply; :class:`_Hung` past *timeout* s, :class:`_Died` if it died."""
         try:
             _write_frame(self.proc.stdin, payload)
+        except (BrokenPipeError, OSError):
+            self._died()
+        return self._receive(None if timeout is None else _time.monotonic() + timeout)
+
+    def _receive(self, deadline: float | None) -> dict:
+        try:
             fd = self.proc.stdout.fileno()  # type: ignore[union-attr]
             (size,) = struct.unpack("<Q", _read_exact(fd, 8, deadline))
             return pickle.loads(_read_exact(fd, size, deadline))
-        except (EOFError, BrokenPipeError, OSError):
+        except (EOFError, OSError):
+            self._died()
+
+    def _died(self) -> typing.NoReturn:
+        try:
             code = self.proc.wait(5)
-            tail = self._stderr_tail()
-            reason = f"signal {-code}" if code < 0 else f"exit code {code}"
-            raise _Died(reason + (f": {tail}" if tail else "")) from None
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            code = self.proc.wait(5)
+        tail = self._stderr_tail()
+        reason = f"signal {-code}" if code < 0 else f"exit code {code}"
+        raise _Died(reason + (f": {tail}" if tail else ""))
 
     def close(self) -> None:
         if self.proc.poll() is None:
