@@ -12,7 +12,7 @@ import pytest
 
 from chassisopt import Study
 from chassisopt.errors import ConfigError, StudyFileError
-from chassisopt.simulate import DaskExecutor, ProcessExecutor, SerialExecutor
+from chassisopt.simulate import ProcessExecutor, SerialExecutor
 from chassisopt.simulate.batch import Template, parse_key_value, parse_table
 from chassisopt.simulate.external import format_number
 
@@ -198,11 +198,10 @@ def test_alarm_of_the_serial_executor_also_kills_the_group(tmp_path):
     assert not any(_alive(p) for p in pids)
 
 
-@pytest.mark.parametrize("executor", ["serial", "processes", "dask"])
-def test_batch_model_runs_through_a_study_on_every_executor(tmp_path, executor):
+def check_batch_study_on(tmp_path: Path, executor) -> None:
+    """The fake solver's ok, failing and hanging modes through a study on *executor*."""
     study = Study.open(write(tmp_path, modes=("ok", "exit_nonzero", "fork_hang"), timeout=0.5))
-    ex = {"serial": SerialExecutor(), "processes": ProcessExecutor(2), "dask": DaskExecutor(workers=2)}[executor]
-    report = study.run(executor=ex, until="simulate")
+    report = study.run(executor=executor, until="simulate")
     assert report.summary.submitted == 9  # 2 Sobol designs + the reference, 3 conditions
     with study.store(readonly=True) as store:
         rows = list(store.evaluations())
@@ -218,6 +217,12 @@ def test_batch_model_runs_through_a_study_on_every_executor(tmp_path, executor):
     pids = _pids(tmp_path / "runs" / "fork_hang")
     time.sleep(0.2)
     assert len(pids) == 6 and not any(_alive(p) for p in pids)
+
+
+@pytest.mark.parametrize("executor", ["serial", "processes"])
+def test_batch_model_runs_through_a_study_on_every_executor(tmp_path, executor):
+    # Dask: tests/test_fmu.py runs this check and the FMU's on one cluster
+    check_batch_study_on(tmp_path, {"serial": SerialExecutor(), "processes": ProcessExecutor(2)}[executor])
 
 
 # -- validation: nothing can be injected, nothing escapes the study folder ----------------------

@@ -272,14 +272,24 @@ def test_an_fmu_that_crashes_takes_only_its_worker_with_it(misbehaving):
     assert model.evaluate(model.space.reference, condition="cleat_30").status.tolist() == ["ok"]
 
 
-def test_fmu_model_runs_on_dask(tmp_path, fmu_file):
-    path = quarter_car_study(tmp_path, fmu_file, conditions=("pothole_40",))
+def test_fmu_and_batch_models_run_on_dask(tmp_path, fmu_file):
+    from dask.distributed import LocalCluster
+
+    from test_batch import check_batch_study_on
+
+    (tmp_path / "fmu").mkdir()
+    (tmp_path / "batch").mkdir()
+    path = quarter_car_study(tmp_path / "fmu", fmu_file, conditions=("pothole_40",))
     _without_unused_indexes(path)
     study = Study.open(path)
-    study.run(executor=DaskExecutor(workers=2), until="simulate")
-    _, _, X, Y, status, _ = study.results()
-    assert status == ["ok"] * 3
-    assert np.abs(Y / _builtin(X, ("pothole_40",)) - 1).max() < 0.01
+    # one cluster for both (each study connects to it by address, as to a remote scheduler)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=40) as cluster:
+        study.run(executor=DaskExecutor(cluster.scheduler_address), until="simulate")
+        _, _, X, Y, status, _ = study.results()
+        assert status == ["ok"] * 3
+        assert np.abs(Y / _builtin(X, ("pothole_40",)) - 1).max() < 0.01
+        check_batch_study_on(tmp_path / "batch", DaskExecutor(cluster.scheduler_address))
 
 
 def test_fmu_worker_dies_with_its_parent(tmp_path, fmu_file):
