@@ -93,7 +93,7 @@ parameters = {{ mode = "{mode}", mass = 400.0, amplitude = 0.01, duration = 1.0 
 """
 
 
-def write(folder: Path, *, modes=MODES, timeout=1.0, keep="failed", extra: str = "") -> Path:
+def write(folder: Path, *, modes=MODES, timeout=5.0, keep="failed", extra: str = "") -> Path:
     for f in FIXTURES.iterdir():
         shutil.copy(f, folder / f.name)
     text = STUDY.format(python=sys.executable, timeout=timeout, keep=keep,
@@ -121,7 +121,7 @@ def _pids(folder: Path) -> list[int]:
 def every_mode(tmp_path_factory):
     """The reference design run once in every mode (shared by the tests that read it)."""
     folder = tmp_path_factory.mktemp("modes")
-    study = Study.open(write(folder))
+    study = Study.open(write(folder, timeout=2.0))  # 2 s: room for a loaded machine's process start-up
     x = study.model.space.reference
     out = {}
     for mode in MODES:
@@ -152,8 +152,8 @@ def test_succeeding_run_gives_the_closed_form_indexes(every_mode):
     ("no_output", "failed", "output file history.csv was not written"),
     ("error_pattern", "failed", "solver.log line 2 matches error pattern"),
     ("empty_output", "failed", "output file history.csv is empty"),
-    ("hang", "timeout", "exceeded the solver time limit of 1 s; process group"),
-    ("fork_hang", "timeout", "exceeded the solver time limit of 1 s; process group"),
+    ("hang", "timeout", "exceeded the solver time limit of 2 s; process group"),
+    ("fork_hang", "timeout", "exceeded the solver time limit of 2 s; process group"),
 ])
 def test_each_failure_mode_gives_its_status_and_message(every_mode, mode, status, text):
     folder, _, out = every_mode
@@ -171,7 +171,7 @@ def test_each_failure_mode_gives_its_status_and_message(every_mode, mode, status
     kept = list((folder / "runs" / mode).iterdir())
     assert len(kept) == 1 and f"(work folder runs/{mode}/{kept[0].name})" in msg
     if status == "timeout":
-        assert 1.0 <= seconds < 30  # waited the limit, then stopped (generous: the machine may be loaded)
+        assert 2.0 <= seconds < 30  # waited the limit, then stopped (generous: the machine may be loaded)
 
 
 @pytest.mark.parametrize("mode, n_processes", [("hang", 1), ("fork_hang", 2)])
@@ -200,7 +200,7 @@ def test_alarm_of_the_serial_executor_also_kills_the_group(tmp_path):
 
 def check_batch_study_on(tmp_path: Path, executor) -> None:
     """The fake solver's ok, failing and hanging modes through a study on *executor*."""
-    study = Study.open(write(tmp_path, modes=("ok", "exit_nonzero", "fork_hang"), timeout=0.5))
+    study = Study.open(write(tmp_path, modes=("ok", "exit_nonzero", "fork_hang"), timeout=1.5))
     report = study.run(executor=executor, until="simulate")
     assert report.summary.submitted == 9  # 2 Sobol designs + the reference, 3 conditions
     with study.store(readonly=True) as store:
@@ -387,5 +387,5 @@ def test_run_timeout_must_leave_the_solver_timeout_to_fire(tmp_path):
     msg = _error(tmp_path, "[run]\n", "[run]\ntimeout = 1.0\n")
     assert "run.timeout: 1 s would stop the worker before the solver; set model.batch.timeout below it" in msg
     path = write(tmp_path, modes=("ok",))
-    path.write_text(path.read_text().replace("[run]\n", "[run]\ntimeout = 5.0\n"))
-    assert Study.open(path).spec.run.timeout == 5.0
+    path.write_text(path.read_text().replace("[run]\n", "[run]\ntimeout = 10.0\n"))
+    assert Study.open(path).spec.run.timeout == 10.0

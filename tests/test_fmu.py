@@ -217,6 +217,10 @@ parameters = {{ fail_time = {fail_time} }}
 stop_time = 1.5
 inputs = "cleat_30.csv"
 parameters = {{ crash_time = 0.1 }}
+
+[model.fmu.conditions.short]
+stop_time = 0.05
+inputs = "cleat_30.csv"
 """
 
 
@@ -226,7 +230,7 @@ def misbehaving(tmp_path_factory, fmu_file):
     path = quarter_car_study(folder, fmu_file, conditions=("cleat_30",), timeout=0.5,
                              extra_conditions=MISBEHAVING.format(fail_time=0.3))
     text = path.read_text().replace("conditions = ['cleat_30']\n\n[model.fmu]", "[model.fmu]")
-    path.write_text(text.replace("conditions = ['cleat_30']\n", "conditions = ['cleat_30', 'stall', 'hang', 'fail', 'crash']\n"))
+    path.write_text(text.replace("conditions = ['cleat_30']\n", "conditions = ['cleat_30', 'stall', 'hang', 'fail', 'crash', 'short']\n"))
     _without_unused_indexes(path)
     return Study.open(path)
 
@@ -253,7 +257,8 @@ def test_an_fmu_that_hangs_in_native_code_is_killed(misbehaving):
     assert seconds >= 2.5  # the limit, then the grace for the worker to answer itself
     assert seconds < 30  # and then it was killed (generous: the machine may be loaded)
     # the next run gets a fresh worker and succeeds
-    assert model.evaluate(model.space.reference, condition="cleat_30").status.tolist() == ["ok"]
+    # (a 50 ms run: well inside the 0.5 s limit of this study even on a loaded machine)
+    assert model.evaluate(model.space.reference, condition="short").status.tolist() == ["ok"]
 
 
 def test_an_fmu_error_is_a_failed_row_with_the_fmi_message(misbehaving):
@@ -269,7 +274,8 @@ def test_an_fmu_that_crashes_takes_only_its_worker_with_it(misbehaving):
     ev = model.evaluate(model.space.reference, condition="crash")
     assert ev.status.tolist() == ["failed"]
     assert "the FMU worker process died (signal 11" in ev.message[0]
-    assert model.evaluate(model.space.reference, condition="cleat_30").status.tolist() == ["ok"]
+    # (a 50 ms run: well inside the 0.5 s limit of this study even on a loaded machine)
+    assert model.evaluate(model.space.reference, condition="short").status.tolist() == ["ok"]
 
 
 def test_fmu_and_batch_models_run_on_dask(tmp_path, fmu_file):
