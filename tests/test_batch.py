@@ -389,3 +389,28 @@ def test_run_timeout_must_leave_the_solver_timeout_to_fire(tmp_path):
     path = write(tmp_path, modes=("ok",))
     path.write_text(path.read_text().replace("[run]\n", "[run]\ntimeout = 10.0\n"))
     assert Study.open(path).spec.run.timeout == 10.0
+
+
+def test_fingerprint_follows_the_templates_and_files(tmp_path):
+    # the store keys results by the fingerprint: a changed deck or solver script is another model
+    path = write(tmp_path, modes=("ok",))
+    before = Study.open(path).model.fingerprint()
+    assert Study.open(path).model.fingerprint() == before
+    tpl = tmp_path / "input.tpl"
+    tpl.write_text(tpl.read_text() + "# a comment\n")
+    after_template = Study.open(path).model.fingerprint()
+    solver = tmp_path / "fake_solver.py"
+    solver.write_text(solver.read_text() + "\n")
+    after_file = Study.open(path).model.fingerprint()
+    assert len({before, after_template, after_file}) == 3
+
+
+def test_a_parser_that_fails_is_a_failed_row(tmp_path):
+    # (a module name of its own: Python caches imported modules by name)
+    (tmp_path / "bad_parser.py").write_text("def parse(path):\n    return [1, 2]\n")
+    path = write(tmp_path, modes=("ok",))
+    path.write_text(path.read_text().replace('function = "parse_summary:parse"', 'function = "bad_parser:parse"'))
+    study = Study.open(path)
+    ev = study.model.evaluate(study.model.space.reference, condition="ok")
+    assert ev.status.tolist() == ["failed"]
+    assert "output file summary.txt cannot be read: bad_parser:parse: returned list" in ev.message[0]
