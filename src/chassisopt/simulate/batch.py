@@ -199,7 +199,8 @@ class OutputFile:
         ``table``: the column separator (default: comma if the header has one, else whitespace).
     function : str, optional
         ``python``: ``"module:function"``; ``function(path) -> dict`` of name to a
-        number or an array, with the key ``"time"`` for the sample times.
+        number or an array, with the key ``"time"`` for the sample times. The
+        module is found in the study folder and imported once per process.
     """
 
     file: str
