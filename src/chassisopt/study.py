@@ -101,6 +101,10 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> M
     """
     name = spec.study.model
     chosen = _reference_design(spec, folder, path)
+    if name in ("fmu", "batch"):
+        from .simulate.external import build_external_model
+
+        return _restrict_conditions(build_external_model(spec, folder=folder, path=path), spec, path)
     if name.startswith("python:"):
         try:
             obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve()))
