@@ -52,6 +52,14 @@ SCALING_FACTORS = ("LFZO", "LCX", "LMUX", "LEX", "LKX", "LHX", "LVX", "LCY", "LM
 LATERAL_SHIFTS = ("PHY1", "PHY2", "PVY1", "PVY2")
 
 
+_KERNEL_KEYS = tuple(
+    f"{p}{n}" for p, top in (("PCY", 1), ("PDY", 3), ("PEY", 4), ("PKY", 4), ("PHY", 3), ("PVY", 4), ("PCX", 1),
+                             ("PDX", 3), ("PEX", 4), ("PKX", 3), ("PHX", 2), ("PVX", 2), ("RBX", 2), ("RCX", 1),
+                             ("REX", 2), ("RHX", 1), ("RBY", 3), ("RCY", 1), ("REY", 2), ("RHY", 2), ("RVY", 6),
+                             ("PTY", 2))
+    for n in range(1, top + 1))
+
+
 def _first_bad(arr: FloatArray, ok: NDArray[np.bool_]) -> float:
     return float(np.broadcast_to(arr, ok.shape)[~ok].ravel()[0])
 
@@ -96,6 +104,12 @@ class MagicFormulaTyre:
         if coeffs.get("LFZO", 1.0) == 0:
             raise ConfigError(f"{where}: scaling factor LFZO must be > 0, got 0.0")
         object.__setattr__(self, "coefficients", coeffs)
+        # every coefficient the kernels read, defaults filled in: one dict lookup each, no method call
+        full = {key: 0.0 for key in _KERNEL_KEYS}
+        full.update({key: 1.0 for key in SCALING_FACTORS})
+        full["PKY4"] = 2.0
+        full.update(coeffs)
+        object.__setattr__(self, "_c", full)
 
     # -- construction ------------------------------------------------------------
     @classmethod
@@ -135,8 +149,9 @@ class MagicFormulaTyre:
 
     # -- data --------------------------------------------------------------------
     def __getitem__(self, key: str) -> float:
-        default = 1.0 if key in SCALING_FACTORS else (2.0 if key == "PKY4" else 0.0)
-        return self.coefficients.get(key, default)
+        """A coefficient by its ``.tir`` name; its MF default when absent."""
+        value = self._c.get(key)  # type: ignore[attr-defined]
+        return value if value is not None else (1.0 if key in SCALING_FACTORS else 0.0)
 
     @property
     def nominal_load(self) -> float:
@@ -238,54 +253,58 @@ class MagicFormulaTyre:
 
     # -- kernels (unchecked) --------------------------------------------------------
     def _relaxation_length(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        c = self._c  # type: ignore[attr-defined]
         fz0 = self.nominal_load
-        pty2 = self["PTY2"]
+        pty2 = c["PTY2"]
         if pty2 <= 0:
             raise ConfigError(f"MagicFormulaTyre({self.source}): PTY2 must be > 0 for a relaxation length, "
                               f"got {pty2!r}")
-        return (self["PTY1"] * np.sin(2.0 * np.arctan(fz / (pty2 * fz0))) * (1.0 - self["PKY3"] * np.abs(g))
-                * self.unloaded_radius * self["LFZO"] * self["LSGAL"])
+        return (c["PTY1"] * np.sin(2.0 * np.arctan(fz / (pty2 * fz0))) * (1.0 - c["PKY3"] * np.abs(g))
+                * self.unloaded_radius * c["LFZO"] * c["LSGAL"])
 
     def _cornering_stiffness(self, fz: FloatArray, g: FloatArray | float) -> FloatArray:
+        c = self._c  # type: ignore[attr-defined]
         fz0 = self.nominal_load
-        return (self["PKY1"] * fz0 * np.sin(self["PKY4"] * np.arctan(fz / (self["PKY2"] * fz0)))
-                * (1.0 - self["PKY3"] * np.abs(g)) * self["LKY"])
+        return (c["PKY1"] * fz0 * np.sin(c["PKY4"] * np.arctan(fz / (c["PKY2"] * fz0)))
+                * (1.0 - c["PKY3"] * np.abs(g)) * c["LKY"])
 
     def _lateral(self, alpha: FloatArray, fz: FloatArray, g: FloatArray | float = 0.0
                  ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``F_y0``, ``μ_y`` and ``dfz`` (the last two for combined slip)."""
+        c = self._c  # type: ignore[attr-defined]
         fz0 = self.nominal_load
         loaded = fz > 0
         fz = np.where(loaded, fz, 1e-6 * fz0)  # a wheel in the air: computed at a tiny load, then zeroed
         dfz = fz / fz0 - 1.0
-        s_hy = (self["PHY1"] + self["PHY2"] * dfz) * self["LHY"] + self["PHY3"] * g
-        s_vy = fz * ((self["PVY1"] + self["PVY2"] * dfz) * self["LVY"]
-                     + (self["PVY3"] + self["PVY4"] * dfz) * g) * self["LMUY"]
+        s_hy = (c["PHY1"] + c["PHY2"] * dfz) * c["LHY"] + c["PHY3"] * g
+        s_vy = fz * ((c["PVY1"] + c["PVY2"] * dfz) * c["LVY"]
+                     + (c["PVY3"] + c["PVY4"] * dfz) * g) * c["LMUY"]
         alpha_y = alpha + s_hy
-        c_y = self["PCY1"] * self["LCY"]
-        mu_y = (self["PDY1"] + self["PDY2"] * dfz) * (1.0 - self["PDY3"] * g * g) * self["LMUY"]
+        c_y = c["PCY1"] * c["LCY"]
+        mu_y = (c["PDY1"] + c["PDY2"] * dfz) * (1.0 - c["PDY3"] * g * g) * c["LMUY"]
         d_y = mu_y * fz
-        e_y = np.minimum((self["PEY1"] + self["PEY2"] * dfz)
-                         * (1.0 - (self["PEY3"] + self["PEY4"] * g) * np.sign(alpha_y)) * self["LEY"], 1.0)
+        e_y = np.minimum((c["PEY1"] + c["PEY2"] * dfz)
+                         * (1.0 - (c["PEY3"] + c["PEY4"] * g) * np.sign(alpha_y)) * c["LEY"], 1.0)
         b_y = self._cornering_stiffness(fz, g) / (c_y * d_y)
         ba = b_y * alpha_y
         fy = d_y * np.sin(c_y * np.arctan(ba - e_y * (ba - np.arctan(ba)))) + s_vy
         return np.where(loaded, fy, 0.0), mu_y, dfz
 
     def _longitudinal(self, kappa: FloatArray, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        c = self._c  # type: ignore[attr-defined]
         fz0 = self.nominal_load
         loaded = fz > 0
         fz = np.where(loaded, fz, 1e-6 * fz0)
         dfz = fz / fz0 - 1.0
-        s_hx = (self["PHX1"] + self["PHX2"] * dfz) * self["LHX"]
-        s_vx = fz * (self["PVX1"] + self["PVX2"] * dfz) * self["LVX"] * self["LMUX"]
+        s_hx = (c["PHX1"] + c["PHX2"] * dfz) * c["LHX"]
+        s_vx = fz * (c["PVX1"] + c["PVX2"] * dfz) * c["LVX"] * c["LMUX"]
         kappa_x = kappa + s_hx
-        c_x = self["PCX1"] * self["LCX"]
-        mu_x = (self["PDX1"] + self["PDX2"] * dfz) * (1.0 - self["PDX3"] * g * g) * self["LMUX"]
+        c_x = c["PCX1"] * c["LCX"]
+        mu_x = (c["PDX1"] + c["PDX2"] * dfz) * (1.0 - c["PDX3"] * g * g) * c["LMUX"]
         d_x = mu_x * fz
-        e_x = np.minimum((self["PEX1"] + self["PEX2"] * dfz + self["PEX3"] * dfz * dfz)
-                         * (1.0 - self["PEX4"] * np.sign(kappa_x)) * self["LEX"], 1.0)
-        k_x = fz * (self["PKX1"] + self["PKX2"] * dfz) * np.exp(self["PKX3"] * dfz) * self["LKX"]
+        e_x = np.minimum((c["PEX1"] + c["PEX2"] * dfz + c["PEX3"] * dfz * dfz)
+                         * (1.0 - c["PEX4"] * np.sign(kappa_x)) * c["LEX"], 1.0)
+        k_x = fz * (c["PKX1"] + c["PKX2"] * dfz) * np.exp(c["PKX3"] * dfz) * c["LKX"]
         b_x = k_x / (c_x * d_x)
         bk = b_x * kappa_x
         fx = d_x * np.sin(c_x * np.arctan(bk - e_x * (bk - np.arctan(bk)))) + s_vx
@@ -298,25 +317,26 @@ class MagicFormulaTyre:
 
     def _combined(self, kappa: FloatArray, alpha: FloatArray, fz: FloatArray, g: FloatArray | float
                   ) -> tuple[FloatArray, FloatArray]:
+        c = self._c  # type: ignore[attr-defined]
         fx0 = self._longitudinal(kappa, fz, g)
         fy0, mu_y, dfz = self._lateral(alpha, fz, g)
         # G_xα: reduction of F_x by the slip angle
-        b_xa = self["RBX1"] * np.cos(np.arctan(self["RBX2"] * kappa)) * self["LXAL"]
-        c_xa = self["RCX1"]
-        e_xa = np.minimum(self["REX1"] + self["REX2"] * dfz, 1.0)
-        s_hxa = self["RHX1"]
+        b_xa = c["RBX1"] * np.cos(np.arctan(c["RBX2"] * kappa)) * c["LXAL"]
+        c_xa = c["RCX1"]
+        e_xa = np.minimum(c["REX1"] + c["REX2"] * dfz, 1.0)
+        s_hxa = c["RHX1"]
         g_xa = (self._weight(b_xa, c_xa, e_xa, alpha + s_hxa)
                 / self._weight(b_xa, c_xa, e_xa, np.full_like(b_xa, s_hxa)))
         # G_yκ and the κ-induced side force S_Vyκ
-        b_yk = self["RBY1"] * np.cos(np.arctan(self["RBY2"] * (alpha - self["RBY3"]))) * self["LYKA"]
-        c_yk = self["RCY1"]
-        e_yk = np.minimum(self["REY1"] + self["REY2"] * dfz, 1.0)
-        s_hyk = self["RHY1"] + self["RHY2"] * dfz
+        b_yk = c["RBY1"] * np.cos(np.arctan(c["RBY2"] * (alpha - c["RBY3"]))) * c["LYKA"]
+        c_yk = c["RCY1"]
+        e_yk = np.minimum(c["REY1"] + c["REY2"] * dfz, 1.0)
+        s_hyk = c["RHY1"] + c["RHY2"] * dfz
         g_yk = self._weight(b_yk, c_yk, e_yk, kappa + s_hyk) / self._weight(b_yk, c_yk, e_yk, s_hyk + 0.0 * b_yk)
         loaded = fz > 0
-        d_vyk = (mu_y * np.where(loaded, fz, 0.0) * (self["RVY1"] + self["RVY2"] * dfz + self["RVY3"] * g)
-                 * np.cos(np.arctan(self["RVY4"] * alpha)))
-        s_vyk = d_vyk * np.sin(self["RVY5"] * np.arctan(self["RVY6"] * kappa)) * self["LVYKA"]
+        d_vyk = (mu_y * np.where(loaded, fz, 0.0) * (c["RVY1"] + c["RVY2"] * dfz + c["RVY3"] * g)
+                 * np.cos(np.arctan(c["RVY4"] * alpha)))
+        s_vyk = d_vyk * np.sin(c["RVY5"] * np.arctan(c["RVY6"] * kappa)) * c["LVYKA"]
         return g_xa * fx0, g_yk * fy0 + s_vyk
 
 
