@@ -89,20 +89,32 @@ def orient(Y: np.ndarray, names: Sequence[str], objectives: Sequence[Objective])
     return out
 
 
-def objectives_from_spec(index_names: Sequence[str], spec: Mapping, default_senses: Mapping[str, str]
-                         ) -> tuple[Objective, ...]:
+def objectives_from_spec(index_names: Sequence[str], spec: Mapping, default_senses: Mapping[str, str],
+                         default_targets: Mapping[str, float] | None = None) -> tuple[Objective, ...]:
     """Objectives of a study: the ``[objectives]`` entries, or every index with its default sense.
 
-    An index listed with an empty table ``{}`` uses its default sense.
+    An index listed with an empty table ``{}`` uses its default sense. An index
+    whose default sense is ``"target"`` is goal programming toward its entry in
+    *default_targets* (the model's reference values); without one it is minimised.
     """
+    targets = dict(default_targets or {})
+
+    def default(name: str) -> Objective:
+        sense = default_senses.get(name, "min")
+        if sense == "target":
+            return Objective(name, "target", targets[name]) if name in targets else Objective(name, "min")
+        return Objective(name, sense)
+
     if not spec:
-        return tuple(Objective(n, default_senses.get(n, "min")) for n in index_names)
+        return tuple(default(n) for n in index_names)
     out = []
     for name, entry in spec.items():
         if entry.target is not None:
             out.append(Objective(name, "target", entry.target, entry.tolerance))
+        elif entry.sense:
+            out.append(Objective(name, entry.sense))
         else:
-            out.append(Objective(name, entry.sense or default_senses.get(name, "min")))
+            out.append(default(name))
     return tuple(out)
 
 

@@ -77,6 +77,11 @@ BUILTIN_MODELS: dict[str, BuiltinModel] = {
             "chassisopt.vehicle.quarter_car", "QuarterCar", "QuarterCarParameters",
         ),
         BuiltinModel(
+            "handling",
+            "Handling: ISO 7401 J-turn at 100 km/h of the C-segment car (36 body-suspension variables, MF tyres)",
+            "chassisopt.vehicle.handling", "Handling", "HandlingParameters",
+        ),
+        BuiltinModel(
             "linear_quarter_car",
             "Known answer: linear quarter car on white road velocity, exact RMS indexes and Pareto front",
             "chassisopt.problems", "LinearQuarterCar", validation=50, study_range=None,

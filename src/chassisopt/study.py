@@ -401,8 +401,9 @@ class Study:
 
     def objectives(self) -> tuple[Objective, ...]:
         """Every objective of the study (before the Spearman reduction)."""
-        senses = {f: i.sense if i.sense in ("min", "max") else "min" for f, i in self.model.indexes}
-        return objectives_from_spec(self.model.index_names, self.spec.objectives, senses)
+        senses = {f: i.sense for f, i in self.model.indexes}
+        targets = self.model.targets() if any(s == "target" for s in senses.values()) else {}
+        return objectives_from_spec(self.model.index_names, self.spec.objectives, senses, targets)
 
     def constraints(self) -> tuple[Constraint, ...]:
         return constraints_from_spec(self.spec.constraints)

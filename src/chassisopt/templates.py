@@ -13,6 +13,24 @@ def _num(value: float) -> str:
     return text if any(c in text for c in ".en") else text + ".0"
 
 
+def _objective_lines(model: Model) -> list[str]:
+    """The ``[objectives]`` body: a commented example, or every index when some are goal programming."""
+    senses = {full: index for full, index in model.indexes}
+    if not any(i.sense == "target" for i in senses.values()):
+        return ["# default: every index, minimised. A target turns an index into goal programming:",
+                f'# "{model.index_names[0]}" = {{ target = 1.0 }}']
+    targets = model.targets()
+    lines = ["# Goal programming: an index with a target is minimised as its deviation |y - target|",
+             "# (targets default to the reference car's values); {} keeps an index's default sense.",
+             "# Listing objectives here replaces the default of every index: keep the ones you want."]
+    for full, index in model.indexes:
+        if index.sense == "target" and full in targets:
+            lines.append(f'"{full}" = {{ target = {_num(round(targets[full], 6))} }}   # {index.unit}, reference car')
+        else:
+            lines.append(f'"{full}" = {{}}')
+    return lines
+
+
 def study_template(model_name: str, *, name: str | None = None, n: int | None = None,
                    validation: int | None = None, seed: int = 1, executor: str = "processes",
                    candidates: int = 1_000_000, verify: int = 200) -> str:
@@ -24,7 +42,7 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
     lines = [
         f"# chassisopt study: {entry.description}",
         "# Every key is checked; `chassisopt validate` tells what is wrong and where.",
-        "# Units: the ones written beside each variable (engineering units); indexes are SI.",
+        "# Units: the ones written beside each variable (engineering units); indexes: the units listed below.",
         "",
         "[study]",
         f'name = "{name or model_name.replace("_", "-")}"',
@@ -71,11 +89,9 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
     ]
     for full, index in model.indexes:
         lines.append(f"#   {full:<40s} [{index.unit}] {index.description}")
+    lines += ["", "[objectives]"]
+    lines += _objective_lines(model)
     lines += [
-        "",
-        "[objectives]",
-        "# default: every index, minimised. A target turns an index into goal programming:",
-        f'# "{model.index_names[0]}" = {{ target = 1.0 }}',
         "",
         "[constraints]",
         "# thresholds that a design must meet, e.g.",

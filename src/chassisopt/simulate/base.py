@@ -230,6 +230,15 @@ class Model(ABC):
         """Relative cost of one design in *condition*; the engine starts the heaviest work first."""
         return 1.0
 
+    def targets(self) -> dict[str, float]:
+        """Default goal-programming targets (full index name -> value) of indexes whose sense is ``"target"``.
+
+        A study uses them for those indexes unless its ``[objectives]`` give
+        another target; an index of sense ``"target"`` without one is minimised.
+        None by default.
+        """
+        return {}
+
     def fingerprint(self) -> str:
         """A digest of everything but the design that changes the results.
 
@@ -348,6 +357,10 @@ class Restricted(Model):
 
     def cost(self, condition: str) -> float:
         return self.model.cost(condition)
+
+    def targets(self) -> dict[str, float]:
+        names = set(self.index_names)
+        return {k: v for k, v in self.model.targets().items() if k in names}
 
     def expand(self, X: np.ndarray) -> np.ndarray:
         """Designs of the study space as designs of the full model."""
