@@ -210,7 +210,7 @@ class HandlingParameters:
     speed : float, m/s
         100 km/h [S, seed Tab. 6].
     handwheel_angle : float, rad
-        90° [S, seed Tab. 4].
+        90° [S, seed Tab. 4]; positive turns left, negative right.
     steering_start, steering_rise_time : float, s
         Start and duration (0 to 100 %) of the handwheel ramp; ISO 7401 asks
         "as fast as possible" [E, §3.4].
@@ -263,14 +263,14 @@ class HandlingParameters:
     tyre_friction_scale: float = _p(1.0, "-", "E", "λ_μy")
     tyre_relaxation_scale: float = _p(1.0, "-", "E", "λ_σα")
     steering_ratio: float = _p(17.0, "-", "E", "overall steering ratio i_s")
-    steering_lag: float = _p(0.05109, "s", "calibration", "handwheel-to-road-wheel lag τ_s")
-    steering_compliance: float = _p(7.917e-6, "rad/N", "calibration", "steering-system compliance c_s")
-    front_anti_roll_bar: float = _p(18230.0, "N*m/rad", "calibration", "front anti-roll bar at the wheels")
+    steering_lag: float = _p(0.05026, "s", "calibration", "handwheel-to-road-wheel lag τ_s")
+    steering_compliance: float = _p(8.049e-6, "rad/N", "calibration", "steering-system compliance c_s")
+    front_anti_roll_bar: float = _p(18215.0, "N*m/rad", "calibration", "front anti-roll bar at the wheels")
     rear_anti_roll_bar: float = _p(0.0, "N*m/rad", "E", "rear anti-roll bar at the wheels")
     front_roll_centre_height: float = _p(0.08, "m", "E", "front roll-centre height")
     rear_roll_centre_height: float = _p(0.12, "m", "E", "rear roll-centre height")
     front_roll_steer: float = _p(0.06, "rad/rad", "E", "front roll steer ε_f")
-    rear_roll_steer: float = _p(-0.1791, "rad/rad", "calibration", "rear roll steer ε_r")
+    rear_roll_steer: float = _p(-0.1718, "rad/rad", "calibration", "rear roll steer ε_r")
     lca_front_bushing_load_share: float = _p(0.5, "-", "E", "share of the lateral force on the front bushing")
     lca_front_bushing_steer_lever: float = _p(0.10, "m", "E", "toe lever of the front bushing's deflection")
     lca_rear_bushing_steer_lever: float = _p(0.10, "m", "E", "toe lever of the rear bushing's deflection")
@@ -303,7 +303,7 @@ class HandlingParameters:
             object.__setattr__(self, f.name, float(value))
         signed = ("front_roll_steer", "rear_roll_steer", "subframe_steer_lever", "steering_compliance",
                   "front_anti_roll_bar", "rear_anti_roll_bar", "front_roll_centre_height",
-                  "rear_roll_centre_height", "steering_start")
+                  "rear_roll_centre_height", "steering_start", "handwheel_angle")
         for f in fields(self):
             if f.name in signed or f.name == "tyre_file":
                 continue
@@ -317,6 +317,8 @@ class HandlingParameters:
         if not 0 <= self.lca_front_bushing_load_share <= 1:
             raise ConfigError(f"{where}: lca_front_bushing_load_share must lie in [0, 1], "
                               f"got {self.lca_front_bushing_load_share!r}")
+        if self.handwheel_angle == 0:
+            raise ConfigError(f"{where}: handwheel_angle must not be 0 rad (> 0 turns left, < 0 right)")
         if self.steering_start < 0:
             raise ConfigError(f"{where}: steering_start must be >= 0 s, got {self.steering_start!r}")
         end = self.steering_start + self.steering_rise_time
@@ -633,6 +635,7 @@ class _HandlingRHS:
         self.x = np.array([a, a, -b, -b])
         self.y = np.array([p.front_track / 2, -p.front_track / 2, p.rear_track / 2, -p.rear_track / 2])
         self.track = np.array([p.front_track, p.front_track, p.rear_track, p.rear_track])
+        self.mirror = np.array([-1.0, 1.0, -1.0, 1.0])  # -1 on the left, +1 on the mirrored right-hand tyres
         fz_f, fz_r = p.static_wheel_loads
         self.fz_static = np.array([fz_f, fz_f, fz_r, fz_r])
         self.arb = np.array([p.front_anti_roll_bar, p.front_anti_roll_bar, p.rear_anti_roll_bar, p.rear_anti_roll_bar])
@@ -693,8 +696,9 @@ class _HandlingRHS:
         return elastic - damper + self.arb_gain * phi[:, None]
 
     def _tyre_forces(self, slip: np.ndarray, fz: np.ndarray) -> np.ndarray:
-        # vehicle convention: F_y = F_y0,ISO(-α)
-        return self.tyre._lateral(-slip, fz)[0]
+        # vehicle convention: F_y = F_y0,ISO(-α) on the left; the right-hand tyres are mounted mirrored,
+        # F_y = -F_y0,ISO(α), so that the car is left-right symmetric (the curvature E_y is not odd in α)
+        return self.tyre._lateral(self.mirror * slip, fz)[0] * -self.mirror
 
     def __call__(self, t: float, s: np.ndarray) -> np.ndarray:
         p = self.p
@@ -937,6 +941,7 @@ class Handling(Model):
         where = f"{self.name}/jturn_100"
         diverged = res.messages()
         max_beta = np.nanmax(np.abs(o["sideslip"]), axis=1, initial=0.0)
+        turn = 1.0 if p.handwheel_angle > 0 else -1.0
         for i in range(n):
             reason = ""
             if diverged[i]:
@@ -945,9 +950,10 @@ class Handling(Model):
                 k = int(np.argmax(np.abs(o["sideslip"][i]) > p.spin_sideslip_limit))
                 reason = (f"spins: sideslip reached {math.degrees(p.spin_sideslip_limit):g} deg at "
                           f"t = {t[k]:.3f} s")
-            elif not (yaw["steady"][i] > 0 and ay["steady"][i] > 0):
-                reason = (f"no steady left turn: steady yaw rate {math.degrees(yaw['steady'][i]):.3g} deg/s, "
-                          f"lateral acceleration {ay['steady'][i]:.3g} m/s^2")
+            elif not (turn * yaw["steady"][i] > 0 and turn * ay["steady"][i] > 0):
+                reason = (f"turns the wrong way: steady yaw rate {math.degrees(yaw['steady'][i]):.3g} deg/s, "
+                          f"lateral acceleration {ay['steady'][i]:.3g} m/s^2 for a handwheel step of "
+                          f"{math.degrees(p.handwheel_angle):g} deg")
             else:
                 unsettled = [name for name, m in metrics.items() if not m["settled"][i]]
                 if unsettled:

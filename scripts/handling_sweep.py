@@ -1,0 +1,71 @@
+"""One-at-a-time sweep of the 36 body-suspension variables through the J-turn (docs/handling_sweep.md).
+
+Each variable goes to the lower and to the upper end of its admissible range
+with the others at the reference; the table gives the change of every J-turn
+index from the lower to the upper end, in % of the reference car's value
+(``100 (y(upper) - y(lower)) / |y(reference)|``). All 73 designs run as one batch.
+
+Run::
+
+    python scripts/handling_sweep.py > docs/handling_sweep.md
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from chassisopt.vehicle.handling import Handling
+
+
+def sweep(model: Handling) -> tuple[np.ndarray, np.ndarray]:
+    """The reference row and the (lower, upper) rows of every variable: Y of shape (1 + 2 n_vars, n_indexes)."""
+    space = model.space
+    X = np.repeat(space.reference, 1 + 2 * len(space), axis=0)
+    for j, var in enumerate(space):
+        X[1 + 2 * j, j] = var.lower
+        X[2 + 2 * j, j] = var.upper
+    ev = model.evaluate(X, condition="jturn_100")
+    if not ev.ok.all():
+        bad = int(np.flatnonzero(~ev.ok)[0])
+        raise RuntimeError(f"row {bad}: {ev.message[bad]}")
+    return X, ev.Y
+
+
+def changes(model: Handling, Y: np.ndarray) -> np.ndarray:
+    """Change lower -> upper of every index, % of |reference|: shape (n_vars, n_indexes)."""
+    ref = Y[0]
+    return 100.0 * (Y[2::2] - Y[1::2]) / np.abs(ref)
+
+
+def main() -> None:
+    model = Handling()
+    start = time.perf_counter()
+    X, Y = sweep(model)
+    elapsed = time.perf_counter() - start
+    delta = changes(model, Y)
+    cond = model.condition("jturn_100")
+    short = {"lateral_acc": "a_y", "sideslip_angle": "β", "roll_angle": "roll", "lateral_acc_delay": "D50 a_y",
+             "yaw_rate_delay": "D50 r", "roll_angle_delay": "D50 roll", "yaw_rate_overshoot": "r overshoot",
+             "yaw_rate_response_time": "T_R90 r"}
+    print("# Handling sweep: every design variable through the J-turn\n")
+    print("Written by `python scripts/handling_sweep.py > docs/handling_sweep.md` (reference car of")
+    print("`chassisopt.vehicle.handling.HandlingParameters`). Each variable goes from the lower to the upper")
+    print("end of its admissible range, the others at the reference; each cell is the change of a")
+    print("`jturn_100` index in % of the reference car's value. 0 means exactly no change: the variable does")
+    print("not enter the handling model (longitudinal bushings, vertical subframe mounts).\n")
+    ref = ", ".join(f"{short[i.name]} {v:.4g} {i.unit}" for i, v in zip(cond.indexes, Y[0]))
+    print(f"Reference car: {ref}.\n")
+    print("| variable | range | " + " | ".join(short[i.name] for i in cond.indexes) + " |")
+    print("|---|---|" + "---:|" * len(cond.indexes))
+    for j, var in enumerate(model.space):
+        cells = " | ".join("0" if d == 0 else f"{d:+.2f}" for d in delta[j])
+        print(f"| `{var.name}` | {var.lower:g}-{var.upper:g} {var.unit} | {cells} |")
+    moved = [v.name for j, v in enumerate(model.space) if np.abs(delta[j]).max() > 0]
+    print(f"\n{len(moved)} of {len(model.space)} variables move at least one J-turn index; "
+          f"{len(X)} J-turns in {elapsed:.1f} s.")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,262 @@
+"""The handling model (chassisopt.vehicle.handling): Tab. 4, linear gains, ISO 7401 metrics, failures, sweep."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from chassisopt import check_model
+from chassisopt.errors import ConfigError
+from chassisopt.simulate.base import FAILED, OK, Model
+from chassisopt.vehicle.handling import (
+    JTURN_INDEXES,
+    Handling,
+    HandlingParameters,
+    body_suspension_variables,
+    step_response_metrics,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+BODY_NAMES = [  # BODY_VARIABLES.md
+    f"{axle}_{name}" for axle in ("front", "rear")
+    for name in ("spring_stiffness", "bump_stop_engagement", "bump_stop_exponent", "damper_bump_low_speed_ratio",
+                 "damper_rebound_low_speed_ratio", "damper_high_speed_ratio")
+] + [
+    f"{b}_{part}" for b in ("lca_front_bushing_x", "lca_front_bushing_y", "lca_rear_bushing_x", "lca_rear_bushing_y",
+                            "subframe_front_mount_x", "subframe_front_mount_z", "subframe_rear_mount_x",
+                            "subframe_rear_mount_z")
+    for part in ("stiffness", "linear_limit", "exponent")
+]
+#: variables that only act longitudinally or vertically: they must not move the J-turn at all
+RIDE_ONLY = [n for n in BODY_NAMES if n.startswith(("lca_front_bushing_x", "lca_rear_bushing_x", "subframe_front_mount_z",
+                                                       "subframe_rear_mount_z"))]
+#: variables that must move the J-turn: springs, dampers, lower-arm y bushings, subframe x mounts
+HANDLING = ["front_spring_stiffness", "rear_spring_stiffness"] + [
+    f"{axle}_damper_{d}_ratio" for axle in ("front", "rear") for d in ("bump_low_speed", "rebound_low_speed", "high_speed")
+] + ["lca_front_bushing_y_stiffness", "lca_rear_bushing_y_stiffness", "subframe_front_mount_x_stiffness",
+     "subframe_rear_mount_x_stiffness"]
+
+
+@pytest.fixture(scope="module")
+def model() -> Handling:
+    return Handling()
+
+
+@pytest.fixture(scope="module")
+def sweep(model):
+    """Reference, then every variable at its lower and upper end (one batch): X, Y."""
+    space = model.space
+    X = np.repeat(space.reference, 1 + 2 * len(space), axis=0)
+    for j, var in enumerate(space):
+        X[1 + 2 * j, j] = var.lower
+        X[2 + 2 * j, j] = var.upper
+    ev = model.evaluate(X, condition="jturn_100")
+    assert ev.ok.all(), [m for m in ev.message if m]
+    return X, ev.Y
+
+
+def column(name: str) -> int:
+    return [i.name for i in JTURN_INDEXES].index(name)
+
+
+# ----------------------------------------------------------------------------- contract
+
+def test_contract(model):
+    assert isinstance(model, Model) and model.name == "handling"
+    assert list(model.space.names) == BODY_NAMES
+    assert [v.name for v in body_suspension_variables()] == BODY_NAMES
+    assert model.space["front_spring_stiffness"].reference == 24.1 and model.space["front_spring_stiffness"].scale == 1e3
+    assert model.space["lca_front_bushing_y_stiffness"].lower == 5000.0
+    assert model.space["subframe_rear_mount_x_linear_limit"].unit == "mm"
+    assert [c.name for c in model.conditions] == ["jturn_100"]
+    assert model.index_names[0] == "jturn_100.lateral_acc"
+    units = {i.name: i.unit for i in JTURN_INDEXES}
+    assert units == {"lateral_acc": "m/s^2", "sideslip_angle": "deg", "roll_angle": "deg", "lateral_acc_delay": "s",
+                     "yaw_rate_delay": "s", "roll_angle_delay": "s", "yaw_rate_overshoot": "-",
+                     "yaw_rate_response_time": "s"}
+    assert all(i.sense == "target" for i in JTURN_INDEXES)
+
+
+def test_every_parameter_has_unit_and_source():
+    calibrated = []
+    for f in dataclasses.fields(HandlingParameters):
+        assert f.metadata.get("unit"), f.name
+        source = f.metadata.get("source", "")
+        assert source == "calibration" or set(source.split("/")) <= {"S", "C", "E", "M"}, f.name
+        if source == "calibration":
+            calibrated.append(f.name)
+    assert sorted(calibrated) == ["front_anti_roll_bar", "rear_roll_steer", "steering_compliance", "steering_lag"]
+
+
+def test_bad_parameters_are_reported():
+    with pytest.raises(ConfigError, match="steering_ratio must be > 0"):
+        HandlingParameters(steering_ratio=0.0)
+    with pytest.raises(ConfigError, match="duration .* must leave at least"):
+        HandlingParameters(duration=1.0)
+    with pytest.raises(ConfigError, match="handwheel_angle must not be 0"):
+        HandlingParameters(handwheel_angle=0.0)
+    with pytest.raises(ConfigError, match="nowhere.tir: cannot read"):
+        Handling(HandlingParameters(tyre_file="nowhere.tir"))
+
+
+def test_check_model_passes():
+    short = Handling(HandlingParameters(duration=2.0, time_step=4e-3))  # a cheaper run of the same equations
+    assert len(check_model(short, n=2)) == 4
+
+
+def test_targets_are_the_reference_car(model, sweep):
+    _, Y = sweep
+    targets = model.targets()
+    assert list(targets) == list(model.index_names)
+    np.testing.assert_allclose(list(targets.values()), Y[0], rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------- truth
+
+def test_reference_car_reproduces_table_4(sweep):
+    """Seed Tab. 4, computed column: β 1.4°, roll 3.2°, yaw rate 13°/s, D50(a_y) 0.11 s - within 10 % (in fact 0.5 %)."""
+    _, Y = sweep
+    ref = Y[0]
+    yaw_rate = math.degrees(ref[column("lateral_acc")] / (100 / 3.6))  # steady state: a_y = V r
+    got = {"sideslip": -ref[column("sideslip_angle")], "roll": ref[column("roll_angle")], "yaw_rate": yaw_rate,
+           "delay": ref[column("lateral_acc_delay")]}
+    table = {"sideslip": 1.4, "roll": 3.2, "yaw_rate": 13.0, "delay": 0.11}
+    for key, value in table.items():
+        assert abs(got[key] / value - 1) < 0.10, (key, got[key])
+        assert abs(got[key] / value - 1) < 0.005, (key, got[key])
+
+
+def test_linear_range_matches_the_bicycle_model():
+    """A 1° handwheel step (0.07 m/s²): steady gains equal the linear bicycle model of the same parameters."""
+    small = Handling(HandlingParameters(handwheel_angle=math.radians(1.0)))
+    X = np.repeat(small.space.reference, 3, axis=0)
+    X[1, small.space.index("front_spring_stiffness")] = 17.0
+    X[1, small.space.index("lca_rear_bushing_y_stiffness")] = 1000.0
+    X[2, small.space.index("rear_spring_stiffness")] = 28.0
+    X[2, small.space.index("subframe_front_mount_x_stiffness")] = 500.0
+    res = small.simulate(X)
+    assert (res.status == OK).all(), res.message
+    gains = small.linear_gains(X)
+    delta_h = small.parameter_set.handwheel_angle
+    m = res.metrics
+    np.testing.assert_allclose(m["yaw_rate"]["steady"] / delta_h, gains.yaw_rate, rtol=2e-3)
+    np.testing.assert_allclose(m["lateral_acc"]["steady"] / delta_h, gains.lateral_acc, rtol=2e-3)
+    np.testing.assert_allclose(m["sideslip"]["steady"] / delta_h, gains.sideslip, rtol=5e-3)
+    np.testing.assert_allclose(m["roll"]["steady"] / m["lateral_acc"]["steady"], gains.roll, rtol=2e-3)
+    # the designs differ, and the gains follow them
+    assert np.ptp(gains.yaw_rate) / gains.yaw_rate.mean() > 0.02
+
+
+def test_understeer_at_0_6_g_is_what_table_4_implies(model, sweep):
+    """PHYSICS §3.5(a): with i_s = 17, r = 13 deg/s needs a secant understeer gradient of 6.35 deg/g."""
+    _, Y = sweep
+    p = model.parameter_set
+    ay = Y[0, column("lateral_acc")]
+    r = ay / p.speed
+    k_eff = math.degrees(p.handwheel_angle / p.steering_ratio - p.wheelbase * r / p.speed) / (ay / p.gravity)
+    assert k_eff == pytest.approx(6.35, abs=0.05)
+
+
+def test_left_and_right_turns_are_mirror_images(model, sweep):
+    X, Y = sweep
+    rows = [0, 1 + 2 * model.space.index("rear_damper_rebound_low_speed_ratio")]  # asymmetric damper, mirrored
+    right = Handling(HandlingParameters(handwheel_angle=-math.radians(90.0))).evaluate(X[rows], condition="jturn_100")
+    assert right.ok.all(), right.message
+    signed = [column(n) for n in ("lateral_acc", "sideslip_angle", "roll_angle")]
+    np.testing.assert_allclose(right.Y[:, signed], -Y[rows][:, signed], rtol=1e-9)
+    others = [j for j in range(len(JTURN_INDEXES)) if j not in signed]
+    np.testing.assert_allclose(right.Y[:, others], Y[rows][:, others], rtol=1e-9)
+
+
+def test_results_converge_when_the_step_is_halved(model, sweep):
+    X, Y = sweep
+    rows = [0, 1 + 2 * model.space.index("rear_spring_stiffness")]
+    fine = Handling(HandlingParameters(time_step=1e-3)).evaluate(X[rows], condition="jturn_100")
+    assert np.abs(fine.Y / Y[rows] - 1).max() < 2e-3
+
+
+# ----------------------------------------------------------------------------- ISO 7401 metrics
+
+def test_delays_use_interpolated_crossings():
+    """First-order responses sampled at 20 ms: the interpolated D50 is far closer than the nearest sample."""
+    tau = np.array([0.05, 0.083, 0.137])
+    t = np.arange(0.0, 3.0 + 1e-9, 0.02)
+    start = 0.101
+    y = np.where(t >= start, 1.0 - np.exp(-(t - start) / tau[:, None]), 0.0) * 2.5
+    m = step_response_metrics(t, y, origin=start, start=start - 0.05, steady_window=0.5, settle_window=1.0,
+                              settle_tolerance=0.02)
+    exact50 = tau * math.log(2.0)
+    exact90 = tau * math.log(10.0)
+    np.testing.assert_allclose(m["steady"], 2.5, rtol=1e-6)
+    assert np.abs(m["delay"] - exact50).max() < 2.5e-3           # linear interpolation: O(dt²)
+    np.testing.assert_allclose(m["response_time"], exact90, atol=2.5e-3)
+    nearest = t[np.argmin(np.abs(y - 1.25), axis=1)] - start
+    assert np.abs(nearest - exact50).max() > 3 * np.abs(m["delay"] - exact50).max()
+    assert m["settled"].all() and np.all(m["overshoot"] < 1e-6)
+
+
+def test_overshoot_of_a_second_order_response_and_the_settling_check():
+    zeta, wn = 0.4, 12.0
+    wd = wn * math.sqrt(1 - zeta ** 2)
+    t = np.arange(0.0, 4.0 + 1e-9, 1e-3)
+    s = np.clip(t - 0.2, 0.0, None)
+    step = 1 - np.exp(-zeta * wn * s) * (np.cos(wd * s) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * s))
+    cycle = step + 0.1 * np.sin(2 * np.pi * 3.0 * t) * (t > 1.0)   # a limit cycle of 10 % on top
+    m = step_response_metrics(t, np.vstack([step, -step, cycle]), origin=0.2, start=0.2, steady_window=0.5,
+                              settle_window=1.0, settle_tolerance=0.02)
+    expected = math.exp(-zeta * math.pi / math.sqrt(1 - zeta ** 2))
+    np.testing.assert_allclose(m["overshoot"][:2], expected, rtol=1e-3)
+    np.testing.assert_allclose(m["steady"][:2], [1.0, -1.0], rtol=1e-6)
+    np.testing.assert_allclose(m["delay"][0], m["delay"][1], rtol=1e-12)   # a negative-going response alike
+    assert m["settled"].tolist() == [True, True, False]
+    assert m["variation"][2] > 0.09
+
+
+def test_a_spinning_car_and_a_limit_cycle_are_failed_rows():
+    spinner = Handling(HandlingParameters(rear_roll_steer=0.8, steering_compliance=0.0, front_roll_steer=0.0,
+                                          duration=2.5))
+    ev = spinner.evaluate(spinner.space.reference, condition="jturn_100")
+    assert ev.status[0] == FAILED and np.isnan(ev.Y).all()
+    assert re.match(r"handling/jturn_100: spins: sideslip reached 15 deg at t = \d\.\d+ s", ev.message[0])
+    cycling = Handling(HandlingParameters(tyre_friction_scale=0.6))
+    ev = cycling.evaluate(cycling.space.reference, condition="jturn_100")
+    assert ev.status[0] == FAILED
+    assert "does not settle (limit cycle or slow drift)" in ev.message[0]
+
+
+# ----------------------------------------------------------------------------- sweep
+
+def test_every_handling_variable_moves_a_jturn_index(model, sweep):
+    X, Y = sweep
+    change = np.abs(Y[2::2] - Y[1::2]) / np.abs(Y[0])
+    by_name = dict(zip(model.space.names, change))
+    for name in HANDLING:
+        assert by_name[name].max() > 1e-3, (name, by_name[name])  # at least 0.1 % of the reference
+    for name in RIDE_ONLY:
+        assert by_name[name].max() == 0.0, name
+    # roll stiffness: stiffer springs roll less; a larger rear share of it moves load transfer to the
+    # rear axle, which then slips more (more sideslip) and understeers less (more lateral acceleration)
+    assert by_name["front_spring_stiffness"][column("roll_angle")] > 0.2
+    j = model.space.index("rear_spring_stiffness")
+    soft, stiff = Y[1 + 2 * j], Y[2 + 2 * j]
+    assert stiff[column("roll_angle")] < soft[column("roll_angle")]
+    assert stiff[column("sideslip_angle")] < soft[column("sideslip_angle")] < 0
+    assert stiff[column("lateral_acc")] > soft[column("lateral_acc")]
+    # stiffer lower-arm bushings steer less out of the turn: more lateral acceleration
+    j = model.space.index("lca_rear_bushing_y_stiffness")
+    assert Y[2 + 2 * j, column("lateral_acc")] > Y[1 + 2 * j, column("lateral_acc")]
+
+
+def test_sweep_table_in_the_docs_is_current(model, sweep):
+    _, Y = sweep
+    text = (ROOT / "docs" / "handling_sweep.md").read_text()
+    change = 100.0 * (Y[2::2] - Y[1::2]) / np.abs(Y[0])
+    for name, row in zip(model.space.names, change):
+        line = next(ln for ln in text.splitlines() if ln.startswith(f"| `{name}` |"))
+        cells = [c.strip() for c in line.strip("|").split("|")[2:]]
+        np.testing.assert_allclose([float(c) for c in cells], row, atol=0.006, err_msg=name)
