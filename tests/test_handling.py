@@ -260,3 +260,30 @@ def test_sweep_table_in_the_docs_is_current(model, sweep):
         line = next(ln for ln in text.splitlines() if ln.startswith(f"| `{name}` |"))
         cells = [c.strip() for c in line.strip("|").split("|")[2:]]
         np.testing.assert_allclose([float(c) for c in cells], row, atol=0.006, err_msg=name)
+
+
+# ----------------------------------------------------------------------------- study
+
+def test_a_handling_study_aims_at_the_reference_car(tmp_path, model, sweep, monkeypatch):
+    """`chassisopt init handling` writes every J-turn index as a target at the reference car's value, and a
+    study without [objectives] uses the same targets."""
+    from chassisopt import Study
+    from chassisopt.templates import study_template
+
+    _, Y = sweep
+    reference = dict(zip(model.index_names, Y[0]))
+    monkeypatch.setattr(Handling, "targets", lambda self: dict(reference))  # the sweep already ran the reference
+    text = study_template("handling")
+    for name, value in reference.items():
+        line = next(ln for ln in text.splitlines() if ln.startswith(f'"{name}" = {{ target = '))
+        assert float(line.split("target = ")[1].split()[0]) == pytest.approx(value, rel=1e-5)
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "study.toml").write_text(text)
+    objectives = Study.open(tmp_path / "a").objectives()
+    assert [o.sense for o in objectives] == ["target"] * len(JTURN_INDEXES)
+    np.testing.assert_allclose([o.target for o in objectives], Y[0], rtol=1e-5)
+    start, end = text.index("[objectives]"), text.index("[constraints]")
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "study.toml").write_text(text[:start] + text[end:])
+    objectives = Study.open(tmp_path / "b").objectives()
+    assert [(o.name, o.sense, o.target) for o in objectives] == [(n, "target", v) for n, v in reference.items()]

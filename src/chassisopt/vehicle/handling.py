@@ -215,7 +215,10 @@ class HandlingParameters:
         Start and duration (0 to 100 %) of the handwheel ramp; ISO 7401 asks
         "as fast as possible" [E, §3.4].
     duration : float, s
-        Simulated time [E].
+        Simulated time: 5 s, so that slowly settling corners of the design
+        space (soft front springs with soft rebound damping: a sideslip time
+        constant of about 0.6 s) are settled; at 4 s such a design varied by
+        2.2 % over the last second [C, benchmarks/bench_handling.py, seed 3].
     time_step : float, s
         RK4 step [C: converged, see the tests].
     steady_window, settle_window, settle_tolerance : float
@@ -263,9 +266,9 @@ class HandlingParameters:
     tyre_friction_scale: float = _p(1.0, "-", "E", "λ_μy")
     tyre_relaxation_scale: float = _p(1.0, "-", "E", "λ_σα")
     steering_ratio: float = _p(17.0, "-", "E", "overall steering ratio i_s")
-    steering_lag: float = _p(0.05026, "s", "calibration", "handwheel-to-road-wheel lag τ_s")
-    steering_compliance: float = _p(8.049e-6, "rad/N", "calibration", "steering-system compliance c_s")
-    front_anti_roll_bar: float = _p(18215.0, "N*m/rad", "calibration", "front anti-roll bar at the wheels")
+    steering_lag: float = _p(0.05024, "s", "calibration", "handwheel-to-road-wheel lag τ_s")
+    steering_compliance: float = _p(8.058e-6, "rad/N", "calibration", "steering-system compliance c_s")
+    front_anti_roll_bar: float = _p(18200.0, "N*m/rad", "calibration", "front anti-roll bar at the wheels")
     rear_anti_roll_bar: float = _p(0.0, "N*m/rad", "E", "rear anti-roll bar at the wheels")
     front_roll_centre_height: float = _p(0.08, "m", "E", "front roll-centre height")
     rear_roll_centre_height: float = _p(0.12, "m", "E", "rear roll-centre height")
@@ -281,7 +284,7 @@ class HandlingParameters:
     handwheel_angle: float = _p(math.radians(90.0), "rad", "S", "handwheel step")
     steering_start: float = _p(0.1, "s", "E", "start of the handwheel ramp")
     steering_rise_time: float = _p(0.2, "s", "E", "duration of the handwheel ramp, 0 to 100 %")
-    duration: float = _p(4.0, "s", "E", "simulated time")
+    duration: float = _p(5.0, "s", "C", "simulated time (every Sobol design of the 36-variable space settles)")
     time_step: float = _p(2e-3, "s", "C", "RK4 step")
     steady_window: float = _p(0.5, "s", "E", "averaging window of the steady state")
     settle_window: float = _p(1.0, "s", "E", "window of the settling check")
@@ -764,9 +767,11 @@ class Handling(Model):
     Notes
     -----
     Numerics: RK4 at 2 ms; halving the step changes no index by more than
-    0.2 % (``tests/test_handling.py``). One design costs about 2000 steps of four
-    right-hand-side calls of some 300 NumPy operations on (n, 4) arrays, so the
-    cost per design falls steeply with the batch size.
+    0.2 % (``tests/test_handling.py``), and ``benchmarks/bench_handling.py``
+    compares the indexes with a per-design ``solve_ivp`` (RK45, rtol 1e-8). One
+    design costs 2500 steps of four right-hand-side calls of some 300 NumPy
+    operations on (n, 4) arrays, so the cost per design falls steeply with the
+    batch size.
     """
 
     name = "handling"
