@@ -109,11 +109,14 @@ def test_check_model_passes():
     assert len(check_model(short, n=2)) == 4
 
 
-def test_targets_are_the_reference_car(model, sweep):
+def test_targets_are_the_reference_car(sweep, monkeypatch):
     _, Y = sweep
-    targets = model.targets()
-    assert list(targets) == list(model.index_names)
-    np.testing.assert_allclose(list(targets.values()), Y[0], rtol=1e-12)
+    cheap = Handling(HandlingParameters(time_step=4e-3))  # the same car at twice the step
+    targets = cheap.targets()
+    assert list(targets) == list(cheap.index_names)
+    np.testing.assert_allclose(list(targets.values()), Y[0], rtol=1e-3)
+    monkeypatch.setattr(Handling, "evaluate", lambda *a, **k: pytest.fail("targets are computed once"))
+    assert cheap.targets() == targets
 
 
 # ----------------------------------------------------------------------------- truth
@@ -173,11 +176,23 @@ def test_left_and_right_turns_are_mirror_images(model, sweep):
     np.testing.assert_allclose(right.Y[:, others], Y[rows][:, others], rtol=1e-9)
 
 
+def test_results_converge_when_the_step_is_doubled(model, sweep):
+    """RK4 at 4 ms is within 0.1 % of the default 2 ms; the error of 2 ms is then some 16 times smaller."""
+    X, Y = sweep
+    rows = [0, 1 + 2 * model.space.index("rear_spring_stiffness"), 1 + 2 * model.space.index("front_spring_stiffness")]
+    coarse = Handling(HandlingParameters(time_step=4e-3)).evaluate(X[rows], condition="jturn_100")
+    change = np.abs(coarse.Y / Y[rows] - 1)
+    assert change.max() < 1e-3
+    assert change.max() > 0  # a different step does change the result
+
+
+@pytest.mark.slow
 def test_results_converge_when_the_step_is_halved(model, sweep):
+    """``python -m pytest -m slow tests/test_handling.py``: 1 ms against the default 2 ms."""
     X, Y = sweep
     rows = [0, 1 + 2 * model.space.index("rear_spring_stiffness")]
     fine = Handling(HandlingParameters(time_step=1e-3)).evaluate(X[rows], condition="jturn_100")
-    assert np.abs(fine.Y / Y[rows] - 1).max() < 2e-3
+    assert np.abs(fine.Y / Y[rows] - 1).max() < 2e-4
 
 
 # ----------------------------------------------------------------------------- ISO 7401 metrics
@@ -223,7 +238,7 @@ def test_a_spinning_car_and_a_limit_cycle_are_failed_rows():
     ev = spinner.evaluate(spinner.space.reference, condition="jturn_100")
     assert ev.status[0] == FAILED and np.isnan(ev.Y).all()
     assert re.match(r"handling/jturn_100: spins: sideslip reached 15 deg at t = \d\.\d+ s", ev.message[0])
-    cycling = Handling(HandlingParameters(tyre_friction_scale=0.6))
+    cycling = Handling(HandlingParameters(tyre_friction_scale=0.6, duration=2.5))
     ev = cycling.evaluate(cycling.space.reference, condition="jturn_100")
     assert ev.status[0] == FAILED
     assert "does not settle (limit cycle or slow drift)" in ev.message[0]
