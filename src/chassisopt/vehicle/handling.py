@@ -178,7 +178,9 @@ class HandlingParameters:
         F_max of the progressive laws, 3-10 kN [E, §1.1].
     tyre_file : str
         Magic Formula property file: the shipped Pacejka (2006) 205/60R15 set,
-        or the path of a user's ``.tir`` [S, §3.2].
+        or the path of a user's ``.tir`` (absolute, or relative to the working
+        directory) [S, §3.2]. Its conicity and ply-steer shifts are dropped and
+        the right-hand tyres are mirrored, so the car is left-right symmetric.
     tyre_cornering_stiffness_scale : float, -
         λ_Ky: the 1990s 60-series set is softer than a modern 205/55R16; 1.1-1.5 [E, §3.2, §3.5].
     tyre_friction_scale, tyre_relaxation_scale : float, -
@@ -713,13 +715,12 @@ class _HandlingRHS:
         # load transfer through the roll centres and the unsprung masses: one fixed-point pass on the
         # tyre forces (their load sensitivity changes the transfer by a few newtons)
         fy = self._tyre_forces(slip, fz)
-        for _ in range(1):
-            axle = np.stack([fy[:, 0] + fy[:, 1], fy[:, 2] + fy[:, 3]], axis=1)
-            acc = axle.sum(axis=1) / p.total_mass
-            moment = axle * self.h_rc + self.m_u_axle * acc[:, None] * p.wheel_centre_height
-            transfer = np.repeat(moment, 2, axis=1) / self.track
-            fz_all = fz - (2.0 * self.y / self.track) * transfer
-            fy = self._tyre_forces(slip, fz_all)
+        axle = np.stack([fy[:, 0] + fy[:, 1], fy[:, 2] + fy[:, 3]], axis=1)
+        acc = axle.sum(axis=1) / p.total_mass
+        moment = axle * self.h_rc + self.m_u_axle * acc[:, None] * p.wheel_centre_height
+        transfer = np.repeat(moment, 2, axis=1) / self.track
+        fz_all = fz - (2.0 * self.y / self.track) * transfer
+        fy = self._tyre_forces(slip, fz_all)
         self.wheel_loads = fz_all
         # steer of each wheel: steering lag output, compliance and roll steer
         front = fy[:, 0:2]
