@@ -195,6 +195,27 @@ def test_results_converge_when_the_step_is_halved(model, sweep):
     assert np.abs(fine.Y / Y[rows] - 1).max() < 2e-4
 
 
+def test_bushing_laws_are_inverted_to_machine_precision():
+    """The deflection under a force, deep in the progressive zone too (up to 7 mm for a 0.5 mm linear limit)."""
+    from chassisopt.vehicle.components import progressive_spring_force as law
+    from chassisopt.vehicle.handling import _invert_progressive
+
+    rng = np.random.default_rng(0)
+    force = rng.uniform(-8000.0, 8000.0, 500)
+    k, x_it, expo = rng.uniform(0.5e6, 2e6, 500), rng.uniform(0.5e-3, 3e-3, 500), rng.uniform(2.0, 3.0, 500)
+    u = _invert_progressive(force, (k, x_it, expo), 3000.0, 4e-3)
+    np.testing.assert_allclose(law(u, k, x_it, expo, 3000.0, x_it + 4e-3), force, rtol=0, atol=1e-8)
+    assert np.abs(u).max() > 5e-3
+    # two laws in parallel behind a lever (the subframe's yaw)
+    u = _invert_progressive(force, (k, x_it, expo), 3000.0, 4e-3, other=(0.7 * k, 1.2 * x_it, expo),
+                            other_f_max=2000.0, lever=0.9)
+    total = law(u, k, x_it, expo, 3000.0, x_it + 4e-3) + law(u, 0.7 * k, 1.2 * x_it, expo, 2000.0, 1.2 * x_it + 4e-3)
+    np.testing.assert_allclose(0.9 * total, force, rtol=0, atol=1e-8)
+    # inside the linear zone the linear solution is exact
+    small = _invert_progressive(np.array([100.0, -100.0]), (np.array([1e6, 1e6]), 1e-3, 2.5), 3000.0, 4e-3)
+    np.testing.assert_array_equal(small, [1e-4, -1e-4])
+
+
 # ----------------------------------------------------------------------------- ISO 7401 metrics
 
 def test_delays_use_interpolated_crossings():

@@ -29,9 +29,13 @@ with its bump and rebound stops (seed eq. 2, PHYSICS §1.1), the extension speed
 
     F_z,i = F_z,static,i + F_susp,i - (2 y_i / t) (F_y,axle h_rc + m_u,axle A h_wc) / t
 
-(roll-centre and unsprung-mass load transfer; the outer wheel gains). The tyre
-force is ``F_y,i = F_y0,ISO(-α'_i, F_z,i)`` with the conicity/ply-steer shifts
-left out (the same tyre on both sides, PHYSICS §3.2), and its relaxation length
+(roll-centre and unsprung-mass load transfer; the outer wheel gains), with
+``F_y,axle`` and ``A ≈ Σ F_y / m`` from the tyre forces at the loads without it
+(one fixed-point pass: the load sensitivity changes the transfer by a few
+newtons). The tyre force is ``F_y,i = F_y0,ISO(-α'_i, F_z,i)`` on the left and
+``-F_y0,ISO(α'_i, F_z,i)`` on the mirrored right-hand tyres, with the
+conicity/ply-steer shifts left out (PHYSICS §3.2), so that the car is
+left-right symmetric; its relaxation length
 ``σ_i = σ_α(F_z,i) + |K_yα(F_z,i)| / k_y,i`` adds the suspension's lateral
 compliance ``1/k_y`` at the wheel (§3.3).
 
