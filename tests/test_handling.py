@@ -147,10 +147,11 @@ def test_linear_range_matches_the_bicycle_model():
     gains = small.linear_gains(X)
     delta_h = small.parameter_set.handwheel_angle
     m = res.metrics
-    np.testing.assert_allclose(m["yaw_rate"]["steady"] / delta_h, gains.yaw_rate, rtol=2e-3)
-    np.testing.assert_allclose(m["lateral_acc"]["steady"] / delta_h, gains.lateral_acc, rtol=2e-3)
-    np.testing.assert_allclose(m["sideslip"]["steady"] / delta_h, gains.sideslip, rtol=5e-3)
-    np.testing.assert_allclose(m["roll"]["steady"] / m["lateral_acc"]["steady"], gains.roll, rtol=2e-3)
+    # measured: within 1e-4 (the tyres' curvature and the load transfer at 0.07 m/s²)
+    np.testing.assert_allclose(m["yaw_rate"]["steady"] / delta_h, gains.yaw_rate, rtol=5e-4)
+    np.testing.assert_allclose(m["lateral_acc"]["steady"] / delta_h, gains.lateral_acc, rtol=5e-4)
+    np.testing.assert_allclose(m["sideslip"]["steady"] / delta_h, gains.sideslip, rtol=5e-4)
+    np.testing.assert_allclose(m["roll"]["steady"] / m["lateral_acc"]["steady"], gains.roll, rtol=5e-4)
     # the designs differ, and the gains follow them
     assert np.ptp(gains.yaw_rate) / gains.yaw_rate.mean() > 0.02
 
