@@ -312,7 +312,7 @@ class HandlingParameters:
             object.__setattr__(self, f.name, float(value))
         signed = ("front_roll_steer", "rear_roll_steer", "subframe_steer_lever", "steering_compliance",
                   "front_anti_roll_bar", "rear_anti_roll_bar", "front_roll_centre_height",
-                  "rear_roll_centre_height", "steering_start", "handwheel_angle")
+                  "rear_roll_centre_height", "steering_start", "handwheel_angle", "lca_front_bushing_load_share")
         for f in fields(self):
             if f.name in signed or f.name == "tyre_file":
                 continue
