@@ -104,6 +104,25 @@ def test_bad_parameters_are_reported():
         Handling(HandlingParameters(tyre_file="nowhere.tir"))
 
 
+def test_a_users_tyre_file_is_read_once_and_travels_with_the_model(tmp_path, model):
+    import pickle
+    from importlib import resources
+
+    from chassisopt.vehicle.magic_formula import SHIPPED_TYRE
+
+    text = (resources.files("chassisopt.data") / SHIPPED_TYRE).read_text()
+    path = tmp_path / "mine.tir"
+    path.write_text(text.replace("PKY1                     = -14.95", "PKY1                     = -16.0"))
+    mine = Handling(HandlingParameters(tyre_file=str(path)))
+    assert mine.tyre["PKY1"] == -16.0 and mine.fingerprint() != model.fingerprint()
+    blob = pickle.dumps(mine)
+    path.unlink()
+    clone = pickle.loads(blob)  # a worker without the file
+    assert clone.tyre == mine.tyre and clone.fingerprint() == mine.fingerprint()
+    np.testing.assert_allclose(mine.linear_gains(model.space.reference).front_cornering_stiffness,
+                               16.0 / 14.95 * model.linear_gains(model.space.reference).front_cornering_stiffness)
+
+
 def test_check_model_passes():
     short = Handling(HandlingParameters(duration=2.0, time_step=4e-3))  # a cheaper run of the same equations
     assert len(check_model(short, n=2)) == 4

@@ -747,7 +747,9 @@ class _HandlingRHS:
         tyre = self.tyre
         sigma = tyre._relaxation_length(np.maximum(fz_all, 0.0)) \
             + np.abs(tyre._cornering_stiffness(np.maximum(fz_all, 0.0), 0.0)) * self.lateral_compliance
-        sigma = np.maximum(sigma, 1e-3)
+        # a wheel about to lift has a vanishing relaxation length; 5 cm keeps V/σ within the RK4
+        # step's stability (its force is small there anyway)
+        sigma = np.maximum(sigma, 0.05)
         dy = np.empty_like(s)
         dy[:, 0] = acc - V * r
         dy[:, 1] = r_dot
@@ -787,8 +789,11 @@ class Handling(Model):
             parameters = HandlingParameters()
         if not isinstance(parameters, HandlingParameters):
             raise ConfigError(f"Handling: parameters must be HandlingParameters, got {type(parameters).__name__}")
+        self._setup(parameters, parameters.tyre())
+
+    def _setup(self, parameters: HandlingParameters, tyre: MagicFormulaTyre) -> None:
         self.parameter_set = parameters
-        self.tyre = parameters.tyre()
+        self.tyre = tyre
         self.space = DesignSpace(body_suspension_variables())
         p = parameters
         text = (f"ISO 7401 J-turn at {p.speed * 3.6:g} km/h, {math.degrees(p.handwheel_angle):g} deg handwheel "
@@ -818,10 +823,11 @@ class Handling(Model):
         return dict(self._targets)
 
     def __getstate__(self) -> dict:
-        return {"parameter_set": self.parameter_set}
+        # the tyre travels as coefficients: a worker need not see the user's .tir file
+        return {"parameter_set": self.parameter_set, "tyre": self.tyre}
 
     def __setstate__(self, state: dict) -> None:
-        self.__init__(state["parameter_set"])
+        self._setup(state["parameter_set"], state["tyre"])
 
     # -- designs ----------------------------------------------------------------------
     def _designs(self, X: np.ndarray) -> _Designs:
