@@ -292,7 +292,10 @@ def test_every_handling_variable_moves_a_jturn_index(model, sweep):
     change = np.abs(Y[2::2] - Y[1::2]) / np.abs(Y[0])
     by_name = dict(zip(model.space.names, change))
     for name in HANDLING:
-        assert by_name[name].max() > 1e-3, (name, by_name[name])  # at least 0.1 % of the reference
+        # the high-speed damper slope acts only while the roll rate passes the knee (about 10 deg/s at the
+        # wheels' 0.13 m/s): some 0.1 % of the roll delay; everything else moves an index by over 1 %
+        least = 5e-4 if name.endswith("high_speed_ratio") else 1e-2
+        assert by_name[name].max() > least, (name, by_name[name])
     for name in RIDE_ONLY:
         assert by_name[name].max() == 0.0, name
     # roll stiffness: stiffer springs roll less; a larger rear share of it moves load transfer to the
