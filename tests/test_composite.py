@@ -34,6 +34,9 @@ class Products(Model):
     def _evaluate(self, X, condition):
         return X[:, :1] * X[:, 1:]
 
+    def targets(self):
+        return {"product.ab": 0.75}
+
 
 def test_combined_gives_each_part_its_own_values():
     both = Combined([Sums(), Products()], name="both")
@@ -44,6 +47,7 @@ def test_combined_gives_each_part_its_own_values():
     np.testing.assert_array_equal(all_y[:, 3:], Products().evaluate_all(X).Y)
     assert both.cost("double") == 3.0 and both.cost("product") == 1.0
     assert both.preferred_batch_size == 8
+    assert both.targets() == {"product.ab": 0.75}
     assert "names" in check_model(both)
 
 

@@ -77,5 +77,8 @@ class Combined(Model):
     def parameters(self) -> dict:
         return {"models": [m.fingerprint() for m in self.models]}
 
+    def targets(self) -> dict[str, float]:
+        return {name: value for m in self.models for name, value in m.targets().items()}
+
     def _evaluate(self, X: np.ndarray, condition: Condition) -> Evaluation:
         return self.owner(condition.name).evaluate(X, condition=condition.name)
