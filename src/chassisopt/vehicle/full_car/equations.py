@@ -119,9 +119,14 @@ class RoadTable:
 class FullCarRHS:
     """Batched right-hand side ``rhs(t, y) -> dy`` of one event for a batch of designs.
 
-    After every call the attributes ``element_force`` (n, 36, N),
-    ``vertical_tyre_force`` (n, 4, N) and ``normal_tyre_force`` (n, 4, N) hold that
-    call's values, for the output callback.
+    Inside, every quantity is element-major, shape ``(n_elements, n_designs)``:
+    ``y`` arrives column-major (n_designs, 62), so ``y.T`` is row-major and each
+    state or element group is a contiguous block of rows (a strided column
+    slice of a row-major array costs 5-20 times more per operation).
+
+    After every call the attributes ``element_force`` (36, n, N, deflection
+    sense), ``vertical_tyre_force`` (4, n, N) and ``normal_tyre_force`` (4, n, N)
+    hold that call's values, for the output callback.
 
     The parameters were checked when the car and designs were set up, so the
     force laws are called through their unchecked kernels; a diverging row gives
@@ -129,54 +134,56 @@ class FullCarRHS:
     """
 
     def __init__(self, car: ReferenceCar, asm: Assembly, d: Designs, road: RoadTable) -> None:
+        from ..reference_car import BUSHINGS
+
         self.n = d.n
         self.road = road
         self.V = road.speed
         B = asm.B
-        self.BT = np.ascontiguousarray(B.T)  # (24, 36)
-        self.BT_vel = np.ascontiguousarray(B[:, :N_Q].T)  # (22, 36)
-        self.B_q = np.ascontiguousarray(B[:, :N_Q])  # (36, 22)
-        self.arm = asm.arm_yaw  # (16, 2)
-        self.armT = np.ascontiguousarray(asm.arm_yaw.T)
+        self.B = np.ascontiguousarray(B)  # (36, 24)
+        self.B_vel = np.ascontiguousarray(B[:, :N_Q])  # (36, 22)
+        self.B_qT = np.ascontiguousarray(B[:, :N_Q].T)  # (22, 36)
+        self.arm = np.ascontiguousarray(asm.arm_yaw)  # (16, 2)
+        self.armT = np.ascontiguousarray(asm.arm_yaw.T)  # (2, 16)
         self.inv_m = 1.0 / asm.mass
-        self.G = asm.gravity_force
-        self.preload = asm.preload
-        # suspension
-        self.k_s = d.spring_stiffness
-        self.bump_x = d.bump_engagement
-        self.bump_i = d.bump_exponent
+        self._inv_m = self.inv_m[:, None]
+        self._G = asm.gravity_force[:, None]
+        self.preload = asm.preload[:, None]
+        T = lambda a: np.ascontiguousarray(np.asarray(a, dtype=float).T)  # noqa: E731
+        # suspension, (4, n)
+        self.k_s = T(d.spring_stiffness)
+        self.bump_x = T(d.bump_engagement)
+        self.bump_i = T(d.bump_exponent)
         self.bump_max = car.bump_stop_max_force
         self.bump_range = car.bump_stop_range
         self.bump_threshold = float(d.bump_engagement.min(initial=np.inf))
         self.rebound = (car.rebound_stop_engagement, car.rebound_stop_exponent, car.rebound_stop_max_force,
                         car.rebound_stop_engagement + car.rebound_stop_range)
-        self.damper = (d.damper_bump_low_speed, d.damper_rebound_low_speed, d.damper_high_speed_ratio,
+        self.damper = (T(d.damper_bump_low_speed), T(d.damper_rebound_low_speed), T(d.damper_high_speed_ratio),
                        car.damper_knee_speed, car.damper_knee_smoothing, car.damper_sign_smoothing)
-        self.f_c = np.array([car.front_damper_friction] * 2 + [car.rear_damper_friction] * 2)
+        self.f_c = np.array([car.front_damper_friction] * 2 + [car.rear_damper_friction] * 2)[:, None]
         self.k0 = car.damper_presliding_stiffness
-        # bushings
+        # bushings, (16, n)
         omega_ref = 2.0 * np.pi * car.bushing_reference_frequency
-        self.k_b = d.bushing_stiffness
-        self.c_b = car.bushing_loss_factor * d.bushing_stiffness / omega_ref
-        self.x_b = d.bushing_linear_limit
-        self.i_b = d.bushing_exponent
-        from ..reference_car import BUSHINGS
-
+        self.k_b = T(d.bushing_stiffness)
+        self.c_b = car.bushing_loss_factor * self.k_b / omega_ref
+        self.x_b = T(d.bushing_linear_limit)
+        self.i_b = T(d.bushing_exponent)
         self.fmax_b = np.tile([car.bushing(b)[1] for b in BUSHINGS], 2)
         self.range_b = car.bushing_progressive_range
         self.b_threshold = float(d.bushing_linear_limit.min(initial=np.inf))
-        # yaw damping of the massless arms: Σ c (∂δ/∂ψ)²
-        self.arm_damping = self.c_b @ (self.arm**2)  # (n, 2)
+        # yaw damping of the massless arms: Σ c (∂δ/∂ψ)², (2, n)
+        self.arm_damping = np.ascontiguousarray((self.arm**2).T @ self.c_b)
         if not np.all(self.arm_damping > 0):
             raise ValueError("FullCarRHS: the LCA bushings need Kelvin-Voigt damping (bushing_loss_factor > 0)")
         k_p = np.array([car.rear_arm_pivot_x_stiffness, car.rear_arm_pivot_z_stiffness] * 2)
-        self.k_p = k_p
-        self.c_p = car.bushing_loss_factor * k_p / omega_ref
-        # tyres
+        self.k_p = k_p[:, None]
+        self.c_p = (car.bushing_loss_factor * k_p / omega_ref)[:, None]
+        # tyres, per wheel (4, 1)
         tyre = car.tyre
         self.c_z = tyre.vertical_stiffness
         self.d_z = tyre.vertical_damping
-        self.rho_s = asm.static_tyre_deflection
+        self.rho_s = asm.static_tyre_deflection[:, None]
         self.rho_bottom = tyre.unloaded_radius - car.rim_radius - car.bottoming_offset
         self.k_bottom = car.bottoming_stiffness
         self.r_e0 = tyre.unloaded_radius - self.rho_s / 3.0
@@ -186,14 +193,14 @@ class FullCarRHS:
         self.sigma_x = car.longitudinal_relaxation_length
         self.c_alpha = car.cornering_stiffness
         self.sigma_y = car.lateral_relaxation_length
-        self.element_force = np.zeros((self.n, B.shape[0]))
-        self.vertical_tyre_force = np.zeros((self.n, 4))
-        self.normal_tyre_force = np.zeros((self.n, 4))
+        self.element_force = np.zeros((B.shape[0], self.n))
+        self.vertical_tyre_force = np.zeros((4, self.n))
+        self.normal_tyre_force = np.zeros((4, self.n))
         self._largest = np.fmax.reduce if self.n else (lambda a, axis=None: -np.inf)
 
     # -- pieces ------------------------------------------------------------------------
     def suspension_elastic(self, x: np.ndarray) -> np.ndarray:
-        """Spring, bump and rebound stops (N, wheel-equivalent) at jounce ``x`` (m), shape (n, 4)."""
+        """Spring, bump and rebound stops (N, wheel-equivalent, with preload) at jounce ``x`` (m), (4, n)."""
         force = self.k_s * x
         force += self.preload
         if self._largest(x, axis=None) > self.bump_threshold:
@@ -207,47 +214,50 @@ class FullCarRHS:
         return force
 
     def bushing_elastic(self, x: np.ndarray) -> np.ndarray:
-        """Elastic force (N) of the 16 design bushings at deflection ``x`` (m), shape (n, 16)."""
+        """Elastic force (N) of the 16 design bushings at deflection ``x`` (m), (16, n)."""
         force = self.k_b * x
         u = np.abs(x)
         if self._largest(u, axis=None) > self.b_threshold:
             rows, cols = np.nonzero(u > self.x_b)
             xit = self.x_b[rows, cols]
             force[rows, cols] += _progressive_spring_force(x[rows, cols], 0.0, xit, self.i_b[rows, cols],
-                                                           self.fmax_b[cols], xit + self.range_b, 0.0, 0.0)
+                                                           self.fmax_b[rows], xit + self.range_b, 0.0, 0.0)
         return force
 
     def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
-        n = y.shape[0]
-        pos = y[:, :N_POS]
-        vel = y[:, V0:V0 + N_Q]
-        delta = pos @ self.BT  # (n, 36)
-        rate = vel @ self.BT_vel
+        if not y.flags.f_contiguous:
+            y = np.asfortranarray(y)
+        yt = y.T  # (62, n), row-major: every state a contiguous row
+        delta = self.B @ yt[:N_POS]  # (36, n)
+        rate = self.B_vel @ yt[V0:V0 + N_Q]
         road = self.road.at(t)
-        w, w_dot, cos_b, sin_b = road[0:4], road[4:8], road[8:12], road[12:16]
+        w, w_dot, cos_b, sin_b = road[0:4, None], road[4:8, None], road[8:12, None], road[12:16, None]
 
-        f = self.element_force = np.empty((n, delta.shape[1]))
+        f = self.element_force = np.empty_like(delta)
         # massless LCA yaw: moment balance of elastic + Kelvin-Voigt forces gives ψ̇
-        fb = self.bushing_elastic(delta[:, BUSHING])
-        rb = rate[:, BUSHING]
-        moment = (fb + self.c_b * rb) @ self.arm  # (n, 2)
-        psi_dot = -moment / self.arm_damping
-        rb += psi_dot @ self.armT
-        fb += self.c_b * rb
-        f[:, BUSHING] = fb
-        f[:, PIVOT] = self.k_p * delta[:, PIVOT] + self.c_p * rate[:, PIVOT]
+        fb = self.bushing_elastic(delta[BUSHING])
+        rb = rate[BUSHING]
+        moment = self.armT @ (fb + self.c_b * rb)  # (2, n)
+        psi_dot = moment / self.arm_damping
+        psi_dot *= -1.0
+        rb += self.arm @ psi_dot
+        rb *= self.c_b
+        fb += rb
+        f[BUSHING] = fb
+        fp = f[PIVOT]
+        np.multiply(self.k_p, delta[PIVOT], out=fp)
+        fp += self.c_p * rate[PIVOT]
         # suspension: compression-sense force = elastic - damper(extension speed) - friction
-        x_s = delta[:, SUSPENSION]
-        v_ext = -rate[:, SUSPENSION]
-        fs = self.suspension_elastic(x_s)
+        v_ext = -rate[SUSPENSION]
+        fs = self.suspension_elastic(delta[SUSPENSION])
         fs -= _damper_force(v_ext, *self.damper)
-        fs -= y[:, FF]
-        f[:, SUSPENSION] = fs
+        fs -= yt[FF]
+        f[SUSPENSION] = fs
         # tyres
-        rho = self.rho_s + w - delta[:, TYRE_Z]
-        rho_dot = w_dot - rate[:, TYRE_Z]
+        rho = w - delta[TYRE_Z]
+        rho += self.rho_s
         f_n = self.c_z * rho
-        f_n += self.d_z * rho_dot
+        f_n += self.d_z * (w_dot - rate[TYRE_Z])
         np.maximum(f_n, 0.0, out=f_n)
         f_n *= rho > 0
         if self._largest(rho, axis=None) > self.rho_bottom:
@@ -255,26 +265,34 @@ class FullCarRHS:
         self.normal_tyre_force = f_n
         f_z = f_n * cos_b
         self.vertical_tyre_force = f_z
-        f[:, TYRE_Z] = -f_z
-        f[:, TYRE_X] = f_n * sin_b
-        f[:, TYRE_X] -= y[:, FX]
-        f[:, TYRE_Y] = -y[:, FY]
+        np.negative(f_z, out=f[TYRE_Z])
+        fx = yt[FX]
+        np.multiply(f_n, sin_b, out=f[TYRE_X])
+        f[TYRE_X] -= fx
+        np.negative(yt[FY], out=f[TYRE_Y])
 
         dy = np.empty_like(y)
-        dy[:, :N_Q] = vel
-        dy[:, N_Q:N_POS] = psi_dot
-        acc = -(f @ self.B_q)
-        acc += self.G
-        acc *= self.inv_m
-        dy[:, V0:V0 + N_Q] = acc
-        fx = y[:, FX]
-        dy[:, OMEGA] = (-self.inv_iw * self.r_l) * fx
-        slip_speed = rate[:, TYRE_X] - self.r_e0 * y[:, OMEGA]
-        slip_speed += (self.V / 3.0) * (rho - self.rho_s) / self.r_e0
-        dy[:, FX] = -(self.V * fx + self.c_kappa * slip_speed) / self.sigma_x
-        lateral = rate[:, TYRE_Y] - self.V * y[:, 5:6]
-        dy[:, FY] = -(self.V * y[:, FY] + self.c_alpha * lateral) / self.sigma_y
-        _dahl_friction_rate(y[:, FF], v_ext, self.f_c, self.k0, dy[:, FF])
+        dyt = dy.T
+        dyt[:N_Q] = yt[V0:V0 + N_Q]
+        dyt[N_Q:N_POS] = psi_dot
+        acc = dyt[V0:V0 + N_Q]
+        np.matmul(self.B_qT, f, out=acc)
+        acc *= -1.0
+        acc += self._G
+        acc *= self._inv_m
+        np.multiply(fx, -self.inv_iw * self.r_l, out=dyt[OMEGA])
+        slip = rho - self.rho_s
+        slip *= self.V / 3.0 / self.r_e0
+        slip += rate[TYRE_X]
+        slip -= self.r_e0 * yt[OMEGA]
+        slip *= self.c_kappa
+        slip += self.V * fx
+        np.multiply(slip, -1.0 / self.sigma_x, out=dyt[FX])
+        lateral = rate[TYRE_Y] - self.V * yt[5]
+        lateral *= self.c_alpha
+        lateral += self.V * yt[FY]
+        np.multiply(lateral, -1.0 / self.sigma_y, out=dyt[FY])
+        _dahl_friction_rate(yt[FF], v_ext, self.f_c, self.k0, dyt[FF])
         return dy
 
 
@@ -283,15 +301,16 @@ class FullCarRHS:
 STATIC_UNKNOWNS = np.array([j for j in range(N_POS) if j not in (0, 1, 5)])
 
 
-def _static_residual(rhs: FullCarRHS, pos: np.ndarray) -> np.ndarray:
-    """Force residual (N, N·m) of the static unknowns at positions ``pos`` (n, 24), at rest."""
+def _static_residual(rhs: FullCarRHS, pos: np.ndarray, unknowns: np.ndarray = STATIC_UNKNOWNS) -> np.ndarray:
+    """Generalised force (N, N·m) on the *unknowns* at positions ``pos`` (n, 24), at rest."""
     y = np.zeros((pos.shape[0], N_STATES))
     y[:, :N_POS] = pos
     dy = rhs(0.0, y)
-    r = np.empty((pos.shape[0], STATIC_UNKNOWNS.size))
-    q_rows = STATIC_UNKNOWNS[STATIC_UNKNOWNS < N_Q]
+    q_rows = unknowns[unknowns < N_Q]
+    r = np.empty((pos.shape[0], q_rows.size + int(np.sum(unknowns >= N_Q))))
     r[:, :q_rows.size] = dy[:, V0 + q_rows] / rhs.inv_m[q_rows]
-    r[:, q_rows.size:] = dy[:, N_Q:N_POS] * rhs.arm_damping  # the arms' moments (-)
+    # ψ̇ = -moment / damping, so this is the generalised force on the arm yaws
+    r[:, q_rows.size:] = (dy[:, N_Q:N_POS] * rhs.arm_damping.T)[:, unknowns[unknowns >= N_Q] - N_Q]
     return r
 
 

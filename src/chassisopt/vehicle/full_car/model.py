@@ -1,0 +1,492 @@
+"""The full-car ride model: 36 design variables, cleat, potholes and rough road (seed Tab. 5-7).
+
+See the package docstring for the structure; this module holds the fixed
+parameters (:class:`FullCarParameters`), the design variables, the running
+conditions and the :class:`FullCarRide` model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields, replace
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ...errors import ConfigError
+from ...simulate.base import FAILED, OK, Condition, Evaluation, Index, Model
+from ...space import DesignSpace, Variable
+from ..integrate import integrate
+from ..reference_car import BUSHINGS, ReferenceCar
+from .assembly import NOISE_PATHS, WHEELS, Assembly, assemble
+from .equations import N_POS, N_STATES, STATE_NAMES, Designs, FullCarRHS, RoadTable, static_equilibrium
+from .events import road_table
+from .indexes import EventRecorder, NoiseTransferFunctions, load_noise_transfer_functions, sound_pressure
+
+__all__ = ["FullCarRide", "FullCarParameters", "FullCarProblem", "variables", "CONDITIONS"]
+
+#: Bumped when the equations change, so a study store never mixes results of two versions.
+EQUATIONS_VERSION = 1
+
+
+def _p(default: object, unit: str, source: str, doc: str = "") -> object:
+    return field(default=default, metadata={"unit": unit, "source": source, "doc": doc})
+
+
+@dataclass(frozen=True)
+class FullCarParameters:
+    """Fixed (non-design) data of the ride model: the car, the events and the numerics.
+
+    Every field carries ``unit`` and ``source`` metadata. ``car_file``, if set,
+    replaces ``car`` by the vehicle read from that TOML file
+    (:meth:`ReferenceCar.from_toml`), so a study file can point at a user's car.
+    """
+
+    car: ReferenceCar = _p(ReferenceCar(), "-", "E/S", "the vehicle (chassisopt.vehicle.reference_car)")
+    car_file: str = _p("", "-", "-", "TOML vehicle file replacing `car` (empty: the reference car)")
+    cleat_length: float = _p(0.100, "m", "S", "cleat length along the track (seed paper)")
+    cleat_height: float = _p(0.025, "m", "S", "cleat height (seed paper)")
+    pothole_length: float = _p(0.5, "m", "E", "pothole length (PHYSICS 2.3; not given by the paper)")
+    pothole_depth: float = _p(0.06, "m", "E", "pothole depth (PHYSICS 2.3: 0.05-0.08)")
+    one_sided_pothole_side: str = _p("left", "-", "E", "track of the one-sided pothole: left or right")
+    road_class: str = _p("C", "-", "E", "ISO 8608 class of the rough road (PHYSICS 2.3: B/C; paper: unknown)")
+    road_seed: int = _p(0, "-", "E", "seed of the rough road's random phases, the same road for every design")
+    road_fade_in: float = _p(10.0, "m", "E", "raised-cosine fade-in of the random profile")
+    obstacle_lead_time: float = _p(0.2, "s", "E", "time before the front cams touch the obstacle")
+    obstacle_duration: float = _p(2.0, "s", "E", "simulated time of an obstacle event (index window)")
+    rough_road_duration: float = _p(30.0, "s", "E", "simulated time on the rough road (500 m at 60 km/h)")
+    rough_road_discard: float = _p(3.0, "s", "E", "start left out of the rough-road indexes (fade-in, filters)")
+    time_step: float = _p(5e-4, "s", "C", "RK4 step (convergence: see the tests)")
+    sample_rate: float = _p(1000.0, "Hz", "S", "sampling of the index signals (ISO 2631 filters need >= 1 kHz)")
+    road_grid_spacing: float = _p(1e-3, "m", "C", "grid of the tandem-cam road filter")
+    seat_lowpass_frequency: float = _p(30.0, "Hz", "S", "zero-phase Butterworth low-pass before peak-to-peak")
+    seat_lowpass_order: int = _p(4, "-", "S", "order of that low-pass")
+    max_lift_off_time: float = _p(0.2, "s", "E", "a wheel off the road longer than this fails the row")
+    noise_transfer_functions: str = _p("", "-", "E", "JSON file of the 22 NTFs (empty: the packaged estimates)")
+    noise_taper: float = _p(0.1, "-", "E", "share of the window tapered at its end before the FFT")
+    position_bound: float = _p(0.5, "m or rad", "E", "a coordinate beyond this from static is divergence")
+    velocity_bound: float = _p(50.0, "m/s or rad/s", "E", "a velocity beyond this is divergence")
+    force_bound: float = _p(1e6, "N", "E", "a tyre-force state beyond this is divergence")
+
+    def __post_init__(self) -> None:
+        where = "FullCarParameters"
+        if not isinstance(self.car, ReferenceCar):
+            raise ConfigError(f"{where}: car must be a ReferenceCar, got {type(self.car).__name__}")
+        for name in ("car_file", "noise_transfer_functions"):
+            if not isinstance(getattr(self, name), str):
+                raise ConfigError(f"{where}: {name} must be a file path string, got {getattr(self, name)!r}")
+        if self.one_sided_pothole_side not in ("left", "right"):
+            raise ConfigError(f"{where}: one_sided_pothole_side must be 'left' or 'right', "
+                              f"got {self.one_sided_pothole_side!r}")
+        if not isinstance(self.road_class, str):
+            raise ConfigError(f"{where}: road_class must be an ISO 8608 class letter, got {self.road_class!r}")
+        for name in ("road_seed", "seat_lowpass_order"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise ConfigError(f"{where}: {name} must be an integer, got {value!r}")
+        skip = {"car", "car_file", "noise_transfer_functions", "one_sided_pothole_side", "road_class",
+                "road_seed", "seat_lowpass_order"}
+        for f in fields(self):
+            if f.name in skip:
+                continue
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ConfigError(f"{where}: {f.name} must be a number in {f.metadata['unit']}, got {value!r}")
+            if not math.isfinite(value) or value < 0:
+                raise ConfigError(f"{where}: {f.name} must be finite and >= 0 {f.metadata['unit']}, got {value!r}")
+            object.__setattr__(self, f.name, float(value))
+        for name in ("cleat_length", "pothole_length", "obstacle_duration", "rough_road_duration", "time_step",
+                     "road_grid_spacing", "seat_lowpass_frequency", "max_lift_off_time", "position_bound",
+                     "velocity_bound", "force_bound"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"{where}: {name} must be > 0, got {getattr(self, name)!r}")
+        if self.rough_road_discard >= self.rough_road_duration:
+            raise ConfigError(f"{where}: rough_road_discard ({self.rough_road_discard:g} s) must be shorter "
+                              f"than rough_road_duration ({self.rough_road_duration:g} s)")
+        ratio = 1.0 / (self.sample_rate * self.time_step) if self.sample_rate > 0 else 0.0
+        if self.sample_rate < 1000.0 or abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise ConfigError(f"{where}: sample_rate must be >= 1000 Hz and 1/time_step ({1 / self.time_step:g} Hz) "
+                              f"divided by an integer, got {self.sample_rate:g} Hz")
+        if self.seat_lowpass_frequency >= self.sample_rate / 2:
+            raise ConfigError(f"{where}: seat_lowpass_frequency must be below half the sample_rate, "
+                              f"got {self.seat_lowpass_frequency:g} Hz")
+
+    def evolve(self, **changes: object) -> "FullCarParameters":
+        """A copy with *changes* applied (and validated)."""
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+    def vehicle(self) -> ReferenceCar:
+        """The car simulated: ``car``, or the one read from ``car_file``."""
+        return ReferenceCar.from_toml(self.car_file) if self.car_file else self.car
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["car"] = self.vehicle().to_dict()
+        return data
+
+
+# ------------------------------------------------------------------------------ variables
+
+#: (bushing, stiffness range N/mm) of the seed's Tab. 5 (BODY_VARIABLES.md).
+_BUSHING_RANGES = {
+    "lca_front_bushing_x": (500.0, 1500.0),
+    "lca_front_bushing_y": (5000.0, 10000.0),
+    "lca_rear_bushing_x": (300.0, 1000.0),
+    "lca_rear_bushing_y": (1000.0, 3000.0),
+    "subframe_front_mount_x": (500.0, 2000.0),
+    "subframe_front_mount_z": (1000.0, 3000.0),
+    "subframe_rear_mount_x": (500.0, 2000.0),
+    "subframe_rear_mount_z": (1000.0, 3000.0),
+}
+
+
+def variables(car: ReferenceCar | None = None) -> tuple[Variable, ...]:
+    """The 36 body-suspension design variables, references from *car* (default: the reference car).
+
+    Names and ranges are shared with the handling model (BODY_VARIABLES.md).
+    """
+    car = car or ReferenceCar()
+    out = []
+    for axle, k_range, e_range in (("front", (17.0, 32.0), (40.0, 80.0)), ("rear", (15.0, 28.0), (45.0, 85.0))):
+        out += [
+            Variable(f"{axle}_spring_stiffness", *k_range, getattr(car, f"{axle}_spring_stiffness") / 1e3, "N/mm",
+                     f"{axle} spring wheel rate K", 1e3),
+            Variable(f"{axle}_bump_stop_engagement", *e_range, getattr(car, f"{axle}_bump_stop_engagement") * 1e3,
+                     "mm", f"{axle} free jounce travel to the bump stop X_it", 1e-3),
+            Variable(f"{axle}_bump_stop_exponent", 2.0, 4.0, getattr(car, f"{axle}_bump_stop_exponent"), "-",
+                     f"{axle} bump-stop exponent i", 1.0),
+            Variable(f"{axle}_damper_bump_low_speed_ratio", 0.6, 1.6, 1.0, "-",
+                     f"{axle} c_bl / reference c_bl", 1.0),
+            Variable(f"{axle}_damper_rebound_low_speed_ratio", 0.6, 1.6, 1.0, "-",
+                     f"{axle} c_rl / reference c_rl", 1.0),
+            Variable(f"{axle}_damper_high_speed_ratio", 0.6, 1.6, 1.0, "-", f"{axle} r_h / reference r_h", 1.0),
+        ]
+    for name in BUSHINGS:
+        lo, hi = _BUSHING_RANGES[name]
+        text = name.replace("_", " ")
+        out += [
+            Variable(f"{name}_stiffness", lo, hi, car.bushing(name)[0] / 1e3, "N/mm", f"{text} stiffness K", 1e3),
+            Variable(f"{name}_linear_limit", 0.5, 3.0, car.bushing_linear_limit * 1e3, "mm",
+                     f"{text} linear-zone limit X_it", 1e-3),
+            Variable(f"{name}_exponent", 2.0, 3.0, car.bushing_exponent, "-", f"{text} progressive exponent i", 1.0),
+        ]
+    return tuple(out)
+
+
+# ------------------------------------------------------------------------------ conditions
+
+_WHEEL_FORCE = Index("wheel_force_rms_max", "N", "min",
+                     "largest over the four wheels of the RMS dynamic vertical tyre force")
+_SEAT_Z = Index("seat_vert_acc_pp", "m/s^2", "min", "seat vertical acceleration, peak to peak (30 Hz low-pass)")
+CONDITIONS = (
+    ("cleat_30", "cleat", 30.0),
+    ("cleat_50", "cleat", 50.0),
+    ("pothole_40", "pothole", 40.0),
+    ("pothole_80", "pothole", 80.0),
+    ("pothole_120", "pothole", 120.0),
+    ("one_sided_pothole_40", "one_sided_pothole", 40.0),
+    ("one_sided_pothole_80", "one_sided_pothole", 80.0),
+    ("one_sided_pothole_120", "one_sided_pothole", 120.0),
+    ("rough_60", "rough", 60.0),
+)
+_INDEXES = {
+    "cleat": (
+        Index("seat_long_acc_pp", "m/s^2", "min", "seat longitudinal acceleration with g*pitch, peak to peak (30 Hz)"),
+        _WHEEL_FORCE,
+        Index("interior_noise_rms", "Pa", "min", "RMS interior sound pressure, transfer-path synthesis"),
+    ),
+    "pothole": (_SEAT_Z, _WHEEL_FORCE),
+    "one_sided_pothole": (
+        _SEAT_Z, _WHEEL_FORCE,
+        Index("pitch_acc_pp", "rad/s^2", "min", "body pitch acceleration, peak to peak (30 Hz)"),
+        Index("pitch_acc_rms", "rad/s^2", "min", "body pitch acceleration, RMS (30 Hz)"),
+        Index("roll_acc_pp", "rad/s^2", "min", "body roll acceleration, peak to peak (30 Hz)"),
+        Index("roll_acc_rms", "rad/s^2", "min", "body roll acceleration, RMS (30 Hz)"),
+    ),
+    "rough": (
+        Index("discomfort", "m/s^2", "min", "ISO 2631-1 discomfort at the seat, (a_wx^2 + a_wz^2)^0.5, Wd/Wk"),
+        _WHEEL_FORCE,
+    ),
+}
+
+
+@dataclass
+class FullCarProblem:
+    """One event set up for a batch of designs: what :func:`integrate` needs.
+
+    Attributes
+    ----------
+    rhs : FullCarRHS
+    y0 : ndarray of shape (n_designs, 62)
+        Static equilibrium at rest.
+    ok : ndarray of shape (n_designs,) of bool
+        False where no static equilibrium was found.
+    """
+
+    rhs: FullCarRHS
+    car: ReferenceCar
+    assembly: Assembly
+    designs: Designs
+    road: RoadTable
+    y0: np.ndarray
+    ok: np.ndarray
+    time_step: float
+    state_bound: np.ndarray
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.road.duration / self.time_step))
+
+    def design_rhs(self, i: int):
+        """Right-hand side of design ``i`` alone for ``scipy.integrate.solve_ivp``: ``f(t, y) -> dy``, y (62,).
+
+        The batched right-hand side on a batch of one: the same equations, never a
+        second copy. ``f.batch`` is that batch right-hand side.
+        """
+        one = FullCarRHS(self.car, self.assembly, self.designs.take(i), self.road)
+
+        def f(t: float, y: np.ndarray) -> np.ndarray:
+            return one(t, np.asarray(y, dtype=float).reshape(1, -1))[0]
+
+        f.batch = one  # type: ignore[attr-defined]
+        return f
+
+
+class FullCarRide(Model):
+    """Full-vehicle ride model: 36 design variables, 9 running conditions (seed Tab. 5-7).
+
+    Parameters
+    ----------
+    parameters : FullCarParameters, optional
+        Fixed data; default the reference C-segment car and the PHYSICS §2.3 events.
+
+    Notes
+    -----
+    Conditions: ``cleat_30``, ``cleat_50`` (100 × 25 mm cleat across both tracks:
+    ``seat_long_acc_pp``, ``wheel_force_rms_max``, ``interior_noise_rms``);
+    ``pothole_40/80/120`` (0.5 m × 60 mm across both tracks: ``seat_vert_acc_pp``,
+    ``wheel_force_rms_max``); ``one_sided_pothole_40/80/120`` (left track: the same
+    plus ``pitch_acc_pp``, ``pitch_acc_rms``, ``roll_acc_pp``, ``roll_acc_rms``);
+    ``rough_60`` (ISO 8608 class C, 30 s: ``discomfort``, ``wheel_force_rms_max``).
+    All minimised, SI units. A row fails (status ``failed``, a message naming
+    the condition) when no static equilibrium is found, the integration diverges,
+    or a wheel stays off the road longer than ``max_lift_off_time``.
+    """
+
+    name = "full_car_ride"
+    #: Designs per call. The right-hand side is some 80 NumPy calls on (elements, designs) blocks and
+    #: three small shared matrix products; its CPU time per design is lowest near 500 designs
+    #: (0.61 µs a design and call at 500 against 0.70 at 250 and 0.73 at 1000: the working set of
+    #: 1000 designs leaves the cache). Memory per 500 designs: 32 MB of obstacle histories and, on
+    #: a cleat, 88 MB of float32 attachment forces.
+    preferred_batch_size = 500
+
+    def __init__(self, parameters: FullCarParameters | None = None) -> None:
+        if parameters is None:
+            parameters = FullCarParameters()
+        if not isinstance(parameters, FullCarParameters):
+            raise ConfigError(f"FullCarRide: parameters must be FullCarParameters, got {type(parameters).__name__}")
+        self.parameter_set = parameters
+        self.car = parameters.vehicle()
+        self.assembly = assemble(self.car)
+        self.space = DesignSpace(variables(self.car))
+        self.ntf: NoiseTransferFunctions = load_noise_transfer_functions(parameters.noise_transfer_functions or None)
+        self.conditions = tuple(self._condition(*c) for c in CONDITIONS)
+        self._roads: dict[str, RoadTable] = {}
+
+    def _condition(self, name: str, kind: str, speed: float) -> Condition:
+        p = self.parameter_set
+        if kind == "cleat":
+            extra = {"length": p.cleat_length, "height": p.cleat_height, "duration": p.obstacle_duration}
+            text = f"{p.cleat_length * 1e3:g} x {p.cleat_height * 1e3:g} mm cleat at {speed:g} km/h"
+        elif kind in ("pothole", "one_sided_pothole"):
+            extra = {"length": p.pothole_length, "depth": p.pothole_depth, "duration": p.obstacle_duration}
+            where = f"{p.one_sided_pothole_side} track" if kind == "one_sided_pothole" else "both tracks"
+            text = f"{p.pothole_length:g} m x {p.pothole_depth * 1e3:g} mm pothole, {where}, at {speed:g} km/h"
+            if kind == "one_sided_pothole":
+                extra["side"] = p.one_sided_pothole_side
+        else:
+            extra = {"road_class": p.road_class, "road_seed": p.road_seed, "duration": p.rough_road_duration,
+                     "discard": p.rough_road_discard}
+            text = f"ISO 8608 class {p.road_class} road at {speed:g} km/h (seed {p.road_seed})"
+        return Condition(name, _INDEXES[kind], text, {"kind": kind, "speed_kmh": speed, **extra})
+
+    def parameters(self) -> dict:
+        return {"equations": EQUATIONS_VERSION, **self.parameter_set.to_dict(), "ntf": self.ntf.digest()}
+
+    def cost(self, condition: str) -> float:
+        """Relative CPU cost of one design in *condition*: its number of time steps."""
+        duration = float(self.condition(condition).parameters["duration"])
+        return float(round(duration / self.parameter_set.time_step))
+
+    # -- designs -----------------------------------------------------------------------
+    def designs(self, X: np.ndarray) -> Designs:
+        """Per-design SI parameter arrays of validated designs ``X`` (n_designs, 36)."""
+        si = self.space.to_si(X)
+        col = {name: si[:, j] for j, name in enumerate(self.space.names)}
+        car = self.car
+
+        def axles(name: str, front_ref: float = 1.0, rear_ref: float = 1.0) -> np.ndarray:
+            f, r = col[f"front_{name}"] * front_ref, col[f"rear_{name}"] * rear_ref
+            return np.ascontiguousarray(np.stack([f, f, r, r], axis=1))
+
+        def bushings(what: str) -> np.ndarray:
+            one = np.stack([col[f"{b}_{what}"] for b in BUSHINGS], axis=1)
+            return np.ascontiguousarray(np.concatenate([one, one], axis=1))
+
+        return Designs(
+            spring_stiffness=axles("spring_stiffness"),
+            bump_engagement=axles("bump_stop_engagement"),
+            bump_exponent=axles("bump_stop_exponent"),
+            damper_bump_low_speed=axles("damper_bump_low_speed_ratio", car.front_damper_bump_low_speed,
+                                        car.rear_damper_bump_low_speed),
+            damper_rebound_low_speed=axles("damper_rebound_low_speed_ratio", car.front_damper_rebound_low_speed,
+                                           car.rear_damper_rebound_low_speed),
+            damper_high_speed_ratio=axles("damper_high_speed_ratio", car.front_damper_high_speed_ratio,
+                                          car.rear_damper_high_speed_ratio),
+            bushing_stiffness=bushings("stiffness"),
+            bushing_linear_limit=bushings("linear_limit"),
+            bushing_exponent=bushings("exponent"),
+        )
+
+    def road(self, condition: str) -> RoadTable:
+        """Effective road of *condition* (computed once per model, then cached)."""
+        if condition in self._roads:
+            return self._roads[condition]
+        cond = self.condition(condition)
+        p = self.parameter_set
+        c = cond.parameters
+        table = road_table(
+            self.car, kind=c["kind"], speed_kmh=c["speed_kmh"], duration=c["duration"], time_step=p.time_step,
+            grid_spacing=p.road_grid_spacing, lead_time=p.obstacle_lead_time, cleat_length=p.cleat_length,
+            cleat_height=p.cleat_height, pothole_length=p.pothole_length, pothole_depth=p.pothole_depth,
+            side=p.one_sided_pothole_side, road_class=p.road_class, road_seed=p.road_seed, fade_in=p.road_fade_in)
+        self._roads[condition] = table
+        return table
+
+    def problem(self, X: np.ndarray, condition: str) -> FullCarProblem:
+        """Set up *condition* for designs ``X``: right-hand side and static equilibrium."""
+        X = self.space.validate(X)
+        return self._problem(self.designs(X), self.condition(condition).name)
+
+    def _problem(self, d: Designs, condition: str) -> FullCarProblem:
+        p = self.parameter_set
+        road = self.road(condition)
+        rhs = FullCarRHS(self.car, self.assembly, d, road)
+        pos, ok = static_equilibrium(rhs)
+        y0 = np.zeros((d.n, N_STATES))
+        y0[:, :N_POS] = np.where(ok[:, None], pos, 0.0)
+        bound = np.full(N_STATES, p.velocity_bound)
+        bound[:N_POS] = p.position_bound
+        bound[46:50] = 20.0 * p.velocity_bound  # wheel-spin deviation, rad/s
+        bound[50:58] = p.force_bound
+        bound[58:62] = 5.0 * max(self.car.front_damper_friction, self.car.rear_damper_friction)
+        return FullCarProblem(rhs=rhs, car=self.car, assembly=self.assembly, designs=d, road=road, y0=y0, ok=ok,
+                              time_step=p.time_step, state_bound=bound)
+
+    def recorder(self, prob: FullCarProblem, condition: str) -> EventRecorder:
+        """The index recorder of *condition* for the designs of *prob*."""
+        p = self.parameter_set
+        kind = self.condition(condition).parameters["kind"]
+        every = int(round(1.0 / (p.sample_rate * p.time_step)))
+        n_records = prob.n_steps // every + 1
+        # the static tyre loads follow from statics alone (60/40, left = right): the same for every design
+        return EventRecorder(prob.designs.n, n_records, p.sample_rate, self.assembly.seat, self.car.gravity,
+                             np.tile(self.assembly.static_wheel_load, (prob.designs.n, 1)),
+                             rough=kind == "rough", noise=kind == "cleat", noise_paths=self.assembly.noise_paths,
+                             discard=p.rough_road_discard if kind == "rough" else 0.0)
+
+    def indexes(self, rec: EventRecorder, condition: str) -> np.ndarray:
+        """Index values (n_designs, n_indexes) of *condition* from a filled recorder."""
+        p = self.parameter_set
+        kind = self.condition(condition).parameters["kind"]
+        wheel = rec.wheel_force_rms_max()
+        if kind == "rough":
+            return np.column_stack([rec.discomfort(), wheel])
+        a_x, a_z, pitch, roll = rec.filtered(p.seat_lowpass_frequency, int(p.seat_lowpass_order))
+        pp = lambda s: s.max(axis=1) - s.min(axis=1)  # noqa: E731
+        rms = lambda s: np.sqrt(np.mean(s * s, axis=1))  # noqa: E731
+        if kind == "cleat":
+            noise = sound_pressure(rec.forces[:, :, :rec.k], p.sample_rate, self.ntf, taper=p.noise_taper)
+            return np.column_stack([pp(a_x), wheel, noise])
+        if kind == "pothole":
+            return np.column_stack([pp(a_z), wheel])
+        return np.column_stack([pp(a_z), wheel, pp(pitch), rms(pitch), pp(roll), rms(roll)])
+
+    # -- simulation --------------------------------------------------------------------
+    def _evaluate(self, X: np.ndarray, condition: Condition) -> Evaluation:
+        p = self.parameter_set
+        d = self.designs(X)
+        prob = self._problem(d, condition.name)
+        rec = self.recorder(prob, condition.name)
+        rhs = prob.rhs
+        every = int(round(1.0 / (p.sample_rate * p.time_step)))
+
+        def outputs(t: float, y: np.ndarray, dy: np.ndarray) -> None:
+            rec(t, y, dy, rhs)
+
+        res = integrate(rhs, prob.y0, dt=p.time_step, n_steps=prob.n_steps, outputs=outputs, record_every=every,
+                        state_bound=prob.state_bound, check_every=10, state_names=STATE_NAMES)
+        Y = self.indexes(rec, condition.name)
+        return self._rows(Y, prob, rec, res.messages(), condition.name)
+
+    def _rows(self, Y: np.ndarray, prob: FullCarProblem, rec: EventRecorder, messages: list[str],
+              condition: str) -> Evaluation:
+        n = Y.shape[0]
+        status = np.full(n, OK, dtype=object)
+        message = [""] * n
+        where = f"{self.name}/{condition}"
+        limit = self.parameter_set.max_lift_off_time
+        for i in range(n):
+            if not prob.ok[i]:
+                status[i], message[i] = FAILED, f"{where}: no static equilibrium found"
+            elif messages[i]:
+                status[i], message[i] = FAILED, f"{where}: {messages[i]}"
+            elif rec.longest_airborne[i].max() > limit:
+                j = int(np.argmax(rec.longest_airborne[i]))
+                status[i] = FAILED
+                message[i] = (f"{where}: wheel {WHEELS[j]} off the road for {rec.longest_airborne[i, j]:.3f} s "
+                              f"(limit {limit:g} s)")
+        return Evaluation(Y, status, message)
+
+    def reference_evaluate(self, X: np.ndarray, condition: str, *, rtol: float = 1e-7, atol: float = 1e-9,
+                           method: str = "RK45") -> Evaluation:
+        """The same indexes by a per-design adaptive integration (:func:`scipy.integrate.solve_ivp`).
+
+        Each design is integrated alone at tolerance ``rtol``/``atol``; its dense
+        output is sampled at the record times and passed through the same recorder,
+        so only the integrator differs from :meth:`evaluate`. Slow (seconds per
+        design and event): a reference for checking the batch integrator.
+        """
+        X = self.space.validate(X)
+        cond = self.condition(condition)
+        p = self.parameter_set
+        d = self.designs(X)
+        prob = self._problem(d, cond.name)
+        every = int(round(1.0 / (p.sample_rate * p.time_step)))
+        t_end = prob.n_steps * p.time_step
+        times = np.arange(0, prob.n_steps + 1, every) * p.time_step
+        rows, messages, recs = [], [], []
+        for i in range(d.n):
+            f = prob.design_rhs(i)
+            sol = solve_ivp(f, (0.0, t_end), prob.y0[i], method=method, rtol=rtol, atol=atol, dense_output=True)
+            one = FullCarProblem(rhs=f.batch, car=self.car, assembly=self.assembly, designs=d.take(i),
+                                 road=prob.road, y0=prob.y0[i:i + 1], ok=prob.ok[i:i + 1],
+                                 time_step=p.time_step, state_bound=prob.state_bound)
+            rec = self.recorder(one, cond.name)
+            for t in times:
+                y = sol.sol(t).reshape(1, -1)
+                rec(t, y, f.batch(t, y), f.batch)
+            rows.append(self.indexes(rec, cond.name)[0])
+            messages.append("" if sol.success else f"solve_ivp: {sol.message}")
+            recs.append(rec)
+        Y = np.array(rows)
+        ev = self._rows(Y, prob, _Stacked(recs), messages, cond.name)
+        return ev
+
+
+class _Stacked:
+    """The lift-off records of several one-design recorders, as one."""
+
+    def __init__(self, recs: list[EventRecorder]) -> None:
+        self.longest_airborne = np.concatenate([r.longest_airborne for r in recs], axis=0)

@@ -1,0 +1,179 @@
+"""Linear modal analysis of the full-car ride model, and an independent 7-DOF reference.
+
+:func:`linearised_modes` linearises the model about each design's static
+equilibrium, undamped, with the massless arms' yaw condensed statically, in one
+of two independent ways:
+
+- ``"jacobian"``: forward differences of the batched right-hand side's
+  generalised forces (what the time integration uses);
+- ``"assembled"``: ``K = Bᵀ diag(k) B`` from the connector list, each element's
+  tangent stiffness at the static deflection (springs, bushings, pivots, tyres).
+
+Both give ``K q = ω² M q`` with the diagonal mass; the body's x, y and yaw
+have no stiffness (the tyres' longitudinal and lateral forces are relaxed
+slip states, not springs) and come out as zero modes.
+:func:`seven_dof_frequencies` is the textbook 7-DOF vertical car (PHYSICS §2.7).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..components import progressive_spring_stiffness
+from ..reference_car import BUSHINGS
+from .assembly import BUSHING, COORDINATES, N_Q, PIVOT, SUSPENSION, TYRE_Z
+from .equations import N_POS, FullCarRHS, RoadTable, _static_residual, static_equilibrium
+
+__all__ = ["FullCarModes", "linearised_modes", "seven_dof_frequencies", "MODE_GROUPS"]
+
+#: Coordinates whose kinetic energy names a mode.
+MODE_GROUPS = {
+    "bounce": ("body_z",),
+    "pitch": ("body_pitch",),
+    "roll": ("body_roll",),
+    "front_hop": ("fl_z", "fr_z"),
+    "rear_hop": ("rl_z", "rr_z", "rl_pitch", "rr_pitch"),
+    "front_fore_aft": ("fl_x", "fr_x"),
+}
+
+
+@dataclass(frozen=True)
+class FullCarModes:
+    """Undamped modes of the linearised car, per design.
+
+    Attributes
+    ----------
+    frequency : ndarray of shape (n_designs, 22), Hz
+        Ascending; the three free motions (body x, y, yaw) are near 0.
+    energy : ndarray of shape (n_designs, 22, 22)
+        ``energy[i, k, j]``: share of mode k's kinetic energy in coordinate j.
+    """
+
+    frequency: np.ndarray
+    energy: np.ndarray
+
+    def of(self, group: str) -> np.ndarray:
+        """Frequency (Hz) of the mode with the largest energy share in :data:`MODE_GROUPS` [group], shape (n,)."""
+        cols = [COORDINATES.index(c) for c in MODE_GROUPS[group]]
+        share = self.energy[:, :, cols].sum(axis=2)
+        k = np.argmax(share, axis=1)
+        return self.frequency[np.arange(self.frequency.shape[0]), k]
+
+
+def _flat_rhs(model, X: np.ndarray) -> FullCarRHS:
+    d = model.designs(model.space.validate(X))
+    flat = np.tile(np.r_[np.zeros(8), np.ones(4), np.zeros(4)], (2, 1))
+    return FullCarRHS(model.car, model.assembly, d, RoadTable(h=1.0, values=flat, duration=1.0, speed=50 / 3.6))
+
+
+def _jacobian_stiffness(rhs: FullCarRHS, pos: np.ndarray, step: float = 1e-7) -> np.ndarray:
+    """-d(generalised force)/d(position) over all 24 positions, by forward differences: (n, 24, 24)."""
+    full = np.arange(N_POS)
+    n = pos.shape[0]
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        return _static_residual(rhs, p, full)
+
+    r0 = residual(pos)
+    K = np.empty((n, N_POS, N_POS))
+    for j in range(N_POS):
+        shifted = pos.copy()
+        shifted[:, j] += step
+        K[:, :, j] = -(residual(shifted) - r0) / step
+    return K
+
+
+def _assembled_stiffness(model, rhs: FullCarRHS, pos: np.ndarray) -> np.ndarray:
+    """Bᵀ diag(k) B with each element's tangent stiffness at the static deflection: (n, 24, 24)."""
+    car = model.car
+    B = model.assembly.B
+    delta = B @ pos.T  # (36, n), element-major as in the right-hand side
+    k = np.zeros_like(delta)
+    x = delta[SUSPENSION]
+    bump = progressive_spring_stiffness(np.maximum(x, 0.0), 0.0, rhs.bump_x, rhs.bump_i, car.bump_stop_max_force,
+                                        rhs.bump_x + car.bump_stop_range)
+    k[SUSPENSION] = rhs.k_s + np.where(x > rhs.bump_x, bump, 0.0)
+    fmax = np.tile([car.bushing(b)[1] for b in BUSHINGS], 2)[:, None]
+    k[BUSHING] = progressive_spring_stiffness(delta[BUSHING], rhs.k_b, rhs.x_b, rhs.i_b, fmax,
+                                              rhs.x_b + car.bushing_progressive_range)
+    k[PIVOT] = rhs.k_p
+    rho = rhs.rho_s - delta[TYRE_Z]
+    k[TYRE_Z] = np.where(rho > 0, car.tyre.vertical_stiffness, 0.0)
+    return np.einsum("ea,en,eb->nab", B, k, B)
+
+
+def _condense(K: np.ndarray) -> np.ndarray:
+    """Static condensation of the two massless arm yaws: K_qq - K_qψ K_ψψ⁻¹ K_ψq, (n, 22, 22)."""
+    Kqq, Kqp, Kpq, Kpp = K[:, :N_Q, :N_Q], K[:, :N_Q, N_Q:], K[:, N_Q:, :N_Q], K[:, N_Q:, N_Q:]
+    return Kqq - Kqp @ np.linalg.solve(Kpp, Kpq)
+
+
+def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian") -> FullCarModes:
+    """Undamped modes of the model linearised about each design's static equilibrium.
+
+    Parameters
+    ----------
+    model : FullCarRide
+    X : ndarray of shape (n_designs, 36)
+        Designs in the variables' units.
+    method : {"jacobian", "assembled"}
+        How the stiffness is obtained (see the module docstring).
+
+    Returns
+    -------
+    FullCarModes
+    """
+    if method not in ("jacobian", "assembled"):
+        raise ValueError(f"linearised_modes: method must be 'jacobian' or 'assembled', got {method!r}")
+    rhs = _flat_rhs(model, X)
+    pos, _ = static_equilibrium(rhs)
+    K = _jacobian_stiffness(rhs, pos) if method == "jacobian" else _assembled_stiffness(model, rhs, pos)
+    Kc = _condense(K)
+    Kc = 0.5 * (Kc + np.transpose(Kc, (0, 2, 1)))
+    m = model.assembly.mass
+    n = Kc.shape[0]
+    freq = np.empty((n, N_Q))
+    energy = np.empty((n, N_Q, N_Q))
+    for i in range(n):
+        lam, vec = scipy.linalg.eigh(Kc[i], np.diag(m))
+        freq[i] = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
+        e = (vec**2) * m[:, None]
+        energy[i] = (e / e.sum(axis=0)).T
+    return FullCarModes(freq, energy)
+
+
+def seven_dof_frequencies(*, sprung_mass: float, roll_inertia: float, pitch_inertia: float, cg_to_front_axle: float,
+                          wheelbase: float, front_track: float, rear_track: float, front_wheel_rate: float,
+                          rear_wheel_rate: float, front_unsprung_mass: float, rear_unsprung_mass: float,
+                          tyre_stiffness: float) -> dict[str, float]:
+    """Undamped frequencies (Hz) of the 7-DOF vertical full car (body heave, pitch, roll, 4 wheels).
+
+    Springs at the wheels (wheel rates), tyres as springs, no anti-roll bar.
+    Modes are named by their largest kinetic-energy share: ``bounce``, ``pitch``,
+    ``roll``, ``front_hop``, ``rear_hop`` (the higher-energy one of each axle's pair).
+    SI units: kg, kg·m², m, N/m.
+    """
+    a, b = cg_to_front_axle, wheelbase - cg_to_front_axle
+    # wheels: (x from CG, y from CG, wheel rate, unsprung mass)
+    wheels = [(a, front_track / 2, front_wheel_rate, front_unsprung_mass),
+              (a, -front_track / 2, front_wheel_rate, front_unsprung_mass),
+              (-b, rear_track / 2, rear_wheel_rate, rear_unsprung_mass),
+              (-b, -rear_track / 2, rear_wheel_rate, rear_unsprung_mass)]
+    K = np.zeros((7, 7))
+    M = np.diag([sprung_mass, pitch_inertia, roll_inertia] + [w[3] for w in wheels])
+    for j, (x, y, k, _) in enumerate(wheels):
+        # body point: z + φ y - θ x (θ nose down); spring between it and wheel j
+        r = np.zeros(7)
+        r[0], r[1], r[2], r[3 + j] = 1.0, -x, y, -1.0
+        K += k * np.outer(r, r)
+        K[3 + j, 3 + j] += tyre_stiffness
+    lam, vec = scipy.linalg.eigh(K, M)
+    f = np.sqrt(lam) / (2 * np.pi)
+    e = vec**2 * np.diag(M)[:, None]
+    e = e / e.sum(axis=0)
+    pick = lambda rows: float(f[np.argmax(e[rows, :].sum(axis=0))])  # noqa: E731
+    return {"bounce": pick([0]), "pitch": pick([1]), "roll": pick([2]), "front_hop": pick([3, 4]),
+            "rear_hop": pick([5, 6])}
