@@ -77,6 +77,11 @@ BUILTIN_MODELS: dict[str, BuiltinModel] = {
             "chassisopt.vehicle.quarter_car", "QuarterCar", "QuarterCarParameters",
         ),
         BuiltinModel(
+            "full_car_ride",
+            "Full-car ride model (C-segment car): 36 body-suspension variables, cleat, potholes, ISO 8608 road",
+            "chassisopt.vehicle.full_car", "FullCarRide", "FullCarParameters", doe_n=512,
+        ),
+        BuiltinModel(
             "linear_quarter_car",
             "Known answer: linear quarter car on white road velocity, exact RMS indexes and Pareto front",
             "chassisopt.problems", "LinearQuarterCar", validation=50, study_range=None,

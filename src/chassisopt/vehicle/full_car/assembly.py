@@ -174,14 +174,23 @@ class _Kinematics:
         top = self.body(self.tops[side])
         J = top + self.lever * (self.front_wheel(side) - top)
         J[2] = 0.0
+        # the tie rod holds the knuckle's steer to the body's yaw: L turns about the lever line
+        w = "fl" if side == "left" else "fr"
+        lever_point = self.tops[side] + self.lever * (self.w[w] - self.tops[side])
+        r = self.joints[side] - lever_point
+        J[0, _col("body_yaw")] -= r[1]
+        J[1, _col("body_yaw")] += r[0]
         return J
 
     def lca(self, side: str, p: np.ndarray) -> np.ndarray:
-        """Point of the massless LCA: ball joint translation plus the arm yaw about L."""
+        """Point of the massless LCA: ball joint translation plus the arm yaw about L (and body pitch/roll)."""
         r = p - self.joints[side]
         J = self.ball_joint(side)
         col = 22 if side == "left" else 23
         J[0, col], J[1, col] = -r[1], r[0]
+        # out of its plan view the arm follows the body's pitch and roll about L
+        J[0, _col("body_pitch")] += r[2]
+        J[1, _col("body_roll")] -= r[2]
         return J
 
 

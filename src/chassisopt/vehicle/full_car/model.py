@@ -396,7 +396,7 @@ class FullCarRide(Model):
                              rough=kind == "rough", noise=kind == "cleat", noise_paths=self.assembly.noise_paths,
                              discard=p.rough_road_discard if kind == "rough" else 0.0)
 
-    def indexes(self, rec: EventRecorder, condition: str) -> np.ndarray:
+    def reduce_indexes(self, rec: EventRecorder, condition: str) -> np.ndarray:
         """Index values (n_designs, n_indexes) of *condition* from a filled recorder."""
         p = self.parameter_set
         kind = self.condition(condition).parameters["kind"]
@@ -427,7 +427,7 @@ class FullCarRide(Model):
 
         res = integrate(rhs, prob.y0, dt=p.time_step, n_steps=prob.n_steps, outputs=outputs, record_every=every,
                         state_bound=prob.state_bound, check_every=10, state_names=STATE_NAMES)
-        Y = self.indexes(rec, condition.name)
+        Y = self.reduce_indexes(rec, condition.name)
         return self._rows(Y, prob, rec, res.messages(), condition.name)
 
     def _rows(self, Y: np.ndarray, prob: FullCarProblem, rec: EventRecorder, messages: list[str],
@@ -477,7 +477,7 @@ class FullCarRide(Model):
             for t in times:
                 y = sol.sol(t).reshape(1, -1)
                 rec(t, y, f.batch(t, y), f.batch)
-            rows.append(self.indexes(rec, cond.name)[0])
+            rows.append(self.reduce_indexes(rec, cond.name)[0])
             messages.append("" if sol.success else f"solve_ivp: {sol.message}")
             recs.append(rec)
         Y = np.array(rows)

@@ -1,0 +1,373 @@
+"""Tests of the full-car ride model (chassisopt.vehicle.full_car) and the reference car.
+
+Longer checks (the 36-variable sweep, the batch against solve_ivp) are marked
+slow: ``python -m pytest tests/test_full_car_slow.py -m slow``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+from chassisopt.errors import ConfigError
+from chassisopt.registry import build_builtin
+from chassisopt.simulate.base import FAILED, OK, Model
+from chassisopt.space import DesignSpace
+from chassisopt.templates import study_template
+from chassisopt.vehicle.full_car import (
+    COORDINATES, ELEMENTS, FullCarParameters, FullCarRHS, FullCarRide, RoadTable, assemble,
+    linearised_modes, load_noise_transfer_functions, seven_dof_frequencies, sound_pressure, static_equilibrium,
+)
+from chassisopt.vehicle.full_car.assembly import BUSHING, PIVOT, SUSPENSION
+from chassisopt.vehicle.full_car.equations import N_POS, N_STATES
+from chassisopt.vehicle.integrate import integrate
+from chassisopt.vehicle.reference_car import ReferenceCar
+
+# the 36 names fixed with the handling model (BODY_VARIABLES.md)
+BODY_VARIABLES = [
+    f"{axle}_{name}" for axle in ("front", "rear") for name in (
+        "spring_stiffness", "bump_stop_engagement", "bump_stop_exponent", "damper_bump_low_speed_ratio",
+        "damper_rebound_low_speed_ratio", "damper_high_speed_ratio")
+] + [
+    f"{b}_{what}" for b in (
+        "lca_front_bushing_x", "lca_front_bushing_y", "lca_rear_bushing_x", "lca_rear_bushing_y",
+        "subframe_front_mount_x", "subframe_front_mount_z", "subframe_rear_mount_x", "subframe_rear_mount_z")
+    for what in ("stiffness", "linear_limit", "exponent")
+]
+
+
+@pytest.fixture(scope="module")
+def model() -> FullCarRide:
+    return FullCarRide()
+
+
+def random_designs(model: FullCarRide, n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return model.space.lower + rng.random((n, len(model.space))) * (model.space.upper - model.space.lower)
+
+
+# ------------------------------------------------------------------------------ the reference car
+
+
+def test_reference_car_fields_have_unit_and_source():
+    for f in dataclasses.fields(ReferenceCar):
+        assert f.metadata.get("unit"), f.name
+        assert set(f.metadata["source"].split("/")) <= {"S", "C", "E", "M"}, f.name
+        assert f.metadata.get("doc"), f.name
+
+
+def test_reference_car_toml_round_trip(tmp_path):
+    car = ReferenceCar().evolve(total_mass=1400.0, front_spring_stiffness=26e3)
+    path = tmp_path / "car.toml"
+    text = car.to_toml(path)
+    assert "front_spring_stiffness = 26000.0  # N/m [C]" in text
+    assert ReferenceCar.from_toml(path) == car
+    # a partial file keeps the reference for the rest
+    (tmp_path / "mine.toml").write_text("wheelbase = 2.7\n[tyre]\nvertical_stiffness = 250000.0\n")
+    mine = ReferenceCar.from_toml(tmp_path / "mine.toml")
+    assert mine.wheelbase == 2.7 and mine.tyre.vertical_stiffness == 250e3 and mine.total_mass == 1330.0
+
+
+def test_reference_car_bad_input_names_the_field(tmp_path):
+    (tmp_path / "bad.toml").write_text("wheel_base = 2.7\n")
+    with pytest.raises(ConfigError, match="wheel_base.*wheelbase"):
+        ReferenceCar.from_toml(tmp_path / "bad.toml")
+    (tmp_path / "neg.toml").write_text("total_mass = -1.0\n")
+    with pytest.raises(ConfigError, match="total_mass must be finite and >= 0 kg"):
+        ReferenceCar.from_toml(tmp_path / "neg.toml")
+    with pytest.raises(ConfigError, match="no such vehicle file"):
+        ReferenceCar.from_toml(tmp_path / "missing.toml")
+
+
+def test_car_file_parameter_changes_the_model(tmp_path):
+    ReferenceCar().evolve(front_spring_stiffness=30e3).to_toml(tmp_path / "car.toml")
+    m = build_builtin("full_car_ride", {"car_file": str(tmp_path / "car.toml")})
+    assert m.space["front_spring_stiffness"].reference == pytest.approx(30.0)
+    assert m.fingerprint() != FullCarRide().fingerprint()
+
+
+# ------------------------------------------------------------------------------ contract
+
+
+def test_contract(model):
+    assert isinstance(model, Model) and model.name == "full_car_ride"
+    assert list(model.space.names) == BODY_VARIABLES
+    assert model.space["front_spring_stiffness"].unit == "N/mm" and model.space["front_spring_stiffness"].scale == 1e3
+    assert model.space["lca_front_bushing_y_linear_limit"].unit == "mm"
+    assert np.allclose(model.space.reference[0, :2], [24.1, 60.0])
+    assert [c.name for c in model.conditions] == [
+        "cleat_30", "cleat_50", "pothole_40", "pothole_80", "pothole_120",
+        "one_sided_pothole_40", "one_sided_pothole_80", "one_sided_pothole_120", "rough_60"]
+    assert model.condition("cleat_30").index_names == (
+        "cleat_30.seat_long_acc_pp", "cleat_30.wheel_force_rms_max", "cleat_30.interior_noise_rms")
+    assert len(model.condition("one_sided_pothole_80").indexes) == 6
+    assert model.condition("rough_60").index_names == ("rough_60.discomfort", "rough_60.wheel_force_rms_max")
+    assert all(i.unit for _, i in model.indexes)
+    assert model.cost("rough_60") == 15 * model.cost("cleat_30")
+    json.dumps(model.parameters(), sort_keys=True)
+    pickle.loads(pickle.dumps(model))
+
+
+def test_registered_and_template_lists_every_variable():
+    text = study_template("full_car_ride")
+    assert 'model = "full_car_ride"' in text
+    assert text.count("[variables.") == 36
+    assert "one_sided_pothole_120.roll_acc_rms" in text
+
+
+def test_parameter_errors():
+    with pytest.raises(ConfigError, match="one_sided_pothole_side must be 'left' or 'right'"):
+        FullCarParameters(one_sided_pothole_side="middle")
+    with pytest.raises(ConfigError, match="sample_rate must be >= 1000 Hz"):
+        FullCarParameters(time_step=3e-4)
+
+
+def test_noise_file_errors(tmp_path):
+    with pytest.raises(ConfigError, match="no such noise transfer function file"):
+        load_noise_transfer_functions(tmp_path / "none.json")
+    (tmp_path / "ntf.json").write_text(json.dumps({"paths": {"strut_top_x_left": {"level": 0.01}}}))
+    with pytest.raises(ConfigError, match="missing"):
+        load_noise_transfer_functions(tmp_path / "ntf.json")
+
+
+# ------------------------------------------------------------------------------ kinematics and statics
+
+
+def _rigid_motion(asm, which: str, amount: float = 1e-3) -> np.ndarray:
+    """Coordinates (24,) of a rigid motion of the whole car: translation or small rotation."""
+    p = np.zeros(24)
+    c = asm.body_cg
+    r = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
+
+    def disp(point: np.ndarray) -> np.ndarray:
+        if which in r:
+            return amount * r[which]
+        d = point - c
+        w = amount * {"roll": np.array([1.0, 0, 0]), "pitch": np.array([0, 1.0, 0]),
+                      "yaw": np.array([0, 0, 1.0])}[which]
+        return np.cross(w, d)
+
+    col = COORDINATES.index
+    b = disp(c)
+    p[col("body_x")], p[col("body_y")], p[col("body_z")] = b
+    rot = {"roll": 3, "pitch": 4, "yaw": 5}
+    if which in rot:
+        p[rot[which]] = amount
+    for k, w in enumerate(("fl", "fr")):
+        dx, dy, dz = disp(asm.wheel_centres[k])
+        p[col(f"{w}_x")], p[col(f"{w}_y")], p[col(f"{w}_z")] = dx, dy, dz
+    for k, w in enumerate(("rl", "rr")):
+        dx, _, dz = disp(asm.wheel_centres[2 + k])
+        p[col(f"{w}_x")], p[col(f"{w}_z")] = dx, dz
+        p[col(f"{w}_pitch")] = amount if which == "pitch" else 0.0
+    dx, _, dz = disp(asm.subframe_cg)
+    p[col("subframe_x")], p[col("subframe_z")] = dx, dz
+    p[col("subframe_pitch")] = amount if which == "pitch" else 0.0
+    p[col("subframe_roll")] = amount if which == "roll" else 0.0
+    if which == "yaw":
+        p[22] = p[23] = amount
+    return p
+
+
+@pytest.mark.parametrize("which", ["x", "y", "z", "roll", "pitch", "yaw"])
+def test_rigid_motion_leaves_every_connector_undeflected(which):
+    asm = assemble(ReferenceCar())
+    delta = asm.B @ _rigid_motion(asm, which)
+    internal = np.r_[np.arange(36)[SUSPENSION], np.arange(36)[BUSHING], np.arange(36)[PIVOT]]
+    assert np.abs(delta[internal]).max() < 1e-15, [ELEMENTS[i] for i in internal if abs(delta[i]) > 1e-15]
+
+
+def _flat_rhs(model: FullCarRide, X: np.ndarray) -> FullCarRHS:
+    flat = np.tile(np.r_[np.zeros(8), np.ones(4), np.zeros(4)], (2, 1))
+    return FullCarRHS(model.car, model.assembly, model.designs(X), RoadTable(1.0, flat, 1.0, 50 / 3.6))
+
+
+def test_static_equilibrium_carries_the_weight_60_40(model):
+    X = np.vstack([model.space.reference, random_designs(model, 5)])
+    rhs = _flat_rhs(model, X)
+    pos, ok = static_equilibrium(rhs)
+    assert ok.all()
+    y = np.zeros((X.shape[0], N_STATES), order="F")
+    y[:, :N_POS] = pos
+    dy = rhs(0.0, y)
+    loads = rhs.vertical_tyre_force.T
+    weight = model.car.total_mass * model.car.gravity
+    assert np.allclose(loads.sum(axis=1), weight, rtol=1e-9)
+    front = loads[:, :2].sum(axis=1) / weight
+    assert np.allclose(front, 1.56 / 2.60, rtol=1e-9)  # 60/40 from the CG 1.04 m behind the front axle
+    assert np.allclose(loads[:, 0], loads[:, 1], rtol=1e-9)
+    assert np.abs(dy[:, 24:46]).max() < 1e-6
+    # the reference car rests within a millimetre of its design position
+    assert np.abs(pos[0, :22]).max() < 1e-3
+
+
+def test_car_at_rest_stays_at_rest(model):
+    X = np.vstack([model.space.reference, random_designs(model, 3, seed=1)])
+    rhs = _flat_rhs(model, X)
+    pos, ok = static_equilibrium(rhs)
+    y0 = np.zeros((X.shape[0], N_STATES))
+    y0[:, :N_POS] = pos
+    res = integrate(rhs, y0, dt=5e-4, n_steps=10_000)  # 5 s
+    drift = np.abs(res.y - y0)
+    # stated tolerance: 1 µm (or µrad) and 1 µm/s after 5 s
+    assert drift[:, :N_POS].max() < 1e-6
+    assert drift[:, N_POS:46].max() < 1e-6
+
+
+# ------------------------------------------------------------------------------ linear limit
+
+
+def test_seven_dof_reproduces_physics_test_values():
+    f = seven_dof_frequencies(sprung_mass=1180.0, roll_inertia=420.0, pitch_inertia=1800.0, cg_to_front_axle=1.04,
+                              wheelbase=2.60, front_track=1.50, rear_track=1.48, front_wheel_rate=24.1e3,
+                              rear_wheel_rate=21.4e3, front_unsprung_mass=40.0, rear_unsprung_mass=35.0,
+                              tyre_stiffness=230e3)
+    expected = {"bounce": 1.26, "pitch": 1.48, "roll": 1.66, "front_hop": 12.69, "rear_hop": 13.49}
+    for name, value in expected.items():
+        assert f[name] == pytest.approx(value, rel=5e-3), name
+
+
+def test_modes_of_the_equations_match_the_assembled_stiffness(model):
+    X = np.vstack([model.space.reference, random_designs(model, 2, seed=2)])
+    a = linearised_modes(model, X, method="jacobian")
+    b = linearised_modes(model, X, method="assembled")
+    assert np.allclose(a.frequency[:, :3], 0.0, atol=1e-3)  # body x, y, yaw are free
+    assert np.allclose(a.frequency[:, 3:], b.frequency[:, 3:], rtol=1e-3)
+    for group in ("bounce", "pitch", "roll", "front_hop", "rear_hop"):
+        assert np.allclose(a.of(group), b.of(group), rtol=1e-3), group
+
+
+def test_stiffened_car_matches_the_seven_dof_car():
+    car = ReferenceCar()
+    stiff = {f"{b}_stiffness": 1e3 * getattr(car, f"{b}_stiffness") for b in (
+        "lca_front_bushing_x", "lca_front_bushing_y", "lca_rear_bushing_x", "lca_rear_bushing_y",
+        "subframe_front_mount_x", "subframe_front_mount_z", "subframe_rear_mount_x", "subframe_rear_mount_z")}
+    stiff.update(rear_arm_pivot_x_stiffness=5e9, rear_arm_pivot_z_stiffness=5e9)
+    car = car.evolve(**{k: v for k, v in stiff.items() if not k.startswith(("lca", "subframe"))})
+    model = FullCarRide(FullCarParameters(car=car))
+    X = model.space.reference.copy()
+    for name, value in stiff.items():
+        if name.startswith(("lca", "subframe")):
+            var = model.space[name]
+            X[0, model.space.index(name)] = value / var.scale
+    # the stiffened design lies outside the admissible range: build the modes without validation
+    model.space = DesignSpace(tuple(
+        dataclasses.replace(v, upper=max(v.upper, float(X[0, j]))) for j, v in enumerate(model.space)))
+    modes = linearised_modes(model, X)
+    asm = model.assembly
+    # the 7-DOF data of the same car: body + subframe as the sprung mass, about their common CG
+    m_b, m_sf = car.body_mass, car.subframe_mass
+    cg = (m_b * asm.body_cg + m_sf * asm.subframe_cg) / (m_b + m_sf)
+    d_b, d_sf = asm.body_cg - cg, asm.subframe_cg - cg
+    pitch = (car.body_pitch_inertia + m_b * (d_b[0] ** 2 + d_b[2] ** 2) + car.subframe_pitch_inertia
+             + m_sf * (d_sf[0] ** 2 + d_sf[2] ** 2))
+    roll = car.body_roll_inertia + m_b * d_b[2] ** 2 + car.subframe_roll_inertia + m_sf * d_sf[2] ** 2
+    ref = seven_dof_frequencies(
+        sprung_mass=m_b + m_sf, roll_inertia=roll, pitch_inertia=pitch, cg_to_front_axle=-cg[0],
+        wheelbase=car.wheelbase, front_track=car.front_track, rear_track=car.rear_track,
+        front_wheel_rate=car.front_spring_stiffness, rear_wheel_rate=car.rear_spring_stiffness,
+        front_unsprung_mass=car.front_unsprung_mass,
+        # the trailing arm's own pitch inertia adds I/l² to the hopping mass
+        rear_unsprung_mass=car.rear_unsprung_mass + car.rear_arm_pitch_inertia / car.rear_arm_length**2,
+        tyre_stiffness=car.tyre.vertical_stiffness)
+    for name, value in ref.items():
+        assert modes.of(name)[0] == pytest.approx(value, rel=0.05), name
+        assert modes.of(name)[0] == pytest.approx(value, rel=0.01), name  # in fact within 1 %
+
+
+def test_y_bushings_and_subframe_mounts_set_the_fore_aft_compliance(model):
+    """L-arm coupling: the rear bushing's y rate sets the wheel's fore-aft mode; mounts the rear's."""
+    names = ("lca_rear_bushing_y_stiffness", "lca_front_bushing_y_stiffness", "subframe_front_mount_x_stiffness")
+    X = np.repeat(model.space.reference, 1 + 2 * len(names), axis=0)
+    for j, name in enumerate(names):
+        X[1 + 2 * j, model.space.index(name)] = model.space[name].lower
+        X[2 + 2 * j, model.space.index(name)] = model.space[name].upper
+    f = linearised_modes(model, X).frequency
+    for j, name in enumerate(names):
+        assert np.abs(f[2 + 2 * j] - f[1 + 2 * j]).max() > 0.02 * f[0, 3:].min(), name
+
+
+# ------------------------------------------------------------------------------ events
+
+
+def test_symmetric_pothole_gives_no_roll_and_sides_mirror():
+    car = ReferenceCar().evolve(seat_lateral=0.0)  # a centred seat, so its vertical index mirrors too
+    short = dict(car=car, obstacle_duration=1.0)
+    left = FullCarRide(FullCarParameters(**short))
+    right = FullCarRide(FullCarParameters(one_sided_pothole_side="right", **short))
+    X = left.space.reference
+    both = left.evaluate(X, condition="pothole_40")
+    assert both.ok.all()
+    prob = left.problem(X, "pothole_40")
+    rec = left.recorder(prob, "pothole_40")
+    integrate(prob.rhs, prob.y0, dt=prob.time_step, n_steps=prob.n_steps, record_every=2,
+              outputs=lambda t, y, dy: rec(t, y, dy, prob.rhs))
+    assert np.abs(rec.history[3]).max() < 1e-9 * np.abs(rec.history[2]).max()  # roll vs pitch acceleration
+    histories = []
+    for m in (left, right):
+        prob = m.problem(X, "one_sided_pothole_40")
+        rec = m.recorder(prob, "one_sided_pothole_40")
+        integrate(prob.rhs, prob.y0, dt=prob.time_step, n_steps=prob.n_steps, record_every=2,
+                  outputs=lambda t, y, dy, rec=rec, prob=prob: rec(t, y, dy, prob.rhs))
+        histories.append(rec.history.copy())
+        assert np.abs(rec.history[3]).max() > 1.0  # the one-sided pothole rolls the body (rad/s²)
+    (l_, r_) = histories
+    scale = np.abs(l_[3]).max()
+    assert np.allclose(l_[3], -r_[3], atol=1e-9 * scale)  # mirror-image roll
+    assert np.allclose(l_[1], r_[1], atol=1e-9 * np.abs(l_[1]).max())  # same vertical seat signal
+    yl = left.evaluate(X, condition="one_sided_pothole_40").Y
+    yr = right.evaluate(X, condition="one_sided_pothole_40").Y
+    assert np.allclose(yl, yr, rtol=1e-9)
+
+
+def test_cleat_seat_longitudinal_acceleration_converges(model):
+    X = model.space.reference
+    coarse = model.evaluate(X, condition="cleat_30").Y[0]
+    fine_model = FullCarRide(FullCarParameters(time_step=2.5e-4))
+    fine = fine_model.evaluate(X, condition="cleat_30").Y[0]
+    assert coarse[0] > 0.5  # m/s²: the cleat pushes the seat fore and aft
+    assert coarse[0] == pytest.approx(fine[0], rel=0.02)
+    assert coarse[1] == pytest.approx(fine[1], rel=0.02)
+    assert coarse[2] == pytest.approx(fine[2], rel=0.02)
+
+
+def test_failed_rows_say_which_condition_and_why(model):
+    X = np.vstack([model.space.reference, random_designs(model, 1, seed=5)])
+    strict = FullCarRide(FullCarParameters(obstacle_duration=0.5, max_lift_off_time=1e-3))
+    ev = strict.evaluate(X, condition="pothole_120")
+    assert (ev.status == FAILED).all()
+    assert all(m.startswith("full_car_ride/pothole_120: wheel ") and "off the road for" in m for m in ev.message)
+    tight = FullCarRide(FullCarParameters(obstacle_duration=0.5, position_bound=1e-3))
+    ev = tight.evaluate(X, condition="cleat_50")
+    assert (ev.status == FAILED).all() and np.isnan(ev.Y).all()
+    assert all("full_car_ride/cleat_50: diverged at t = " in m and "state bound exceeded" in m for m in ev.message)
+    ok = FullCarRide(FullCarParameters(obstacle_duration=0.5)).evaluate(X, condition="cleat_50")
+    assert (ok.status == OK).all() and np.isfinite(ok.Y).all()
+
+
+def test_rough_road_discomfort_is_in_the_iso_range(model):
+    short = FullCarRide(FullCarParameters(rough_road_duration=6.0, rough_road_discard=3.0))
+    ev = short.evaluate(short.space.reference, condition="rough_60")
+    assert ev.ok.all()
+    discomfort, wheel = ev.Y[0]
+    assert 0.1 < discomfort < 3.0  # m/s², ISO 2631 comfort scale
+    assert 100.0 < wheel < 3000.0  # N
+
+
+def test_sound_pressure_is_linear_and_flat_level_of_a_sine():
+    ntf = load_noise_transfer_functions()
+    fs, n_t = 1000.0, 4000
+    t = np.arange(n_t) / fs
+    forces = np.zeros((2, 22, n_t))
+    forces[0, 0] = 100.0 * np.sin(2 * np.pi * 150.0 * t)
+    forces[1] = 2.0 * forces[0]
+    p = sound_pressure(forces, fs, ntf, taper=0.0)
+    assert p[1] == pytest.approx(2.0 * p[0], rel=1e-12)
+    # far above the resonances and the high-pass, the NTF is its flat level
+    h = abs(ntf.response(np.array([150.0]))[0, 0])
+    assert p[0] == pytest.approx(100.0 * h / np.sqrt(2), rel=0.01)
+    assert h == pytest.approx(ntf.levels[0], rel=0.05)
