@@ -50,6 +50,15 @@ BUSHINGS = (
 )
 
 
+#: Hard-point offsets that may take any sign (a right-hand-drive seat, a strut top ahead of the axle).
+_SIGNED = frozenset({
+    "seat_behind_cg", "seat_lateral", "strut_top_behind_axle", "ball_joint_inboard", "lca_front_bushing_ahead",
+    "lca_rear_bushing_behind", "subframe_rear_mount_ahead", "subframe_front_mount_ahead",
+    "subframe_cg_ahead_of_rear_axle", "rear_arm_pivot_inboard", "strut_top_inboard",
+    "lca_front_bushing_inboard", "lca_rear_bushing_inboard", "subframe_mount_lateral",
+})
+
+
 def _p(default: object, unit: str, source: str, doc: str) -> object:
     """A dataclass field carrying its unit, source tag and one line of meaning."""
     return field(default=default, metadata={"unit": unit, "source": source, "doc": doc})
@@ -185,14 +194,14 @@ class ReferenceCar:
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
                 raise ConfigError(f"{where}: {f.name} must be a number in {f.metadata['unit']}, got {value!r}")
-            if not math.isfinite(value) or value < 0:
+            if not math.isfinite(value):
+                raise ConfigError(f"{where}: {f.name} must be a finite number in {f.metadata['unit']}, got {value!r}")
+            if value < 0 and f.name not in _SIGNED:
                 raise ConfigError(f"{where}: {f.name} must be finite and >= 0 {f.metadata['unit']}, got {value!r}")
             object.__setattr__(self, f.name, float(value))
-        zero_allowed = {"strut_top_behind_axle", "lca_front_bushing_ahead", "ball_joint_inboard",
-                        "damper_knee_smoothing", "damper_sign_smoothing", "bushing_loss_factor",
-                        "subframe_rear_mount_ahead"}
+        zero_allowed = {"damper_knee_smoothing", "damper_sign_smoothing", "bushing_loss_factor"}
         for f in fields(self):
-            if f.name != "tyre" and f.name not in zero_allowed and getattr(self, f.name) <= 0:
+            if f.name != "tyre" and f.name not in zero_allowed | _SIGNED and getattr(self, f.name) <= 0:
                 raise ConfigError(f"{where}: {f.name} must be > 0 {f.metadata['unit']}, got {getattr(self, f.name)!r}")
         if not 0 < self.cg_to_front_axle < self.wheelbase:
             raise ConfigError(f"{where}: cg_to_front_axle must lie inside the wheelbase ({self.wheelbase:g} m), "
