@@ -98,7 +98,7 @@ def test_contract(model):
     assert list(model.space.names) == BODY_VARIABLES
     assert model.space["front_spring_stiffness"].unit == "N/mm" and model.space["front_spring_stiffness"].scale == 1e3
     assert model.space["lca_front_bushing_y_linear_limit"].unit == "mm"
-    assert np.allclose(model.space.reference[0, :2], [24.1, 60.0])
+    assert np.allclose(model.space.reference[0, :2], [24.1, 35.0])
     assert [c.name for c in model.conditions] == [
         "cleat_30", "cleat_50", "pothole_40", "pothole_80", "pothole_120",
         "one_sided_pothole_40", "one_sided_pothole_80", "one_sided_pothole_120", "rough_60"]

@@ -18,12 +18,15 @@ from ...simulate.base import FAILED, OK, Condition, Evaluation, Index, Model
 from ...space import DesignSpace, Variable
 from ..integrate import integrate
 from ..reference_car import BUSHINGS, ReferenceCar
-from .assembly import NOISE_PATHS, WHEELS, Assembly, assemble
+from .assembly import COORDINATES, NOISE_PATHS, WHEELS, Assembly, assemble
 from .equations import N_POS, N_STATES, STATE_NAMES, Designs, FullCarRHS, RoadTable, static_equilibrium
 from .events import road_table
 from .indexes import EventRecorder, NoiseTransferFunctions, load_noise_transfer_functions, sound_pressure
 
 __all__ = ["FullCarRide", "FullCarParameters", "FullCarProblem", "variables", "CONDITIONS"]
+
+#: Coordinates measured from the nominal straight path, with no stiffness to it.
+_FREE = ("body_x", "body_y", "body_yaw", "fl_x", "fl_y", "fr_x", "fr_y", "rl_x", "rr_x", "subframe_x")
 
 #: Bumped when the equations change, so a study store never mixes results of two versions.
 EQUATIONS_VERSION = 1
@@ -147,7 +150,11 @@ def variables(car: ReferenceCar | None = None) -> tuple[Variable, ...]:
     """
     car = car or ReferenceCar()
     out = []
-    for axle, k_range, e_range in (("front", (17.0, 32.0), (40.0, 80.0)), ("rear", (15.0, 28.0), (45.0, 85.0))):
+    # Bump-stop engagement: BODY_VARIABLES.md proposed 60/65 mm in 40-80/45-85 mm, but the seed's
+    # events then never reach the stop (the 40 km/h pothole, the hardest, peaks at 44 mm of
+    # jounce front and 40 mm rear), which leaves engagement and exponent inert; the reference
+    # car's jounce bumpers are touched at 35/32 mm instead, in ranges of 20-60 mm.
+    for axle, k_range, e_range in (("front", (17.0, 32.0), (20.0, 60.0)), ("rear", (15.0, 28.0), (20.0, 60.0))):
         out += [
             Variable(f"{axle}_spring_stiffness", *k_range, getattr(car, f"{axle}_spring_stiffness") / 1e3, "N/mm",
                      f"{axle} spring wheel rate K", 1e3),
@@ -378,6 +385,10 @@ class FullCarRide(Model):
         y0[:, :N_POS] = np.where(ok[:, None], pos, 0.0)
         bound = np.full(N_STATES, p.velocity_bound)
         bound[:N_POS] = p.position_bound
+        # no stiffness holds the car's fore-aft and lateral position or its heading: a car that
+        # loses 0.1 % of its speed on a rough road drifts metres behind the nominal position
+        # without anything diverging, so those coordinates are bounded loosely
+        bound[[COORDINATES.index(c) for c in _FREE]] = 1e3
         bound[46:50] = 20.0 * p.velocity_bound  # wheel-spin deviation, rad/s
         bound[50:58] = p.force_bound
         bound[58:62] = 5.0 * max(self.car.front_damper_friction, self.car.rear_damper_friction)
@@ -449,14 +460,15 @@ class FullCarRide(Model):
                               f"(limit {limit:g} s)")
         return Evaluation(Y, status, message)
 
-    def reference_evaluate(self, X: np.ndarray, condition: str, *, rtol: float = 1e-7, atol: float = 1e-9,
-                           method: str = "RK45") -> Evaluation:
+    def reference_evaluate(self, X: np.ndarray, condition: str, *, rtol: float = 1e-6, atol: float = 1e-9,
+                           method: str = "RK45", max_step: float = 2e-3) -> Evaluation:
         """The same indexes by a per-design adaptive integration (:func:`scipy.integrate.solve_ivp`).
 
         Each design is integrated alone at tolerance ``rtol``/``atol``; its dense
         output is sampled at the record times and passed through the same recorder,
-        so only the integrator differs from :meth:`evaluate`. Slow (seconds per
-        design and event): a reference for checking the batch integrator.
+        so only the integrator differs from :meth:`evaluate`. ``max_step`` (s) keeps
+        the adaptive step from striding over an obstacle while the car is at rest.
+        Slow (seconds per design and event): a reference for the batch integrator.
         """
         X = self.space.validate(X)
         cond = self.condition(condition)
@@ -469,7 +481,8 @@ class FullCarRide(Model):
         rows, messages, recs = [], [], []
         for i in range(d.n):
             f = prob.design_rhs(i)
-            sol = solve_ivp(f, (0.0, t_end), prob.y0[i], method=method, rtol=rtol, atol=atol, dense_output=True)
+            sol = solve_ivp(f, (0.0, t_end), prob.y0[i], method=method, rtol=rtol, atol=atol, dense_output=True,
+                            max_step=max_step)
             one = FullCarProblem(rhs=f.batch, car=self.car, assembly=self.assembly, designs=d.take(i),
                                  road=prob.road, y0=prob.y0[i:i + 1], ok=prob.ok[i:i + 1],
                                  time_step=p.time_step, state_bound=prob.state_bound)

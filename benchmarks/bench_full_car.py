@@ -1,0 +1,156 @@
+"""Full-car ride model: 1000 designs x 9 ride conditions, and the batch RK4 against solve_ivp.
+
+What it prints:
+
+1. the wall time (and designs/s) of ``--n`` Sobol designs x every condition through
+   the study engine (:func:`chassisopt.simulate.simulate`) on ``--workers`` local
+   processes, as a study runs it; the CPU time of each condition's batches;
+2. the same events for the first ``--n-ivp`` designs through a per-design
+   reference integration (:meth:`FullCarRide.reference_evaluate`: scipy
+   ``solve_ivp`` RK45 at ``--rtol``, dense output sampled at the record times,
+   the same right-hand side and post-processing); per index the largest
+   relative difference from the batch result (the target: within 1 %), and the
+   CPU seconds per design and condition of both, with their ratio;
+3. with ``--sweep-doc PATH``: the one-at-a-time sweep of the 36 variables written
+   as a Markdown table (``docs/full_car_sweep.md``).
+
+CPU times are ``time.process_time()`` of this process (the reference) or the
+summed batch seconds reported by the workers; on a shared machine wall time
+also counts the other load, so both are printed.
+
+Usage::
+
+    PYTHONPATH=src python benchmarks/bench_full_car.py --n 1000 --n-ivp 3
+    PYTHONPATH=src python benchmarks/bench_full_car.py --n 0 --n-ivp 0 --sweep-doc docs/full_car_sweep.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+
+import numpy as np
+from scipy.stats import qmc
+
+from chassisopt.simulate import simulate
+from chassisopt.simulate.executors import ProcessExecutor, SerialExecutor
+from chassisopt.vehicle.full_car import FullCarRide
+from chassisopt.vehicle.full_car.sweep import variable_sweep
+
+
+def sobol_designs(model: FullCarRide, n: int, seed: int) -> np.ndarray:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # balance warning when n is not a power of 2
+        unit = qmc.Sobol(d=len(model.space), scramble=True, seed=seed).random(n)
+    return model.space.from_unit(unit)
+
+
+def full_run(model: FullCarRide, X: np.ndarray, workers: int) -> dict[str, np.ndarray]:
+    """Every condition for every design through the engine; returns Y per condition (NaN where failed)."""
+    keys = [str(i) for i in range(X.shape[0])]
+    results = {c.name: np.full((X.shape[0], len(c.indexes)), np.nan) for c in model.conditions}
+    cpu = {c.name: 0.0 for c in model.conditions}
+    failed: dict[str, list[str]] = {}
+
+    def on_batch(rec) -> None:
+        rows = [int(k) for k in rec.keys]
+        results[rec.condition][rows] = rec.evaluation.Y
+        cpu[rec.condition] += rec.seconds
+        for i in np.flatnonzero(~rec.evaluation.ok):
+            failed.setdefault(rec.condition, []).append(rec.evaluation.message[i])
+
+    executor = ProcessExecutor(workers) if workers > 1 else SerialExecutor()
+    w0 = time.perf_counter()
+    summary = simulate(model, X, keys, executor=executor, on_batch=on_batch)
+    wall = time.perf_counter() - w0
+    n_runs = X.shape[0] * len(model.conditions)
+    print(f"engine        : {X.shape[0]} designs x {len(model.conditions)} conditions on {workers} worker(s): "
+          f"{wall:.1f} s wall ({wall / 60:.2f} min), {X.shape[0] / wall:.2f} designs/s "
+          f"(all conditions), {n_runs / wall:.1f} design-conditions/s; {summary.failed} failed rows")
+    for name, seconds in cpu.items():
+        print(f"  {name:24s} {seconds:8.1f} s in batches ({seconds / X.shape[0] * 1e3:.1f} ms a design)")
+    for name, messages in failed.items():
+        print(f"  failed in {name}: {len(messages)}, e.g. {messages[0]}")
+    return results
+
+
+def reference_check(model: FullCarRide, X: np.ndarray, batch: dict[str, np.ndarray] | None, rtol: float,
+                    max_step: float, conditions: list[str]) -> None:
+    """solve_ivp design by design against the batch on the same designs."""
+    worst = 0.0
+    t_ivp = t_batch = 0.0
+    for name in conditions:
+        model.evaluate(X[:1], condition=name)  # road table cached
+        t0 = time.process_time()
+        ev_b = model.evaluate(X, condition=name)
+        t_batch += time.process_time() - t0
+        if batch is not None:  # the engine's numbers must be the same as this call's
+            assert np.allclose(batch[name][: X.shape[0]], ev_b.Y, rtol=1e-12, equal_nan=True), name
+        t0 = time.process_time()
+        ev_r = model.reference_evaluate(X, name, rtol=rtol, max_step=max_step)
+        t_ivp += time.process_time() - t0
+        rel = np.abs(ev_b.Y - ev_r.Y) / np.abs(ev_r.Y)
+        worst = max(worst, float(np.nanmax(rel)))
+        for j, index in enumerate(model.condition(name).index_names):
+            print(f"  {index:40s} batch {ev_b.Y[0, j]:11.5g}  solve_ivp {ev_r.Y[0, j]:11.5g}  "
+                  f"max |rel. diff| over {X.shape[0]} designs {100 * np.nanmax(rel[:, j]):6.3f} %")
+    n = X.shape[0] * len(conditions)
+    print(f"reference     : solve_ivp RK45 rtol {rtol:g}, max_step {max_step * 1e3:g} ms: {t_ivp / n:.2f} s CPU per "
+          f"design-condition; batch of {X.shape[0]} in one call {t_batch / n:.3f} s ({t_ivp / t_batch:.0f}x; the "
+          f"batch gains more with more designs); largest difference {100 * worst:.3f} % "
+          f"({'within' if worst <= 0.01 else 'NOT within'} 1 %)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--n", type=int, default=1000, help="designs of the engine run (default 1000; 0 skips)")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument("--n-ivp", type=int, default=3, help="designs of the solve_ivp reference (default 3)")
+    parser.add_argument("--ivp-conditions", default="", help="comma-separated conditions (default: all)")
+    parser.add_argument("--rtol", type=float, default=1e-6, help="solve_ivp rtol (default 1e-6)")
+    parser.add_argument("--max-step", type=float, default=2e-3,
+                        help="solve_ivp max_step in s, so RK45 cannot step over an obstacle from rest")
+    parser.add_argument("--seed", type=int, default=7, help="Sobol seed")
+    parser.add_argument("--sweep-doc", default="", help="write the variable sweep table to this Markdown file")
+    args = parser.parse_args()
+
+    model = FullCarRide()
+    p = model.parameter_set
+    print(f"full_car_ride: 62 states a design, RK4 dt = {p.time_step * 1e3:g} ms, "
+          f"obstacles {p.obstacle_duration:g} s, rough road {p.rough_road_duration:g} s")
+    X = sobol_designs(model, max(args.n, args.n_ivp, 1), args.seed)
+    X[0] = model.space.reference[0]
+    batch = full_run(model, X[: args.n], args.workers) if args.n else None
+    if args.n_ivp:
+        conditions = args.ivp_conditions.split(",") if args.ivp_conditions else [c.name for c in model.conditions]
+        reference_check(model, X[: args.n_ivp], batch, args.rtol, args.max_step, conditions)
+    if args.sweep_doc:
+        t0 = time.perf_counter()
+        sweep = variable_sweep(model)
+        seconds = time.perf_counter() - t0
+        inert = sweep.inert(0.01)
+        text = "\n".join([
+            "# Full-car ride model: no inert design variable",
+            "",
+            "Each of the 36 design variables is set to its lower and to its upper bound with every other",
+            "variable at the reference (73 designs x 9 ride conditions); the table gives the largest relative",
+            "change of any of the 32 indexes against the reference design, and which index it is.",
+            "A variable is inert if it moves no index by 1 % or more.",
+            "",
+            "Made with `PYTHONPATH=src python benchmarks/bench_full_car.py --n 0 --n-ivp 0 --sweep-doc "
+            f"docs/full_car_sweep.md` ({seconds:.0f} s wall on a shared 2-core machine);",
+            "the slow test `tests/test_full_car_slow.py::test_no_inert_variable` checks the same.",
+            "",
+            sweep.markdown(0.01),
+            "",
+            f"Inert variables: {', '.join(inert) if inert else 'none'}.",
+            "",
+        ])
+        with open(args.sweep_doc, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        print(f"sweep         : {seconds:.0f} s; inert: {inert or 'none'}; written to {args.sweep_doc}")
+
+
+if __name__ == "__main__":
+    main()
