@@ -102,6 +102,53 @@ def reference_check(model: FullCarRide, X: np.ndarray, batch: dict[str, np.ndarr
           f"({'within' if worst <= 0.01 else 'NOT within'} 1 %)")
 
 
+def bushing_deflections(model: FullCarRide) -> list[tuple[str, float, str]]:
+    """Largest deflection from static (m) of each design bushing of the reference design, and where."""
+    from chassisopt.vehicle.full_car.assembly import BUSHING, ELEMENTS
+    from chassisopt.vehicle.integrate import integrate
+    from chassisopt.vehicle.reference_car import BUSHINGS
+
+    X = model.space.reference
+    best = np.zeros(len(BUSHINGS))
+    where = [""] * len(BUSHINGS)
+    for cond in model.conditions:
+        prob = model.problem(X, cond.name)
+        d0 = (prob.rhs.B @ prob.y0.T[:24])[BUSHING, 0]
+        peak = np.zeros(16)
+
+        def out(t, y, dy, prob=prob, d0=d0, peak=peak):
+            np.maximum(peak, np.abs((prob.rhs.B @ y.T[:24])[BUSHING, 0] - d0), out=peak)
+
+        integrate(prob.rhs, prob.y0, dt=prob.time_step, n_steps=prob.n_steps, outputs=out, record_every=2)
+        both = np.maximum(peak[:8], peak[8:])
+        for j in np.flatnonzero(both > best):
+            best[j], where[j] = both[j], cond.name
+    assert [e[:-5] for e in ELEMENTS[BUSHING][:8]] == list(BUSHINGS)
+    return [(b, float(v), w) for b, v, w in zip(BUSHINGS, best, where)]
+
+
+def _inert_explanation(model: FullCarRide) -> list[str]:
+    """Markdown lines on where the bushings deflect, measured on the reference design."""
+    return [
+        "## Where the bushings deflect (why the inert variables are inert)",
+        "",
+        "A linear limit or an exponent can only act where a bushing deflects beyond its linear",
+        "zone (0.5-3 mm, reference 1.5 mm). The largest deflection from static of each bushing of",
+        "the reference design over the nine events (either side):",
+        "",
+        "| bushing | largest deflection | event |",
+        "|---|---:|---|",
+        *[f"| `{b}` | {1e3 * v:.2f} mm | `{w}` |" for b, v, w in bushing_deflections(model)],
+        "",
+        "Where the deflection passes the linear limit (the longitudinal LCA and subframe",
+        "directions, about 2 mm in the potholes), the progressive force adds to a bushing that is",
+        "stiff against the springs and tyres in series with it, so the body-level indexes move by",
+        "well under 1 %; the stiff radial directions (LCA front y, subframe z) stay inside their",
+        "linear zone in every ride event.",
+        "",
+    ]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--n", type=int, default=1000, help="designs of the engine run (default 1000; 0 skips)")
@@ -145,6 +192,14 @@ def main() -> None:
             sweep.markdown(0.01),
             "",
             f"Inert variables: {', '.join(inert) if inert else 'none'}.",
+            "",
+            *(_inert_explanation(model) if inert else []),
+            "## The reference design's indexes",
+            "",
+            "| index | unit | value |",
+            "|---|---|---:|",
+            *[f"| `{name}` | {unit} | {value:.4g} |" for name, unit, value in zip(
+                sweep.indexes, [i.unit for _, i in model.indexes], sweep.reference)],
             "",
         ])
         with open(args.sweep_doc, "w", encoding="utf-8") as fh:

@@ -16,6 +16,7 @@ import pytest
 from chassisopt.errors import ConfigError
 from chassisopt.registry import build_builtin
 from chassisopt.simulate.base import FAILED, OK, Model
+from chassisopt.simulate.checks import check_model
 from chassisopt.space import DesignSpace
 from chassisopt.templates import study_template
 from chassisopt.vehicle.full_car import (
@@ -110,6 +111,11 @@ def test_contract(model):
     assert model.cost("rough_60") == 15 * model.cost("cleat_30")
     json.dumps(model.parameters(), sort_keys=True)
     pickle.loads(pickle.dumps(model))
+
+
+def test_passes_check_model():
+    short = FullCarRide(FullCarParameters(obstacle_duration=0.3, rough_road_duration=3.5, rough_road_discard=3.0))
+    assert "deterministic and batch-independent" in check_model(short, n=2)
 
 
 def test_registered_and_template_lists_every_variable():

@@ -32,6 +32,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ...errors import ConfigError
 from ..components import _dahl_friction_rate, _damper_force, _progressive_spring_force
 from ..reference_car import ReferenceCar
 from .assembly import BUSHING, N_Q, PIVOT, SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z, Assembly
@@ -175,7 +176,8 @@ class FullCarRHS:
         # yaw damping of the massless arms: Σ c (∂δ/∂ψ)², (2, n)
         self.arm_damping = np.ascontiguousarray((self.arm**2).T @ self.c_b)
         if not np.all(self.arm_damping > 0):
-            raise ValueError("FullCarRHS: the LCA bushings need Kelvin-Voigt damping (bushing_loss_factor > 0)")
+            raise ConfigError("FullCarRHS: the massless LCA's yaw needs Kelvin-Voigt damping in its bushings: "
+                              f"bushing_loss_factor must be > 0, got {car.bushing_loss_factor!r}")
         k_p = np.array([car.rear_arm_pivot_x_stiffness, car.rear_arm_pivot_z_stiffness] * 2)
         self.k_p = k_p[:, None]
         self.c_p = (car.bushing_loss_factor * k_p / omega_ref)[:, None]

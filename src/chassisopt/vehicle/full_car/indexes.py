@@ -193,9 +193,12 @@ class EventRecorder:
 
     Parameters
     ----------
-    rhs : FullCarRHS
+    n : int
+        Designs.
     n_records : int
+        Record times of the event.
     fs : float, Hz
+        Sampling rate of the records.
     seat : ndarray of shape (3,), m
         Seat point relative to the body CG.
     gravity : float, m/s²
@@ -205,7 +208,14 @@ class EventRecorder:
     noise : bool
         Keep the 22 body attachment forces (cleats).
     noise_paths : ndarray of shape (36, 22)
+        Attachment forces as combinations of the element forces.
     discard : float, s
+        Start left out of the RMS values (rough road).
+    chunk : int
+        Samples filtered at a time on the rough road.
+
+    Calls take ``(t, y, dy, rhs)``: the state, its derivative and the right-hand
+    side whose last call was at that state (its element and tyre forces are read).
     """
 
     def __init__(self, n: int, n_records: int, fs: float, seat: np.ndarray, gravity: float,

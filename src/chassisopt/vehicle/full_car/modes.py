@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from ...errors import ConfigError
 from ..components import progressive_spring_stiffness
 from ..reference_car import BUSHINGS
 from .assembly import BUSHING, COORDINATES, N_Q, PIVOT, SUSPENSION, TYRE_Z
@@ -127,7 +128,7 @@ def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian") -> FullC
     FullCarModes
     """
     if method not in ("jacobian", "assembled"):
-        raise ValueError(f"linearised_modes: method must be 'jacobian' or 'assembled', got {method!r}")
+        raise ConfigError(f"linearised_modes: method must be 'jacobian' or 'assembled', got {method!r}")
     rhs = _flat_rhs(model, X)
     pos, _ = static_equilibrium(rhs)
     K = _jacobian_stiffness(rhs, pos) if method == "jacobian" else _assembled_stiffness(model, rhs, pos)
