@@ -14,9 +14,10 @@ What it prints:
 3. with ``--sweep-doc PATH``: the one-at-a-time sweep of the 36 variables written
    as a Markdown table (``docs/full_car_sweep.md``).
 
-CPU times are ``time.process_time()`` of this process (the reference) or the
-summed batch seconds reported by the workers; on a shared machine wall time
-also counts the other load, so both are printed.
+CPU times are ``time.process_time()`` of this process (the reference) and, for
+the engine run, the CPU time of this process plus its worker processes
+(``getrusage``): on a shared machine wall time also counts the other load, so
+both are printed, with the wall time the CPU time would take on idle cores.
 
 Usage::
 
@@ -27,6 +28,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import resource
 import time
 import warnings
 
@@ -46,6 +48,13 @@ def sobol_designs(model: FullCarRide, n: int, seed: int) -> np.ndarray:
     return model.space.from_unit(unit)
 
 
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and of its finished child processes (the engine's workers)."""
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + children.ru_utime + children.ru_stime
+
+
 def full_run(model: FullCarRide, X: np.ndarray, workers: int) -> dict[str, np.ndarray]:
     """Every condition for every design through the engine; returns Y per condition (NaN where failed)."""
     keys = [str(i) for i in range(X.shape[0])]
@@ -62,14 +71,18 @@ def full_run(model: FullCarRide, X: np.ndarray, workers: int) -> dict[str, np.nd
 
     executor = ProcessExecutor(workers) if workers > 1 else SerialExecutor()
     w0 = time.perf_counter()
+    c0 = _cpu_seconds()
     summary = simulate(model, X, keys, executor=executor, on_batch=on_batch)
     wall = time.perf_counter() - w0
+    cpu_total = _cpu_seconds() - c0
     n_runs = X.shape[0] * len(model.conditions)
     print(f"engine        : {X.shape[0]} designs x {len(model.conditions)} conditions on {workers} worker(s): "
           f"{wall:.1f} s wall ({wall / 60:.2f} min), {X.shape[0] / wall:.2f} designs/s "
           f"(all conditions), {n_runs / wall:.1f} design-conditions/s; {summary.failed} failed rows")
+    print(f"  CPU time of this process and its workers: {cpu_total:.1f} s, i.e. {cpu_total / workers:.1f} s "
+          f"({cpu_total / workers / 60:.2f} min) of wall time on {workers} otherwise idle cores")
     for name, seconds in cpu.items():
-        print(f"  {name:24s} {seconds:8.1f} s in batches ({seconds / X.shape[0] * 1e3:.1f} ms a design)")
+        print(f"  {name:24s} {seconds:8.1f} s wall in batches ({seconds / X.shape[0] * 1e3:.1f} ms a design)")
     for name, messages in failed.items():
         print(f"  failed in {name}: {len(messages)}, e.g. {messages[0]}")
     return results

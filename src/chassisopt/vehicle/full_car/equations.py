@@ -32,6 +32,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from scipy.sparse import csr_matrix
+
 from ...errors import ConfigError
 from ..components import _dahl_friction_rate, _damper_force, _progressive_spring_force
 from ..reference_car import ReferenceCar
@@ -141,11 +143,14 @@ class FullCarRHS:
         self.road = road
         self.V = road.speed
         B = asm.B
-        self.B = np.ascontiguousarray(B)  # (36, 24)
-        self.B_vel = np.ascontiguousarray(B[:, :N_Q])  # (36, 22)
-        self.B_qT = np.ascontiguousarray(B[:, :N_Q].T)  # (22, 36)
-        self.arm = np.ascontiguousarray(asm.arm_yaw)  # (16, 2)
-        self.armT = np.ascontiguousarray(asm.arm_yaw.T)  # (2, 16)
+        # Sparse products (132 non-zeros of 864): a compressed-row product sums each output in the
+        # same order whatever the number of designs, so a design alone gives bit for bit what it
+        # gives in a batch; a BLAS matrix product does not (its kernels depend on the batch width).
+        self.B = csr_matrix(B)  # (36, 24)
+        self.B_vel = csr_matrix(B[:, :N_Q])  # (36, 22)
+        self.B_qT = csr_matrix(B[:, :N_Q].T)  # (22, 36)
+        self.arm = csr_matrix(asm.arm_yaw)  # (16, 2)
+        self.armT = csr_matrix(asm.arm_yaw.T)  # (2, 16)
         self.inv_m = 1.0 / asm.mass
         self._inv_m = self.inv_m[:, None]
         self._G = asm.gravity_force[:, None]
@@ -174,7 +179,7 @@ class FullCarRHS:
         self.range_b = car.bushing_progressive_range
         self.b_threshold = float(d.bushing_linear_limit.min(initial=np.inf))
         # yaw damping of the massless arms: Σ c (∂δ/∂ψ)², (2, n)
-        self.arm_damping = np.ascontiguousarray((self.arm**2).T @ self.c_b)
+        self.arm_damping = np.ascontiguousarray(np.einsum("ea,en->an", asm.arm_yaw**2, self.c_b))
         if not np.all(self.arm_damping > 0):
             raise ConfigError("FullCarRHS: the massless LCA's yaw needs Kelvin-Voigt damping in its bushings: "
                               f"bushing_loss_factor must be > 0, got {car.bushing_loss_factor!r}")
@@ -278,7 +283,7 @@ class FullCarRHS:
         dyt[:N_Q] = yt[V0:V0 + N_Q]
         dyt[N_Q:N_POS] = psi_dot
         acc = dyt[V0:V0 + N_Q]
-        np.matmul(self.B_qT, f, out=acc)
+        acc[...] = self.B_qT @ f
         acc *= -1.0
         acc += self._G
         acc *= self._inv_m

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy import signal
+from scipy.sparse import csr_matrix
 
 from ...errors import ConfigError
 from ..comfort import weighting_sos
@@ -233,6 +234,7 @@ class EventRecorder:
         self.airborne = np.zeros((n, 4))
         self.longest_airborne = np.zeros((n, 4))
         self.noise_paths = noise_paths
+        self.noise_paths_T = csr_matrix(noise_paths.T)  # batch-width-independent sums (see FullCarRHS)
         if rough:
             self.chunk = chunk
             self.buf = np.empty((2, n, chunk))
@@ -261,7 +263,7 @@ class EventRecorder:
             h = self.history
             h[0, :, k], h[1, :, k], h[2, :, k], h[3, :, k] = a_x, a_z, acc[:, 4], acc[:, 3]
         if self.forces is not None:
-            self.forces[:, :, k] = (self.noise_paths.T @ rhs.element_force).T
+            self.forces[:, :, k] = (self.noise_paths_T @ rhs.element_force).T
         if k >= self.discard_records:
             df = rhs.vertical_tyre_force.T - self.f_static
             self.sumsq += df * df
