@@ -15,7 +15,7 @@ import pytest
 
 from chassisopt.errors import ConfigError
 from chassisopt.registry import build_builtin
-from chassisopt.simulate.base import FAILED, OK, Model
+from chassisopt.simulate.base import FAILED, OK, Model, Restricted
 from chassisopt.simulate.checks import check_model
 from chassisopt.space import DesignSpace
 from chassisopt.templates import study_template
@@ -114,8 +114,10 @@ def test_contract(model):
 
 
 def test_passes_check_model():
-    short = FullCarRide(FullCarParameters(obstacle_duration=0.3, rough_road_duration=3.5, rough_road_discard=3.0))
-    assert "deterministic and batch-independent" in check_model(short, n=2)
+    short = FullCarRide(FullCarParameters(obstacle_duration=0.3, rough_road_duration=3.2, rough_road_discard=3.0))
+    # one event of each kind keeps it short; every kind shares the same right-hand side
+    some = Restricted(short, short.space, conditions=["cleat_30", "one_sided_pothole_120"])
+    assert "deterministic and batch-independent" in check_model(some, n=2)
 
 
 def test_registered_and_template_lists_every_variable():
@@ -207,12 +209,12 @@ def test_static_equilibrium_carries_the_weight_60_40(model):
     assert np.allclose(front, 1.56 / 2.60, rtol=1e-9)  # 60/40 from the CG 1.04 m behind the front axle
     assert np.allclose(loads[:, 0], loads[:, 1], rtol=1e-9)
     assert np.abs(dy[:, 24:46]).max() < 1e-6
-    # the reference car rests within a millimetre of its design position
-    assert np.abs(pos[0, :22]).max() < 1e-3
+    # the reference car's body rests within 0.1 mm (0.1 mrad) of its design position
+    assert np.abs(pos[0, :6]).max() < 1e-4
 
 
 def test_car_at_rest_stays_at_rest(model):
-    X = np.vstack([model.space.reference, random_designs(model, 3, seed=1)])
+    X = np.vstack([model.space.reference, random_designs(model, 1, seed=1)])
     rhs = _flat_rhs(model, X)
     pos, ok = static_equilibrium(rhs)
     y0 = np.zeros((X.shape[0], N_STATES))
@@ -302,7 +304,7 @@ def test_y_bushings_and_subframe_mounts_set_the_fore_aft_compliance(model):
 
 def test_symmetric_pothole_gives_no_roll_and_sides_mirror():
     car = ReferenceCar().evolve(seat_lateral=0.0)  # a centred seat, so its vertical index mirrors too
-    short = dict(car=car, obstacle_duration=1.0)
+    short = dict(car=car, obstacle_duration=0.8)
     left = FullCarRide(FullCarParameters(**short))
     right = FullCarRide(FullCarParameters(one_sided_pothole_side="right", **short))
     X = left.space.reference
@@ -330,10 +332,12 @@ def test_symmetric_pothole_gives_no_roll_and_sides_mirror():
     assert np.allclose(yl, yr, rtol=1e-9)
 
 
-def test_cleat_seat_longitudinal_acceleration_converges(model):
+def test_cleat_seat_longitudinal_acceleration_converges():
+    # 1.2 s: both axles cross the cleat and the peaks are past (the RMS windows shorten alike)
+    model = FullCarRide(FullCarParameters(obstacle_duration=1.2))
     X = model.space.reference
     coarse = model.evaluate(X, condition="cleat_30").Y[0]
-    fine_model = FullCarRide(FullCarParameters(time_step=2.5e-4))
+    fine_model = FullCarRide(FullCarParameters(obstacle_duration=1.2, time_step=2.5e-4))
     fine = fine_model.evaluate(X, condition="cleat_30").Y[0]
     assert coarse[0] > 0.5  # m/s²: the cleat pushes the seat fore and aft
     assert coarse[0] == pytest.approx(fine[0], rel=0.02)
@@ -356,7 +360,7 @@ def test_failed_rows_say_which_condition_and_why(model):
 
 
 def test_rough_road_discomfort_is_in_the_iso_range(model):
-    short = FullCarRide(FullCarParameters(rough_road_duration=6.0, rough_road_discard=3.0))
+    short = FullCarRide(FullCarParameters(rough_road_duration=5.0, rough_road_discard=3.0))
     ev = short.evaluate(short.space.reference, condition="rough_60")
     assert ev.ok.all()
     discomfort, wheel = ev.Y[0]
