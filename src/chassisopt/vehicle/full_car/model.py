@@ -284,8 +284,8 @@ class FullCarRide(Model):
     #: Designs per call. The right-hand side is some 80 NumPy calls on (elements, designs) blocks and
     #: three small shared matrix products; its CPU time per design is lowest near 500 designs
     #: (0.61 µs a design and call at 500 against 0.70 at 250 and 0.73 at 1000: the working set of
-    #: 1000 designs leaves the cache). Memory per 500 designs: 32 MB of obstacle histories and, on
-    #: a cleat, 88 MB of float32 attachment forces.
+    #: 1000 designs leaves the cache). Memory per 500 designs: 64 MB of obstacle histories and, on
+    #: a cleat, 176 MB of float32 attachment forces (22 paths x 4001 samples).
     preferred_batch_size = 500
 
     def __init__(self, parameters: FullCarParameters | None = None) -> None:
