@@ -79,8 +79,9 @@ def full_run(model: FullCarRide, X: np.ndarray, workers: int) -> dict[str, np.nd
     print(f"engine        : {X.shape[0]} designs x {len(model.conditions)} conditions on {workers} worker(s): "
           f"{wall:.1f} s wall ({wall / 60:.2f} min), {X.shape[0] / wall:.2f} designs/s "
           f"(all conditions), {n_runs / wall:.1f} design-conditions/s; {summary.failed} failed rows")
-    print(f"  CPU time of this process and its workers: {cpu_total:.1f} s, i.e. {cpu_total / workers:.1f} s "
-          f"({cpu_total / workers / 60:.2f} min) of wall time on {workers} otherwise idle cores")
+    print(f"  CPU time of this process and its workers: {cpu_total:.1f} s ({cpu_total / n_runs * 1e3:.1f} ms per "
+          f"design-condition), i.e. {cpu_total / workers:.1f} s ({cpu_total / workers / 60:.2f} min) of wall time "
+          f"on {workers} otherwise idle cores")
     for name, seconds in cpu.items():
         print(f"  {name:24s} {seconds:8.1f} s wall in batches ({seconds / X.shape[0] * 1e3:.1f} ms a design)")
     for name, messages in failed.items():
@@ -110,9 +111,9 @@ def reference_check(model: FullCarRide, X: np.ndarray, batch: dict[str, np.ndarr
                   f"max |rel. diff| over {X.shape[0]} designs {100 * np.nanmax(rel[:, j]):6.3f} %")
     n = X.shape[0] * len(conditions)
     print(f"reference     : solve_ivp RK45 rtol {rtol:g}, max_step {max_step * 1e3:g} ms: {t_ivp / n:.2f} s CPU per "
-          f"design-condition; batch of {X.shape[0]} in one call {t_batch / n:.3f} s ({t_ivp / t_batch:.0f}x; the "
-          f"batch gains more with more designs); largest difference {100 * worst:.3f} % "
-          f"({'within' if worst <= 0.01 else 'NOT within'} 1 %)")
+          f"design-condition; the batch of only {X.shape[0]} designs in one call {t_batch / n:.3f} s "
+          f"({t_ivp / t_batch:.0f}x; at 1000 designs compare with the engine's CPU per design-condition); "
+          f"largest difference {100 * worst:.3f} % ({'within' if worst <= 0.01 else 'NOT within'} 1 %)")
 
 
 def bushing_deflections(model: FullCarRide) -> list[tuple[str, float, str]]:
