@@ -381,3 +381,10 @@ def test_sound_pressure_is_linear_and_flat_level_of_a_sine():
     h = abs(ntf.response(np.array([150.0]))[0, 0])
     assert p[0] == pytest.approx(100.0 * h / np.sqrt(2), rel=0.01)
     assert h == pytest.approx(ntf.levels[0], rel=0.05)
+
+
+def test_example_vehicle_file_is_the_reference_car():
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "reference_car.toml"
+    assert ReferenceCar.from_toml(example) == ReferenceCar()
