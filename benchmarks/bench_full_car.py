@@ -158,7 +158,8 @@ def _inert_explanation(model: FullCarRide) -> list[str]:
         "directions, about 2 mm in the potholes), the progressive force adds to a bushing that is",
         "stiff against the springs and tyres in series with it, so the body-level indexes move by",
         "well under 1 %; the stiff radial directions (LCA front y, subframe z) stay inside their",
-        "linear zone in every ride event.",
+        "linear zone in every ride event. The subframe z mounts carry only the arms' pivot loads, in",
+        "series with the much softer springs and tyres: their stiffness moves the indexes by 0.5-0.7 %.",
         "",
     ]
 
@@ -192,7 +193,7 @@ def main() -> None:
         seconds = time.perf_counter() - t0
         inert = sweep.inert(0.01)
         text = "\n".join([
-            "# Full-car ride model: no inert design variable",
+            "# Full-car ride model: one-at-a-time sweep of the 36 design variables",
             "",
             "Each of the 36 design variables is set to its lower and to its upper bound with every other",
             "variable at the reference (73 designs x 9 ride conditions); the table gives the largest relative",
@@ -201,7 +202,7 @@ def main() -> None:
             "",
             "Made with `PYTHONPATH=src python benchmarks/bench_full_car.py --n 0 --n-ivp 0 --sweep-doc "
             f"docs/full_car_sweep.md` ({seconds:.0f} s wall on a shared 2-core machine);",
-            "the slow test `tests/test_full_car_slow.py::test_no_inert_variable` checks the same.",
+            "the slow test `tests/test_full_car_slow.py::test_sweep_matches_the_documented_table` checks the inert set.",
             "",
             sweep.markdown(0.01),
             "",
