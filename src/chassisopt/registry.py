@@ -77,6 +77,11 @@ BUILTIN_MODELS: dict[str, BuiltinModel] = {
             "chassisopt.vehicle.quarter_car", "QuarterCar", "QuarterCarParameters",
         ),
         BuiltinModel(
+            "full_car_ride",
+            "Full-car ride model (C-segment car): 36 body-suspension variables, cleat, potholes, ISO 8608 road",
+            "chassisopt.vehicle.full_car", "FullCarRide", "FullCarParameters", doe_n=512,
+        ),
+        BuiltinModel(
             "handling",
             "Handling: ISO 7401 J-turn at 100 km/h of the C-segment car (36 body-suspension variables, MF tyres)",
             "chassisopt.vehicle.handling", "Handling", "HandlingParameters",

@@ -1,0 +1,373 @@
+"""Equations of motion of the full-car ride model, batched over designs.
+
+State of one design (62 columns, column-major batches as :func:`~chassisopt.vehicle.integrate.integrate` keeps them)::
+
+    0-21   q        generalised coordinates (assembly.COORDINATES), m / rad
+    22-23  ψ_arm    yaw of the massless lower control arms, rad (first order)
+    24-45  q̇        velocities
+    46-49  ω        wheel-spin deviation from free rolling V / r_e0, rad/s (FL, FR, RL, RR)
+    50-53  F_x      relaxed longitudinal slip force, N
+    54-57  F_y      relaxed lateral (cornering) force, N
+    58-61  F_f      Dahl friction of the dampers, N (extension sense)
+
+Element forces ``f`` (compression or deflection sense, 36 of them in the rows of
+``B``) give the generalised forces ``Q = -f B``; accelerations are
+``(Q + G) / m`` with the shared diagonal mass ``m`` and gravity ``G``:
+
+- suspension: preload + K δ + bump stop (δ > X_it) + rebound stop, the bilinear
+  damper on the extension speed ``-δ̇`` (PHYSICS §1.2) and Dahl friction (§1.3);
+- the 16 design bushings: progressive law (§1.1, ``X_max = X_it + range``) plus a
+  Kelvin–Voigt damper ``c = η K / ω_ref``; the arm pivots: linear plus Kelvin–Voigt;
+- LCA yaw: the massless arm's moment balance ``Σ ∂δ/∂ψ (F_el + c δ̇) = 0`` solved for ψ̇;
+- tyres: ``F_n = max(0, C_z ρ + c_z ρ̇)`` with lift-off and rim contact, on the
+  effective road plane (tandem cams): ``F_z = F_n cos β``, ``F_x,env = -F_n sin β``;
+  slip ``σ_κ Ḟ_x + V F_x = -C_κ V_sx`` with ``V_sx = ẋ_wc - r_e0 ω + V Δρ / (3 r_e0)``
+  (rolling radius ``R0 - ρ/3``), spin ``I_w ω̇ = -r_l F_x``; cornering
+  ``σ_α Ḟ_y + V F_y = -C_α (ẏ_wc - V ψ_body)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from scipy.sparse import csr_matrix
+
+from ...errors import ConfigError
+from ..components import _dahl_friction_rate, _damper_force, _progressive_spring_force
+from ..reference_car import ReferenceCar
+from .assembly import BUSHING, N_Q, PIVOT, SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z, Assembly
+
+__all__ = ["Designs", "RoadTable", "FullCarRHS", "STATE_NAMES", "N_STATES", "static_equilibrium"]
+
+N_POS = N_Q + 2
+V0 = N_POS  # first velocity column
+OMEGA = slice(46, 50)
+FX = slice(50, 54)
+FY = slice(54, 58)
+FF = slice(58, 62)
+N_STATES = 62
+
+
+def _state_names() -> tuple[str, ...]:
+    from .assembly import COORDINATES, WHEELS
+
+    return (COORDINATES + ("lca_yaw_left", "lca_yaw_right") + tuple(f"{c}_rate" for c in COORDINATES)
+            + tuple(f"{w}_spin" for w in WHEELS) + tuple(f"{w}_slip_force" for w in WHEELS)
+            + tuple(f"{w}_cornering_force" for w in WHEELS) + tuple(f"{w}_damper_friction" for w in WHEELS))
+
+
+STATE_NAMES = _state_names()
+
+
+@dataclass(frozen=True)
+class Designs:
+    """Per-design SI parameters, arrays of shape (n_designs, n_elements).
+
+    ``spring_*``, ``bump_*``, ``damper_*`` are (n, 4) in wheel order FL, FR, RL, RR;
+    ``bushing_*`` are (n, 16): the eight design bushings, left then right.
+    """
+
+    spring_stiffness: np.ndarray
+    bump_engagement: np.ndarray
+    bump_exponent: np.ndarray
+    damper_bump_low_speed: np.ndarray
+    damper_rebound_low_speed: np.ndarray
+    damper_high_speed_ratio: np.ndarray
+    bushing_stiffness: np.ndarray
+    bushing_linear_limit: np.ndarray
+    bushing_exponent: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.spring_stiffness.shape[0]
+
+    def take(self, rows: slice | np.ndarray | int) -> "Designs":
+        """The designs of *rows* (an int gives a batch of one)."""
+        if isinstance(rows, (int, np.integer)):
+            rows = slice(int(rows), int(rows) + 1)
+        return Designs(*(np.ascontiguousarray(getattr(self, f.name)[rows]) for f in fields(self)))
+
+
+@dataclass(frozen=True)
+class RoadTable:
+    """Effective road of the four wheels on a uniform time grid of spacing ``h`` (s).
+
+    ``values`` has shape (n_t, 16): effective height w (m), its rate ẇ (m/s),
+    cos β and sin β of the effective slope, four wheels each.
+    """
+
+    h: float
+    values: np.ndarray
+    duration: float
+    speed: float
+
+    def at(self, t: float) -> np.ndarray:
+        """Row of ``values`` at time ``t`` (s), linear between grid points, end values beyond."""
+        s = t / self.h
+        i = int(s)
+        last = self.values.shape[0] - 1
+        if i >= last:
+            return self.values[last]
+        if i < 0:
+            return self.values[0]
+        f = s - i
+        row = self.values[i]
+        if f == 0.0:
+            return row
+        return row + f * (self.values[i + 1] - row)
+
+
+class FullCarRHS:
+    """Batched right-hand side ``rhs(t, y) -> dy`` of one event for a batch of designs.
+
+    Inside, every quantity is element-major, shape ``(n_elements, n_designs)``:
+    ``y`` arrives column-major (n_designs, 62), so ``y.T`` is row-major and each
+    state or element group is a contiguous block of rows (a strided column
+    slice of a row-major array costs 5-20 times more per operation).
+
+    After every call the attributes ``element_force`` (36, n, N, deflection
+    sense), ``vertical_tyre_force`` (4, n, N) and ``normal_tyre_force`` (4, n, N)
+    hold that call's values, for the output callback.
+
+    The parameters were checked when the car and designs were set up, so the
+    force laws are called through their unchecked kernels; a diverging row gives
+    NaN or huge values in that row only, which the integrator flags.
+    """
+
+    def __init__(self, car: ReferenceCar, asm: Assembly, d: Designs, road: RoadTable) -> None:
+        from ..reference_car import BUSHINGS
+
+        self.n = d.n
+        self.road = road
+        self.V = road.speed
+        B = asm.B
+        # Sparse products (132 non-zeros of 864): a compressed-row product sums each output in the
+        # same order whatever the number of designs, so a design alone gives bit for bit what it
+        # gives in a batch; a BLAS matrix product does not (its kernels depend on the batch width).
+        self.B = csr_matrix(B)  # (36, 24)
+        self.B_vel = csr_matrix(B[:, :N_Q])  # (36, 22)
+        self.B_qT = csr_matrix(B[:, :N_Q].T)  # (22, 36)
+        self.arm = csr_matrix(asm.arm_yaw)  # (16, 2)
+        self.armT = csr_matrix(asm.arm_yaw.T)  # (2, 16)
+        self.inv_m = 1.0 / asm.mass
+        self._inv_m = self.inv_m[:, None]
+        self._G = asm.gravity_force[:, None]
+        self.preload = asm.preload[:, None]
+        T = lambda a: np.ascontiguousarray(np.asarray(a, dtype=float).T)  # noqa: E731
+        # suspension, (4, n)
+        self.k_s = T(d.spring_stiffness)
+        self.bump_x = T(d.bump_engagement)
+        self.bump_i = T(d.bump_exponent)
+        self.bump_max = car.bump_stop_max_force
+        self.bump_range = car.bump_stop_range
+        self.bump_threshold = float(d.bump_engagement.min(initial=np.inf))
+        self.rebound = (car.rebound_stop_engagement, car.rebound_stop_exponent, car.rebound_stop_max_force,
+                        car.rebound_stop_engagement + car.rebound_stop_range)
+        self.damper = (T(d.damper_bump_low_speed), T(d.damper_rebound_low_speed), T(d.damper_high_speed_ratio),
+                       car.damper_knee_speed, car.damper_knee_smoothing, car.damper_sign_smoothing)
+        self.f_c = np.array([car.front_damper_friction] * 2 + [car.rear_damper_friction] * 2)[:, None]
+        self.k0 = car.damper_presliding_stiffness
+        # bushings, (16, n)
+        omega_ref = 2.0 * np.pi * car.bushing_reference_frequency
+        self.k_b = T(d.bushing_stiffness)
+        self.c_b = car.bushing_loss_factor * self.k_b / omega_ref
+        self.x_b = T(d.bushing_linear_limit)
+        self.i_b = T(d.bushing_exponent)
+        self.fmax_b = np.tile([car.bushing(b)[1] for b in BUSHINGS], 2)
+        self.range_b = car.bushing_progressive_range
+        self.b_threshold = float(d.bushing_linear_limit.min(initial=np.inf))
+        # yaw damping of the massless arms: Σ c (∂δ/∂ψ)², (2, n)
+        self.arm_damping = np.ascontiguousarray(np.einsum("ea,en->an", asm.arm_yaw**2, self.c_b))
+        if not np.all(self.arm_damping > 0):
+            raise ConfigError("FullCarRHS: the massless LCA's yaw needs Kelvin-Voigt damping in its bushings: "
+                              f"bushing_loss_factor must be > 0, got {car.bushing_loss_factor!r}")
+        k_p = np.array([car.rear_arm_pivot_x_stiffness, car.rear_arm_pivot_z_stiffness] * 2)
+        self.k_p = k_p[:, None]
+        self.c_p = (car.bushing_loss_factor * k_p / omega_ref)[:, None]
+        # tyres, per wheel (4, 1)
+        tyre = car.tyre
+        self.c_z = tyre.vertical_stiffness
+        self.d_z = tyre.vertical_damping
+        self.rho_s = asm.static_tyre_deflection[:, None]
+        self.rho_bottom = tyre.unloaded_radius - car.rim_radius - car.bottoming_offset
+        self.k_bottom = car.bottoming_stiffness
+        self.r_e0 = tyre.unloaded_radius - self.rho_s / 3.0
+        self.r_l = tyre.unloaded_radius - self.rho_s
+        self.inv_iw = 1.0 / car.wheel_spin_inertia
+        self.c_kappa = car.longitudinal_slip_stiffness
+        self.sigma_x = car.longitudinal_relaxation_length
+        self.c_alpha = car.cornering_stiffness
+        self.sigma_y = car.lateral_relaxation_length
+        self.element_force = np.zeros((B.shape[0], self.n))
+        self.vertical_tyre_force = np.zeros((4, self.n))
+        self.normal_tyre_force = np.zeros((4, self.n))
+        self._largest = np.fmax.reduce if self.n else (lambda a, axis=None: -np.inf)
+
+    # -- pieces ------------------------------------------------------------------------
+    def suspension_elastic(self, x: np.ndarray) -> np.ndarray:
+        """Spring, bump and rebound stops (N, wheel-equivalent, with preload) at jounce ``x`` (m), (4, n)."""
+        force = self.k_s * x
+        force += self.preload
+        if self._largest(x, axis=None) > self.bump_threshold:
+            rows, cols = np.nonzero(x > self.bump_x)
+            xit = self.bump_x[rows, cols]
+            force[rows, cols] += _progressive_spring_force(x[rows, cols], 0.0, xit, self.bump_i[rows, cols],
+                                                           self.bump_max, xit + self.bump_range, 0.0, 0.0)
+        if -self._largest(-x, axis=None) < -self.rebound[0]:
+            rows, cols = np.nonzero(x < -self.rebound[0])
+            force[rows, cols] += _progressive_spring_force(x[rows, cols], 0.0, *self.rebound, 0.0, 0.0)
+        return force
+
+    def bushing_elastic(self, x: np.ndarray) -> np.ndarray:
+        """Elastic force (N) of the 16 design bushings at deflection ``x`` (m), (16, n)."""
+        force = self.k_b * x
+        u = np.abs(x)
+        if self._largest(u, axis=None) > self.b_threshold:
+            rows, cols = np.nonzero(u > self.x_b)
+            xit = self.x_b[rows, cols]
+            force[rows, cols] += _progressive_spring_force(x[rows, cols], 0.0, xit, self.i_b[rows, cols],
+                                                           self.fmax_b[rows], xit + self.range_b, 0.0, 0.0)
+        return force
+
+    def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+        if not y.flags.f_contiguous:
+            y = np.asfortranarray(y)
+        yt = y.T  # (62, n), row-major: every state a contiguous row
+        delta = self.B @ yt[:N_POS]  # (36, n)
+        rate = self.B_vel @ yt[V0:V0 + N_Q]
+        road = self.road.at(t)
+        w, w_dot, cos_b, sin_b = road[0:4, None], road[4:8, None], road[8:12, None], road[12:16, None]
+
+        f = self.element_force = np.empty_like(delta)
+        # massless LCA yaw: moment balance of elastic + Kelvin-Voigt forces gives ψ̇
+        fb = self.bushing_elastic(delta[BUSHING])
+        rb = rate[BUSHING]
+        moment = self.armT @ (fb + self.c_b * rb)  # (2, n)
+        psi_dot = moment / self.arm_damping
+        psi_dot *= -1.0
+        rb += self.arm @ psi_dot
+        rb *= self.c_b
+        fb += rb
+        f[BUSHING] = fb
+        fp = f[PIVOT]
+        np.multiply(self.k_p, delta[PIVOT], out=fp)
+        fp += self.c_p * rate[PIVOT]
+        # suspension: compression-sense force = elastic - damper(extension speed) - friction
+        v_ext = -rate[SUSPENSION]
+        fs = self.suspension_elastic(delta[SUSPENSION])
+        fs -= _damper_force(v_ext, *self.damper)
+        fs -= yt[FF]
+        f[SUSPENSION] = fs
+        # tyres
+        rho = w - delta[TYRE_Z]
+        rho += self.rho_s
+        f_n = self.c_z * rho
+        f_n += self.d_z * (w_dot - rate[TYRE_Z])
+        np.maximum(f_n, 0.0, out=f_n)
+        f_n *= rho > 0
+        if self._largest(rho, axis=None) > self.rho_bottom:
+            f_n += self.k_bottom * np.maximum(rho - self.rho_bottom, 0.0)
+        self.normal_tyre_force = f_n
+        f_z = f_n * cos_b
+        self.vertical_tyre_force = f_z
+        np.negative(f_z, out=f[TYRE_Z])
+        fx = yt[FX]
+        np.multiply(f_n, sin_b, out=f[TYRE_X])
+        f[TYRE_X] -= fx
+        np.negative(yt[FY], out=f[TYRE_Y])
+
+        dy = np.empty_like(y)
+        dyt = dy.T
+        dyt[:N_Q] = yt[V0:V0 + N_Q]
+        dyt[N_Q:N_POS] = psi_dot
+        acc = dyt[V0:V0 + N_Q]
+        acc[...] = self.B_qT @ f
+        acc *= -1.0
+        acc += self._G
+        acc *= self._inv_m
+        np.multiply(fx, -self.inv_iw * self.r_l, out=dyt[OMEGA])
+        slip = rho - self.rho_s
+        slip *= self.V / 3.0 / self.r_e0
+        slip += rate[TYRE_X]
+        slip -= self.r_e0 * yt[OMEGA]
+        slip *= self.c_kappa
+        slip += self.V * fx
+        np.multiply(slip, -1.0 / self.sigma_x, out=dyt[FX])
+        lateral = rate[TYRE_Y] - self.V * yt[5]
+        lateral *= self.c_alpha
+        lateral += self.V * yt[FY]
+        np.multiply(lateral, -1.0 / self.sigma_y, out=dyt[FY])
+        _dahl_friction_rate(yt[FF], v_ext, self.f_c, self.k0, dyt[FF])
+        return dy
+
+
+#: Coordinates solved in the static equilibrium: every one but body x, y and yaw, which
+#: have no static stiffness (the car may stand anywhere on the plane), plus the arm yaws.
+STATIC_UNKNOWNS = np.array([j for j in range(N_POS) if j not in (0, 1, 5)])
+
+
+def _static_residual(rhs: FullCarRHS, pos: np.ndarray, unknowns: np.ndarray = STATIC_UNKNOWNS) -> np.ndarray:
+    """Generalised force (N, N·m) on the *unknowns* at positions ``pos`` (n, 24), at rest."""
+    y = np.zeros((pos.shape[0], N_STATES))
+    y[:, :N_POS] = pos
+    dy = rhs(0.0, y)
+    q_rows = unknowns[unknowns < N_Q]
+    r = np.empty((pos.shape[0], q_rows.size + int(np.sum(unknowns >= N_Q))))
+    r[:, :q_rows.size] = dy[:, V0 + q_rows] / rhs.inv_m[q_rows]
+    # ψ̇ = -moment / damping, so this is the generalised force on the arm yaws
+    r[:, q_rows.size:] = (dy[:, N_Q:N_POS] * rhs.arm_damping.T)[:, unknowns[unknowns >= N_Q] - N_Q]
+    return r
+
+
+def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    """Static equilibrium under gravity of every design by a row-wise Newton solve.
+
+    The residual is the generalised force at rest on a flat road (``rhs`` at
+    ``t = 0``, where every event's road is flat), its Jacobian by forward
+    differences of the batched right-hand side (one call per unknown). A row
+    stops once its largest residual is below ``tol``, so its result does not
+    depend on the other rows.
+
+    Parameters
+    ----------
+    rhs : FullCarRHS
+    tol : float, N
+    max_iter : int
+
+    Returns
+    -------
+    pos : ndarray of shape (n_designs, 24)
+        Equilibrium coordinates and arm yaws.
+    ok : ndarray of shape (n_designs,) of bool
+        False where the solve did not converge.
+    """
+    n = rhs.n
+    pos = np.zeros((n, N_POS))
+    done = np.zeros(n, dtype=bool)
+    k = STATIC_UNKNOWNS.size
+    step = 1e-7
+    for _ in range(max_iter):
+        r = _static_residual(rhs, pos)
+        done |= np.all(np.abs(r) < tol, axis=1)
+        done &= np.isfinite(r).all(axis=1)
+        if done.all():
+            break
+        J = np.empty((n, k, k))
+        for j, c in enumerate(STATIC_UNKNOWNS):
+            shifted = pos.copy()
+            shifted[:, c] += step
+            J[:, :, j] = (_static_residual(rhs, shifted) - r) / step
+        todo = ~done
+        with np.errstate(all="ignore"):
+            try:
+                dx = np.linalg.solve(J[todo], -r[todo][:, :, None])[:, :, 0]
+            except np.linalg.LinAlgError:
+                break
+        update = pos[todo]
+        update[:, STATIC_UNKNOWNS] += dx
+        pos[todo] = update
+    r = _static_residual(rhs, pos)
+    done = np.all(np.abs(r) < tol, axis=1) & np.isfinite(pos).all(axis=1)
+    return pos, done
