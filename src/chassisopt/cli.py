@@ -314,6 +314,60 @@ def demo_cmd(path: Path = typer.Argument(Path("chassisopt-demo"), help="a new fo
             until=None)
 
 
+@app.command("describe")
+@_guard
+def describe_cmd(target: str = typer.Argument(..., help="built-in model name, or a study file or folder")) -> None:
+    """Describe a model: variables and indexes; engine models add modes, decoupling, TRA and steady cases."""
+    from .registry import build_builtin
+
+    path = Path(target)
+    if target in BUILTIN_MODELS:
+        model = build_builtin(target)
+    elif path.exists():
+        model = _open(path).model
+    else:
+        from .registry import builtin_model
+
+        builtin_model(target)  # the one-line error listing the valid names
+        return
+    inner = getattr(model, "model", model)  # a study restricts the built-in model to its variables
+    typer.echo(f"{inner.name}: {len(model.space)} design variables, {len(model.conditions)} running conditions, "
+               f"{len(model.index_names)} indexes")
+    for var in model.space:
+        typer.echo(f"  variable {var.name:<36s} [{var.unit}] {var.lower:g} to {var.upper:g}, "
+                   f"reference {var.reference:g}")
+    for cond in model.conditions:
+        typer.echo(f"  condition {cond.name}: {cond.description}")
+    if callable(getattr(inner, "describe", None)):
+        x = None
+        if inner is not model:
+            x = model.expand(model.space.reference)
+        typer.echo("")
+        typer.echo(inner.describe(x))
+
+
+@app.command("compare")
+@_guard
+def compare_cmd(studies: list[Path] = typer.Argument(..., help="two or more verified study files or folders"),
+                x: Optional[str] = typer.Option(None, "--x", help="index on the x axis (default: engine bounce, "
+                                                                  "uneven_road.feet_transmissibility_peak)"),
+                y: Optional[str] = typer.Option(None, "--y", help="index on the y axis (default: noise, "
+                                                                  "run_up.spl_mean)"),
+                out: Path = typer.Option(Path("comparison"), "--out", help="folder for comparison.png/.pdf"),
+                ) -> None:
+    """Compare the verified Pareto fronts of several studies (e.g. engine layouts) on common axes."""
+    from .compare import DEFAULT_AXES, compare_studies, plot_comparison
+
+    axes = None if x is None and y is None else (x or DEFAULT_AXES[0], y or DEFAULT_AXES[1])
+    result = compare_studies(studies, axes=axes)
+    typer.echo(result.to_text())
+    out.mkdir(parents=True, exist_ok=True)
+    fig = plot_comparison(result)
+    for ext in ("png", "pdf"):
+        fig.savefig(out / f"comparison.{ext}", dpi=150)
+    typer.echo(f"wrote {out / 'comparison.png'} and {out / 'comparison.pdf'}")
+
+
 def main() -> None:  # pragma: no cover
     app()
 

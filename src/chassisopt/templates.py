@@ -24,7 +24,7 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
     lines = [
         f"# chassisopt study: {entry.description}",
         "# Every key is checked; `chassisopt validate` tells what is wrong and where.",
-        "# Units: the ones written beside each variable (engineering units); indexes are SI.",
+        "# Units: the ones written beside each variable (engineering units) and each index.",
         "",
         "[study]",
         f'name = "{name or model_name.replace("_", "-")}"',
@@ -71,15 +71,27 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
     ]
     for full, index in model.indexes:
         lines.append(f"#   {full:<40s} [{index.unit}] {index.description}")
+    # a model may name its objectives, default thresholds and reduction (``study_defaults()``):
+    # the engine suspension minimises three indexes under 40-52 displacement limits
+    defaults = model.study_defaults() if callable(getattr(model, "study_defaults", None)) else {}
+    lines += ["", "[objectives]"]
+    if defaults.get("objectives"):
+        lines.append("# the indexes to minimise (an empty table: the index's default sense); a target turns an "
+                     "index into goal programming, e.g. { target = 1.0 }")
+        lines += [f'"{name}" = {{}}' for name in defaults["objectives"]]
+    else:
+        lines += ["# default: every index, minimised. A target turns an index into goal programming:",
+                  f'# "{model.index_names[0]}" = {{ target = 1.0 }}']
+    lines += ["", "[constraints]"]
+    if defaults.get("constraints"):
+        lines.append("# thresholds that a design must meet (engineering estimates: set your own)")
+        lines += [f'"{name}" = {{ max = {_num(limit)} }}   # {unit}'
+                  for name, (limit, unit) in defaults["constraints"].items()]
+    else:
+        lines += ["# thresholds that a design must meet, e.g.",
+                  f'# "{model.index_names[-1]}" = {{ max = 0.1 }}']
+    reduce_threshold = defaults.get("reduce_threshold", 0.95)
     lines += [
-        "",
-        "[objectives]",
-        "# default: every index, minimised. A target turns an index into goal programming:",
-        f'# "{model.index_names[0]}" = {{ target = 1.0 }}',
-        "",
-        "[constraints]",
-        "# thresholds that a design must meet, e.g.",
-        f'# "{model.index_names[-1]}" = {{ max = 0.1 }}',
         "",
         "[doe]",
         f"n = {n}                  # training designs (Sobol; a power of two)",
@@ -95,7 +107,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         '# scheduler = "tcp://host:8786"   # an existing Dask scheduler',
         "",
         "[reduce]",
-        "threshold = 0.95         # Spearman Rs above which two objectives are redundant (one is dropped)",
+        f"threshold = {_num(reduce_threshold)}          # Spearman Rs above which two objectives are redundant "
+        "(one is dropped; 1.0 keeps every objective)",
         "",
         "[fit]",
         'kinds = ["linear", "quadratic", "kriging", "neural"]   # compared on the validation set',

@@ -255,8 +255,10 @@ class EngineSuspension(Model):
         n = X.shape[0]
         k_local = self.local_stiffness(X)
         K = stiffness_matrix(self.layout, k_local)
-        lowest = np.linalg.eigvalsh(K)[:, 0]
-        ok = lowest > 0
+        eig = np.linalg.eigvalsh(K)
+        lowest = eig[:, 0]
+        # relative to the stiffest direction: a free motion shows up as round-off, not as an exact zero
+        ok = np.isfinite(eig).all(axis=1) & (lowest > 1e-9 * np.abs(eig[:, -1]))
         Y = np.full((n, len(condition.indexes)), np.nan)
         rows = np.flatnonzero(ok)
         if rows.size:
