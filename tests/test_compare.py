@@ -81,8 +81,8 @@ max_designs = 30
 "uneven_road.feet_transmissibility_peak" = {{}}
 
 [constraints]
-"third_gear.rotation_y" = {{ max = 3.0 }}
-"braking.engine_mount_x" = {{ max = 10.0 }}
+"third_gear.rotation_y" = {{ min = -3.0, max = 3.0 }}
+"braking.engine_mount_x" = {{ min = -10.0, max = 10.0 }}
 """
 
 

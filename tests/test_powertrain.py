@@ -256,13 +256,13 @@ def test_softer_mounts_lower_the_noise_stiffer_mounts_meet_the_displacement_limi
     spl = ev.Y[:, [names.index("run_up.spl_mean"), names.index("run_up.spl_peak")]]
     assert (spl[1] < spl[0] - 2.0).all() and (spl[2] > spl[0] + 2.0).all()
     limits = {n: lim for n, (lim, _) in defaults["constraints"].items()}
-    violated = [{n for n, lim in limits.items() if ev.Y[i, names.index(n)] > lim} for i in range(3)]
+    violated = [{n for n, lim in limits.items() if abs(ev.Y[i, names.index(n)]) > lim} for i in range(3)]
     assert violated[0] == set()  # the reference meets every default limit
     assert violated[1]  # soft: some limit broken (the drive torque swings the powertrain)
     assert violated[2] == set()  # stiff: every limit met
     # displacement grows as the mounts soften
     third = names.index("third_gear.rotation_y")
-    assert ev.Y[1, third] > ev.Y[0, third] > ev.Y[2, third]
+    assert ev.Y[1, third] < ev.Y[0, third] < ev.Y[2, third] < 0
 
 
 @pytest.mark.parametrize("cls, n_vars, n_disp", [(EngineThreeMounts, 9, 48), (EngineTwoMountsRod, 7, 40),

@@ -49,19 +49,42 @@ class Infeasibility:
     violated_fraction: np.ndarray
     relax_alone: np.ndarray
     closest_violation: np.ndarray
+    units: tuple[str, ...] = ()
+    n_candidates: int = 0
+    #: constraints listed one by one in the message; the rest are counted
+    max_listed: int = 12
+
+    def _amount(self, j: int, value: float) -> str:
+        unit = self.units[j] if j < len(self.units) and self.units[j] not in ("", "-") else ""
+        return f"{value:.4g}" + (f" {unit}" if unit else "")
 
     def message(self) -> str:
+        """Which constraints bind, by how much, and how much each would need to relax."""
+        binding = np.flatnonzero(self.closest_violation > 0)
+        binding = binding[np.argsort(-self.violated_fraction[binding], kind="stable")]
+        others = np.flatnonzero((self.closest_violation <= 0) & (self.violated_fraction > 0))
+        others = others[np.argsort(-self.violated_fraction[others], kind="stable")]
+        of = f" of the {self.n_candidates:,}" if self.n_candidates else ""
+        head = f"no candidate{of} meets every constraint"
+        if binding.size:
+            head += (f"; the closest candidate misses {binding.size}: "
+                     + ", ".join(f"{self.names[j]} by {self._amount(j, self.closest_violation[j])}" for j in binding)
+                     + (" (relaxing these together by those amounts admits it)"))
         parts = []
-        order = np.argsort(-self.violated_fraction)
-        for j in order:
-            if self.violated_fraction[j] == 0:
-                continue
+        for j in np.concatenate([binding, others])[: self.max_listed]:
             relax = self.relax_alone[j]
-            how = f"relax by {relax:.4g} to admit a candidate" if np.isfinite(relax) else \
+            how = f"relax by {self._amount(j, relax)} to admit a candidate" if np.isfinite(relax) else \
                 "relaxing it alone is not enough"
-            parts.append(f"{self.names[j]} violated by {100 * self.violated_fraction[j]:.1f} % of the candidates "
-                         f"({how}; the closest candidate misses it by {self.closest_violation[j]:.4g})")
-        return "no candidate meets every constraint: " + "; ".join(parts)
+            share = f"{self.names[j]} violated by {100 * self.violated_fraction[j]:.1f} % of the candidates"
+            if self.closest_violation[j] > 0:
+                parts.append(f"{share} ({how}; the closest candidate misses it by "
+                             f"{self._amount(j, self.closest_violation[j])})")
+            else:
+                parts.append(f"{share} (not binding: the closest candidate meets it)")
+        rest = binding.size + others.size - self.max_listed
+        if rest > 0:
+            parts.append(f"{rest} more constraints violated by fewer candidates")
+        return head + ". Per constraint: " + "; ".join(parts)
 
 
 class InfeasibleError(ConfigError):
@@ -127,7 +150,7 @@ def _consolidate(parts):
 def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, index_names: Sequence[str],
            objectives: Sequence[Objective], constraints: Sequence[Constraint] = (), *,
            n: int = 1_000_000, chunk: int = 65_536, cloud: int = 20_000,
-           rng: int | np.random.Generator | None = None) -> SearchResult:
+           rng: int | np.random.Generator | None = None, units: dict[str, str] | None = None) -> SearchResult:
     """Search *n* Sobol candidates for the constrained Pareto set on a predictor.
 
     Parameters
@@ -148,6 +171,8 @@ def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
     cloud : int
         Size of the uniform sample of candidates kept for figures.
     rng : None, int or Generator, keyword-only
+    units : dict of str to str, optional, keyword-only
+        Unit of each index or variable, for the infeasibility message.
 
     Raises
     ------
@@ -226,8 +251,9 @@ def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
     if n_feasible == 0 and not n_con:
         raise ConfigError(f"search: the surrogates predicted no finite value for any of the {n:,} candidates")
     if n_feasible == 0:
+        units = units or {}
         raise InfeasibleError(Infeasibility(tuple(c.name for c in constraints), violated / n, relax_alone,
-                                            closest[1]))
+                                            closest[1], tuple(units.get(c.name, "") for c in constraints), n))
     F, front_X, front_Y, front_ids = _consolidate(parts)
     return SearchResult(
         X=front_X, Y=front_Y, F=F, ids=front_ids, n_candidates=n, n_feasible=n_feasible,

@@ -532,8 +532,9 @@ class Study:
     def _stage_search(self, store: Store, **_: object) -> tuple[SearchResult, dict]:
         names = self.surrogate_outputs(store)
         sset = self.surrogates()
+        units = {**{v.name: v.unit for v in self.space}, **{f: i.unit for f, i in self.model.indexes}}
         res = search(sset.predict, self.space, names, self.kept_objectives(store), self.constraints(),
-                     n=self.spec.search.n, chunk=self.spec.search.chunk, rng=self.spec.study.seed + 1)
+                     n=self.spec.search.n, chunk=self.spec.search.chunk, rng=self.spec.study.seed + 1, units=units)
         np.savez(self.artifacts / "search.npz", X=res.X, Y=res.Y, F=res.F, ids=res.ids,
                  cloud_X=res.cloud_X, cloud_Y=res.cloud_Y)
         info = {"outputs": list(names), "objectives": list(res.objective_names), "n_candidates": res.n_candidates,

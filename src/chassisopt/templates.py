@@ -85,12 +85,17 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
     lines += ["", "[constraints]"]
     if defaults.get("constraints"):
         lines.append("# thresholds that a design must meet (engineering estimates: set your own)")
-        lines += [f'"{name}" = {{ max = {_num(limit)} }}   # {unit}'
+        lines += [f'"{name}" = {{ min = {_num(-limit)}, max = {_num(limit)} }}   # {unit}'
                   for name, (limit, unit) in defaults["constraints"].items()]
     else:
         lines += ["# thresholds that a design must meet, e.g.",
                   f'# "{model.index_names[-1]}" = {{ max = 0.1 }}']
     reduce_threshold = defaults.get("reduce_threshold", 0.95)
+    # one set of length scales per index is worth its cost on small spaces; on large ones
+    # (the 36-variable car) the shared set keeps the fit to seconds
+    fit = {"kinds": ["linear", "quadratic", "kriging", "neural"], "folds": 5,
+           "kriging": {"hyperparameters": "per_output" if len(model.space) <= 12 else "shared"},
+           **defaults.get("fit", {})}
     lines += [
         "",
         "[doe]",
@@ -111,13 +116,14 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "(one is dropped; 1.0 keeps every objective)",
         "",
         "[fit]",
-        'kinds = ["linear", "quadratic", "kriging", "neural"]   # compared on the validation set',
-        "folds = 5                # cross-validation folds for the coefficient of prognosis",
+        f"kinds = [{', '.join(repr(k).replace(chr(39), chr(34)) for k in fit['kinds'])}]   "
+        "# compared on the validation set (linear | quadratic | kriging | neural)",
+        f"folds = {fit['folds']}                # cross-validation folds for the coefficient of prognosis"
+        + ("" if fit["folds"] else " (0: none; the validation set measures the accuracy)"),
         "",
         "[fit.params.kriging]",
-        # one set of length scales per index is worth its cost on small spaces; on large ones
-        # (the 36-variable car) the shared set keeps the fit to seconds
-        f'hyperparameters = "{"per_output" if len(model.space) <= 12 else "shared"}"   # per_output | shared',
+        *(f"{key} = {value!r}".replace("'", '"') + ("   # per_output | shared" if key == "hyperparameters" else "")
+          for key, value in fit["kriging"].items()),
         "",
         "[search]",
         f"n = {candidates}            # Sobol candidates evaluated on the surrogates",
