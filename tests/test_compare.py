@@ -1,5 +1,7 @@
 """Layout comparison: metrics against hand-computed values, and the command on small engine studies."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -56,8 +58,8 @@ model = "{model}"
 seed = 2
 
 [doe]
-n = 64
-validation = 24
+n = 128
+validation = 32
 
 [run]
 executor = "serial"
@@ -134,3 +136,29 @@ def test_describe_prints_the_modes_and_the_torque_roll_axis(engine_studies):
     assert "10.51" in result.output and "third_gear" in result.output
     study = CliRunner().invoke(app, ["describe", str(engine_studies["three"])])
     assert study.exit_code == 0 and "rear_mount" in study.output
+
+
+def test_too_tight_displacement_limits_say_which_bind_by_how_much_and_the_relaxation(tmp_path):
+    # the shipped example (stiffnesses within ±50 % of the reference), smaller, with the 3rd-gear
+    # pitch and rod limits far below what the stiffest corner reaches (1.7 deg, 4.8 mm)
+    text = (Path(__file__).resolve().parents[1] / "examples" / "engine_two_mounts_rod.toml").read_text()
+    for old, new in (("n = 1024 ", "n = 128 "), ("validation = 150 ", "validation = 32 "),
+                     ('kinds = ["quadratic", "kriging"]', 'kinds = ["quadratic"]'), ("n = 1000000 ", "n = 20000 "),
+                     ('[fit.params.kriging]\nhyperparameters = "shared"   # per_output | shared\nn_restarts = 0\n', ""),
+                     ('executor = "processes"', 'executor = "serial"'),
+                     ('"third_gear.rotation_y" = { min = -3.0, max = 3.0 }',
+                      '"third_gear.rotation_y" = { min = -1.0, max = 1.0 }'),
+                     ('"third_gear.torque_rod_axial" = { min = -10.0, max = 10.0 }',
+                      '"third_gear.torque_rod_axial" = { min = -3.0, max = 3.0 }')):
+        assert old in text, old
+        text = text.replace(old, new)
+    (tmp_path / "study.toml").write_text(text)
+    result = CliRunner().invoke(app, ["run", str(tmp_path / "study.toml")])
+    assert result.exit_code == 2, result.output
+    out = " ".join(result.output.split())
+    assert "no candidate of the 20,000 meets every constraint; the closest candidate misses" in out
+    assert "third_gear.rotation_y by" in out and " deg" in out and "third_gear.torque_rod_axial by" in out
+    assert "relaxing these together by those amounts admits it" in out
+    assert "third_gear.rotation_y violated by 100.0 % of the candidates" in out
+    # the lateral deflection in braking is far inside its limit: it is not listed
+    assert "braking.engine_mount_y" not in out

@@ -343,3 +343,67 @@ def test_static_deflections_are_local_axes():
     d = mount_deflections(layout, np.array([[0.0, 1e-3, 0.0, 0.0, 0.0, 0.0]]))
     np.testing.assert_allclose(d[0, 0], [1e-3, 0.0, 0.0], atol=1e-15)
     np.testing.assert_allclose(d[0, 1], [0.0, 1e-3, 0.0], atol=1e-15)
+
+
+def test_fast_frequency_responses_equal_the_direct_6x6_solves():
+    model = EngineThreeMountsRod()
+    rng = np.random.default_rng(7)
+    X = model.space.from_unit(rng.random((3, len(model.space))))
+    p = model.parameter_set
+    # run-up: direct complex solve of (K* - Ω² M) q = f per frequency
+    rpm = np.array([1500.0, 2400.0, 6000.0])
+    k = model.local_stiffness(X)
+    res = run_up_response(model.layout, model.powertrain, k, rpm, model.transfer,
+                          dynamic_factor=p.dynamic_factor_noise, loss_factor=p.loss_factor)
+    Kc = stiffness_matrix(model.layout, p.dynamic_factor_noise * (1 + 1j * p.loss_factor) * k)
+    force, torque = second_order_excitation(model.powertrain, rpm)
+    pt = model.powertrain
+    for n in range(3):
+        for i, r in enumerate(rpm):
+            f = np.concatenate([force[i] * np.array(pt.cylinder_axis),
+                                force[i] * np.cross(pt.crank_centre, pt.cylinder_axis)
+                                + torque[i] * np.array(pt.crank_axis)])
+            q = scipy.linalg.solve(Kc[n] - (2 * np.pi * r / 30) ** 2 * pt.mass_matrix, f)
+            d = np.array([np.array(m.position) for m in model.layout.mounts])
+            disp = q[:3][None] + np.cross(q[3:][None], d)
+            Kv = model.layout.rotations @ (k[n][:, :, None] * p.dynamic_factor_noise * (1 + 1j * p.loss_factor)
+                                           * np.swapaxes(model.layout.rotations, 1, 2))
+            np.testing.assert_allclose(res.mount_force[n, i], np.einsum("mij,mj->mi", Kv, disp), rtol=1e-9)
+    # uneven road: the full 6x6 system per frequency with a general complex mount block
+    v = LinearVehicle()
+    Km = np.array([[[3e5 + 3e4j, -2e4 + 1e3j], [-2e4 + 1e3j, 9e3 + 8e2j]]])
+    f = np.array([5.0, 9.0, 13.5, 20.0])
+    T = feet_transmissibility(v, 165.0, 4.6, Km, f)[0]
+    a, b, xp = v.front_axle_distance, v.rear_axle_distance, v.powertrain_x
+    for i, fi in enumerate(f):
+        w = 2 * np.pi * fi
+        Z = np.zeros((6, 6), complex)
+        for vec, kk, c in (([1, -a, 0, 0, -1, 0], v.front_spring_stiffness, v.front_damping),
+                           ([1, b, 0, 0, 0, -1], v.rear_spring_stiffness, v.rear_damping)):
+            e = np.array(vec, float)
+            Z += (kk + 1j * w * c) * np.outer(e, e)
+        G = np.array([[-1, xp, 1, 0, 0, 0], [0, -1, 0, 1, 0, 0]], float)
+        Z += G.T @ Km[0] @ G
+        Z[4, 4] += v.front_tyre_stiffness
+        Z[5, 5] += v.rear_tyre_stiffness
+        Z -= w ** 2 * np.diag([v.body_mass, v.body_pitch_inertia, 165.0, 4.6, v.front_unsprung_mass,
+                               v.rear_unsprung_mass])
+        rhs = np.zeros(6, complex)
+        rhs[4] = v.front_tyre_stiffness
+        q = scipy.linalg.solve(Z, rhs)
+        assert T[i] == pytest.approx(abs(q[0] - v.feet_x * q[1]), rel=1e-9)
+
+
+@pytest.mark.parametrize("name, n_constraints", [("engine_three_mounts", 48), ("engine_two_mounts_rod", 40),
+                                                 ("engine_three_mounts_rod", 52)])
+def test_examples_are_the_init_templates_and_validate(name, n_constraints):
+    from pathlib import Path
+
+    from chassisopt.studyfile import load_study_file
+    from chassisopt.templates import study_template
+
+    path = Path(__file__).resolve().parents[1] / "examples" / f"{name}.toml"
+    assert path.read_text() == study_template(name, name=name)
+    spec = load_study_file(path)
+    assert len(spec.constraints) == n_constraints and len(spec.objectives) == 3
+    assert spec.reduce.threshold == 1.0 and spec.doe.n == 1024 and spec.verify.max_designs == 200

@@ -10,7 +10,8 @@ amplitudes of ``e^{jΩt}``:
   full-load gas torque ``T_g,2 ≈ +c_g T_mean sin 2θ`` (anti-phase, §4.5).
 
 Harmonic response with the dynamic stiffness ``K_din2 = κ_d2 K_stat (1 + jη)``
-(the body side rigid)::
+(the body side rigid; the same factor on every mount, so the modes of
+``(K_stat, M)`` diagonalise it exactly)::
 
     (K*(Ω) - Ω² M) q̂ = [F₂ e_cyl ; r_crank × F₂ e_cyl + T̂ e_T]
 
@@ -209,16 +210,23 @@ def run_up_response(layout: Layout, powertrain: Powertrain, k_local: np.ndarray,
     rpm = np.asarray(rpm, dtype=float)
     freq = rpm / 30.0
     Omega = 2 * np.pi * freq
-    k_dyn = dynamic_factor * (1 + 1j * loss_factor) * k_local
-    K = stiffness_matrix(layout, k_dyn)
+    factor = dynamic_factor * (1 + 1j * loss_factor)
+    k_dyn = factor * k_local
+    K = stiffness_matrix(layout, np.asarray(k_local, dtype=float))
     M = powertrain.mass_matrix
     force, torque = second_order_excitation(powertrain, rpm, gas=gas)
     e_cyl = np.asarray(powertrain.cylinder_axis)
     arm = np.cross(powertrain.crank_centre, e_cyl)
     f_hat = (force[:, None] * np.concatenate([e_cyl, arm])[None, :]
              + torque[:, None] * np.concatenate([np.zeros(3), powertrain.crank_axis])[None, :])
-    Z = K[:, None] - (Omega ** 2)[None, :, None, None] * M
-    q = np.linalg.solve(Z, np.broadcast_to(f_hat, (K.shape[0],) + f_hat.shape)[..., None])[..., 0]
+    # K* = κ_d2 (1 + jη) K_stat for every mount, so the undamped modes of (K_stat, M) diagonalise
+    # K* - Ω² M exactly: q̂ = Φ diag(1 / (κ_d2 (1 + jη) λ_k - Ω²)) Φ^T f̂, one eigh per design
+    L_inv = np.linalg.inv(np.linalg.cholesky(M))
+    lam, Yv = np.linalg.eigh(L_inv @ K @ L_inv.T)
+    phi = L_inv.T @ Yv  # mass-normalised, (n, 6, 6)
+    g = np.einsum("nik,fi->nfk", phi, f_hat)
+    g = g / (factor * lam[:, None, :] - (Omega ** 2)[None, :, None])
+    q = np.einsum("nik,nfk->nfi", phi, g)
     T = mount_transforms(layout)
     d = np.einsum("mij,nfj->nfmi", T, q)
     Kv = mount_stiffness_vehicle(layout, k_dyn)

@@ -45,7 +45,6 @@ def feet_transmissibility(vehicle: LinearVehicle, powertrain_mass: float, powert
     ndarray of shape (n_designs, n_freq), -
     """
     v = vehicle
-    n = mount_heave_pitch.shape[0]
     a, b, xp = v.front_axle_distance, v.rear_axle_distance, v.powertrain_x
     # spring-like elements between coordinates: (coupling vector, stiffness, damping)
     K = np.zeros((6, 6))
@@ -61,11 +60,27 @@ def feet_transmissibility(vehicle: LinearVehicle, powertrain_mass: float, powert
                  v.front_unsprung_mass, v.rear_unsprung_mass])
     # powertrain relative motion [u_z, θ_y] = G [z_b, θ_b, z_p, θ_p, ...]: body point at xp moves z_b - xp θ_b
     G = np.array([[-1.0, xp, 1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 1.0, 0.0, 0.0]])
-    K_mount = np.einsum("ia,nij,jb->nab", G, mount_heave_pitch, G)
     w = 2 * np.pi * np.asarray(frequency, dtype=float)
-    Z = (K[None, None] + K_mount[:, None] + 1j * w[None, :, None, None] * C
-         - (w ** 2)[None, :, None, None] * M)
+    # the vehicle without the mounts is the same for every design: solve it once per frequency and add
+    # the design's rank-2 mount stiffness by the Woodbury identity,
+    #   (Z0 + G^T Km G)^-1 = Z0^-1 - Z0^-1 G^T (I + Km S0)^-1 Km G Z0^-1,   S0 = G Z0^-1 G^T
+    Z0 = K[None] + 1j * w[:, None, None] * C[None] - (w ** 2)[:, None, None] * M[None]
     F = np.zeros(6, dtype=complex)
     F[4] = v.front_tyre_stiffness
-    q = np.linalg.solve(Z, np.broadcast_to(F, (n, len(w), 6))[..., None])[..., 0]
-    return np.abs(q[..., 0] - v.feet_x * q[..., 1])
+    rhs = np.concatenate([F[:, None], G.T.astype(complex)], axis=1)  # (6, 3)
+    sol = np.linalg.solve(Z0, np.broadcast_to(rhs, (len(w), 6, 3)))  # [Z0^-1 F, Z0^-1 G^T]
+    a, B = sol[:, :, 0], sol[:, :, 1:]
+    out_row = np.array([1.0, -v.feet_x, 0.0, 0.0, 0.0, 0.0])
+    ca = a @ out_row  # (n_freq,)
+    cB = np.einsum("i,fij->fj", out_row, B)  # (n_freq, 2)
+    Ga = a @ G.T  # (n_freq, 2)
+    S0 = np.einsum("ai,fib->fab", G, B)  # (n_freq, 2, 2)
+    Km = mount_heave_pitch.astype(complex)
+    A = np.eye(2)[None, None] + np.einsum("nab,fbc->nfac", Km, S0)  # (n, n_freq, 2, 2)
+    rhs2 = np.einsum("nab,fb->nfa", Km, Ga)
+    # 2x2 systems in closed form
+    det = A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]
+    y0 = (A[..., 1, 1] * rhs2[..., 0] - A[..., 0, 1] * rhs2[..., 1]) / det
+    y1 = (A[..., 0, 0] * rhs2[..., 1] - A[..., 1, 0] * rhs2[..., 0]) / det
+    feet = ca[None] - (cB[None, :, 0] * y0 + cB[None, :, 1] * y1)
+    return np.abs(feet)
