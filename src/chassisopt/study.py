@@ -556,8 +556,16 @@ class Study:
 
         res = self._search_result(store)
         sset = self.surrogates()
+        # robustness is judged on the objectives: a constrained index (a mount deflection far inside
+        # its limit) would otherwise set every design's normalised sensitivity through its tiny spread
+        outputs = self.surrogate_outputs(store)
+        cols = [outputs.index(o.name) for o in self.kept_objectives(store)]
+
+        def predict(X: np.ndarray) -> np.ndarray:
+            return sset.predict(X)[:, cols]
+
         tol = self.spec.robust.tolerance * (self.space.upper - self.space.lower)
-        rob = robustness(sset.predict, res.X, tol, lower=self.space.lower, upper=self.space.upper,
+        rob = robustness(predict, res.X, tol, lower=self.space.lower, upper=self.space.upper,
                          level=self.spec.robust.level)
         np.savez(self.artifacts / "robust.npz", index=rob.index, robust=rob.robust, deviation=rob.deviation)
         # the front restricted to each robustness level: on a front, its robust part
@@ -566,7 +574,7 @@ class Study:
         # the first-order estimate checked by Monte Carlo on the surrogate, on a few designs spread
         # over the front: the sampled worst case over the first-order bound (<= 1 for a linear response)
         check = select_for_verification(res.F, 20)
-        mc = monte_carlo_check(sset.predict, res.X[check], tol, n_samples=200, rng=self.spec.study.seed,
+        mc = monte_carlo_check(predict, res.X[check], tol, n_samples=200, rng=self.spec.study.seed,
                                bounds=(self.space.lower, self.space.upper))
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = mc.max_deviation / rob.deviation[check]
