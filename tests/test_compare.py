@@ -162,3 +162,19 @@ def test_too_tight_displacement_limits_say_which_bind_by_how_much_and_the_relaxa
     assert "third_gear.rotation_y violated by 100.0 % of the candidates" in out
     # the lateral deflection in braking is far inside its limit: it is not listed
     assert "braking.engine_mount_y" not in out
+
+
+@pytest.mark.slow
+def test_whole_engine_example_study(tmp_path):
+    """The shipped two mounts + rod example at full size (1024 runs, 10^6 candidates):
+    ``python -m pytest -m slow tests/test_compare.py``, several minutes."""
+    text = (Path(__file__).resolve().parents[1] / "examples" / "engine_two_mounts_rod.toml").read_text()
+    (tmp_path / "study.toml").write_text(text)
+    study = Study.open(tmp_path)
+    report = study.run()
+    ver = report.stages["verify"].value
+    assert ver.overall_mean_error <= 1.0
+    info = report.stages["search"].info
+    assert info["n_candidates"] == 1_000_000 and info["n_front"] >= 20
+    with study.store(readonly=True) as store:
+        assert store.stage("decide")[0] == "done"
