@@ -420,3 +420,19 @@ def test_readme_engine_example_runs(capsys):
     exec(compile(blocks[0], "README.md", "exec"), {})
     out = capsys.readouterr().out
     assert "tra_roll_pct" in out and "third_gear" in out and "run_up.spl_mean" in out
+
+
+def test_mass_controlled_mount_force_is_flat_with_rpm_and_proportional_to_stiffness():
+    # PHYSICS §4.6: above the rigid-body modes F ≈ K* F2 / (m Ω²), F2 ∝ ω²: flat with rpm, ∝ stiffness
+    model = EngineTwoMountsRod()
+    rpm = np.linspace(3000.0, 6000.0, 7)
+    k = model.local_stiffness(model.space.reference)
+    forces = []
+    for scale in (1.0, 2.0):
+        res = run_up_response(model.layout, model.powertrain, scale * k, rpm, model.transfer,
+                              dynamic_factor=1.5, loss_factor=0.1, gas=False)
+        forces.append(np.abs(res.mount_force[0, :, 0, 2]))  # engine-side mount, vertical
+    assert forces[0].max() / forces[0].min() < 1.05
+    np.testing.assert_allclose(forces[1] / forces[0], 2.0, rtol=0.12)
+    # the same set and factor give the 22-25 N of PHYSICS §4.6 at the engine-side mount
+    assert 20.0 < forces[0].mean() < 26.0
