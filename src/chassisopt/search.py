@@ -42,7 +42,12 @@ class Infeasibility:
         meets all the others.
     closest_violation : ndarray of shape (n_constraints,)
         Violation of each constraint by the candidate closest to feasibility
-        (smallest largest violation relative to each constraint's spread).
+        (smallest largest violation relative to each constraint's spread):
+        relaxing every constraint by these amounts together admits it.
+    units : tuple of str
+        Unit of each constraint's index or variable (for the message); may be empty.
+    n_candidates : int
+        Candidates searched (0: unknown).
     """
 
     names: tuple[str, ...]

@@ -112,12 +112,12 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         '# scheduler = "tcp://host:8786"   # an existing Dask scheduler',
         "",
         "[reduce]",
-        f"threshold = {_num(reduce_threshold)}          # Spearman Rs above which two objectives are redundant "
-        "(one is dropped; 1.0 keeps every objective)",
+        f"threshold = {_num(reduce_threshold):<13s}# Spearman Rs above which two objectives are redundant "
+        f"(one is dropped{'; 1.0 keeps every objective' if reduce_threshold >= 1 else ''})",
         "",
         "[fit]",
         f"kinds = [{', '.join(repr(k).replace(chr(39), chr(34)) for k in fit['kinds'])}]   "
-        "# compared on the validation set (linear | quadratic | kriging | neural)",
+        "# compared on the validation set",
         f"folds = {fit['folds']}                # cross-validation folds for the coefficient of prognosis"
         + ("" if fit["folds"] else " (0: none; the validation set measures the accuracy)"),
         "",
