@@ -309,6 +309,11 @@ def test_layout_and_powertrain_files_round_trip(tmp_path):
     assert [(m.name, m.kind, m.position, m.stiffness, m.orientation) for m in model.layout.mounts] == strip
     assert layout.n_mounts == 3
     np.testing.assert_array_equal(model.evaluate_all(model.space.reference).Y, ref.evaluate_all(ref.space.reference).Y)
+    (tmp_path / "car.toml").write_text("body_mass = 1100.0\nfeet_x = 0.5\n")
+    heavier = EngineTwoMountsRod(EngineSuspensionParameters(vehicle_file=str(tmp_path / "car.toml")))
+    assert heavier.parameter_set.vehicle == LinearVehicle(body_mass=1100.0, feet_x=0.5)
+    assert heavier.evaluate(heavier.space.reference, condition="uneven_road").Y[0, 0] != \
+        ref.evaluate(ref.space.reference, condition="uneven_road").Y[0, 0]
     (tmp_path / "bad.toml").write_text('[[mount]]\nname = "a"\nposition = [0, 0, 0]\nstiffnes = [1, 1, 1]\n')
     with pytest.raises(ConfigError, match="stiffnes"):
         load_layout(tmp_path / "bad.toml")

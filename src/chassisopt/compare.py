@@ -122,12 +122,9 @@ def verified_front(study, axes: Sequence[str] = DEFAULT_AXES) -> StudyFront:
     with np.load(verify) as z:
         X, ok = z["X"], z["ok"].astype(bool)
     roles, keys, Xs, Ys, status, _ = study.results("verify")
-    # the verify stage stores every index of the verified designs: take the exact values by design key
-    by_key = {k: (x, y, s) for k, x, y, s in zip(keys, Xs, Ys, status)}
-    from .store import design_key
-
-    fp = study.model.fingerprint()
-    rows = [by_key.get(design_key(fp, x)) for x in X]
+    # the store holds every index of the verified designs: take their exact values by design
+    by_design = {np.asarray(x, dtype=float).tobytes(): (x, y, s) for x, y, s in zip(Xs, Ys, status)}
+    rows = [by_design.get(np.asarray(x, dtype=float).tobytes()) for x in X]
     good = np.array([r is not None and r[2] == "ok" for r in rows], dtype=bool) & ok
     Y = np.array([r[1] for r, g in zip(rows, good) if g]).reshape(-1, len(names))
     Xg = X[good]

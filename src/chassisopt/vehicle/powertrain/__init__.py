@@ -21,6 +21,7 @@ from .parameters import (
     euler_rotation,
     load_layout,
     load_powertrain,
+    load_vehicle,
     reference_layout,
 )
 from .statics import STEADY_MANOEUVRES, mount_deflections, static_response, steady_loads
@@ -30,7 +31,7 @@ __all__ = [
     "AcousticTransfer", "COORDINATES", "EngineSuspension", "EngineSuspensionParameters", "EngineThreeMounts",
     "EngineThreeMountsRod", "EngineTwoMountsRod", "LAYOUT_NAMES", "Layout", "LinearVehicle", "Mount", "Powertrain",
     "RigidBodyModes", "RunUpResponse", "STEADY_MANOEUVRES", "euler_rotation", "feet_transmissibility",
-    "load_acoustic_transfer", "load_layout", "load_powertrain", "local_stiffness", "mode_table",
+    "load_acoustic_transfer", "load_layout", "load_powertrain", "load_vehicle", "local_stiffness", "mode_table",
     "mount_deflections", "mount_transforms", "reference_layout", "rigid_body_modes", "run_up_response",
     "second_order_excitation", "skew", "static_response", "steady_loads", "stiffness_matrix", "torque_roll_axis",
 ]

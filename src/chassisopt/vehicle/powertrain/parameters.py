@@ -32,6 +32,7 @@ __all__ = [
     "reference_layout",
     "load_layout",
     "load_powertrain",
+    "load_vehicle",
     "euler_rotation",
 ]
 
@@ -452,6 +453,17 @@ class LinearVehicle:
         return asdict(self)
 
 
+def load_vehicle(path: str | Path) -> LinearVehicle:
+    """A :class:`LinearVehicle` from a TOML file: one key per field (SI units, see the class)."""
+    path = Path(path)
+    data = _read_toml(path, "vehicle file")
+    names = [f.name for f in fields(LinearVehicle)]
+    for key in data:
+        if key not in names:
+            raise ConfigError(f"vehicle file {path}: unknown key {key!r}{suggest(key, names)}")
+    return LinearVehicle(**data)
+
+
 @dataclass(frozen=True)
 class EngineSuspensionParameters:
     """Everything an engine-suspension model holds fixed; SI inside, units per field.
@@ -464,9 +476,9 @@ class EngineSuspensionParameters:
         Default None: the reference layout of the model class.
     vehicle : LinearVehicle
         For the uneven-road transmissibility (PHYSICS §4.8).
-    powertrain_file, layout_file : str
-        A TOML file replacing ``powertrain`` / ``layout`` (relative paths are
-        read from the working directory); empty: not used.
+    powertrain_file, layout_file, vehicle_file : str
+        A TOML file replacing ``powertrain`` / ``layout`` / ``vehicle`` (relative
+        paths are read from the working directory); empty: not used.
     acoustic_transfer_file : str
         CSV of the acoustic transfer functions per mount and vehicle direction
         (see :func:`~chassisopt.vehicle.powertrain.noise.load_acoustic_transfer`);
@@ -506,6 +518,7 @@ class EngineSuspensionParameters:
     vehicle: LinearVehicle = field(default_factory=LinearVehicle, metadata={"unit": "-", "source": "C"})
     powertrain_file: str = _p("", "-", "-", "TOML file replacing the powertrain")
     layout_file: str = _p("", "-", "-", "TOML file replacing the layout")
+    vehicle_file: str = _p("", "-", "-", "TOML file replacing the linearised vehicle")
     acoustic_transfer_file: str = _p("", "-", "-", "CSV of acoustic transfer functions")
     gravity: float = _p(9.81, "m/s^2", "S", "gravitational acceleration")
     braking_deceleration: float = _p(1.0, "g", "E", "steady braking deceleration")
@@ -570,7 +583,9 @@ class EngineSuspensionParameters:
             layout = load_layout(self.layout_file)
         else:
             layout = self.layout if self.layout is not None else reference_layout(default_layout)
-        return replace(self, powertrain=powertrain, layout=layout, powertrain_file="", layout_file="")
+        vehicle = load_vehicle(self.vehicle_file) if self.vehicle_file else self.vehicle
+        return replace(self, powertrain=powertrain, layout=layout, vehicle=vehicle, powertrain_file="",
+                       layout_file="", vehicle_file="")
 
     def to_dict(self) -> dict:
         out = asdict(self)
