@@ -1,5 +1,7 @@
 """Engine suspension physics against independent computations and PHYSICS.md §4.8 test values."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -402,8 +404,6 @@ def test_fast_frequency_responses_equal_the_direct_6x6_solves():
 @pytest.mark.parametrize("name, n_constraints", [("engine_three_mounts", 48), ("engine_two_mounts_rod", 40),
                                                  ("engine_three_mounts_rod", 52)])
 def test_examples_are_the_init_templates_and_validate(name, n_constraints):
-    from pathlib import Path
-
     from chassisopt.studyfile import load_study_file
     from chassisopt.templates import study_template
 
@@ -415,8 +415,6 @@ def test_examples_are_the_init_templates_and_validate(name, n_constraints):
 
 
 def test_readme_engine_example_runs(capsys):
-    from pathlib import Path
-
     from test_readme import _python_blocks
 
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
@@ -441,3 +439,15 @@ def test_mass_controlled_mount_force_is_flat_with_rpm_and_proportional_to_stiffn
     np.testing.assert_allclose(forces[1] / forces[0], 2.0, rtol=0.12)
     # the same set and factor give the 22-25 N of PHYSICS §4.6 at the engine-side mount
     assert 20.0 < forces[0].mean() < 26.0
+
+
+def test_a_missing_data_file_names_the_study_file_field(tmp_path):
+    from typer.testing import CliRunner
+
+    from chassisopt.cli import app
+
+    text = (Path(__file__).resolve().parents[1] / "examples" / "engine_two_mounts_rod.toml").read_text()
+    (tmp_path / "study.toml").write_text(text.replace('# layout_file = ""', 'layout_file = "nope.toml"'))
+    result = CliRunner().invoke(app, ["validate", str(tmp_path / "study.toml")])
+    assert result.exit_code == 2
+    assert "model.parameters.layout_file: layout file nope.toml: no such file" in result.output

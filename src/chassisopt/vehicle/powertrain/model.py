@@ -89,7 +89,11 @@ class EngineSuspension(Model):
         self.parameter_set = parameters.resolved(self.reference_layout_name)
         self.layout: Layout = self.parameter_set.layout  # type: ignore[assignment]
         self.powertrain = self.parameter_set.powertrain
-        self.transfer: AcousticTransfer = load_acoustic_transfer(self.parameter_set.acoustic_transfer_file or None)
+        try:
+            self.transfer: AcousticTransfer = load_acoustic_transfer(self.parameter_set.acoustic_transfer_file
+                                                                     or None)
+        except ConfigError as exc:
+            raise ConfigError(f"model.parameters.acoustic_transfer_file: {exc}") from None
         self.space = DesignSpace(self._variables())
         self.conditions = self._conditions()
         # fail now, not in a worker, when the TFA table misses a mount or the band

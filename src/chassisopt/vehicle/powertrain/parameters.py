@@ -48,6 +48,10 @@ def _p(default: object, unit: str, source: str, doc: str = "") -> object:
     return field(default=default, metadata={"unit": unit, "source": source, "doc": doc})
 
 
+def _in(unit: str) -> str:
+    return "" if unit in ("-", "") else f" in {unit}"
+
+
 def euler_rotation(angles_deg: np.ndarray) -> np.ndarray:
     """Rotation matrices ``R = Rz Ry Rx`` from Euler angles.
 
@@ -346,7 +350,7 @@ class Powertrain:
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
                     or not math.isfinite(value) or value <= 0:
-                raise ConfigError(f"{where}: {f.name} must be a positive number in {f.metadata['unit']}, "
+                raise ConfigError(f"{where}: {f.name} must be a positive number{_in(f.metadata['unit'])}, "
                                   f"got {value!r}")
             object.__setattr__(self, f.name, float(value))
         if self.crank_radius >= self.conrod_length:
@@ -445,7 +449,7 @@ class LinearVehicle:
             if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
                     or not math.isfinite(value) or (value <= 0 and f.name not in ("powertrain_x", "feet_x",
                                                                                    "front_damping", "rear_damping")):
-                raise ConfigError(f"LinearVehicle: {f.name} must be a positive number in {f.metadata['unit']}, "
+                raise ConfigError(f"LinearVehicle: {f.name} must be a positive number{_in(f.metadata['unit'])}, "
                                   f"got {value!r}")
             object.__setattr__(self, f.name, float(value))
 
@@ -555,7 +559,7 @@ class EngineSuspensionParameters:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
                     or not math.isfinite(value) or value < 0:
-                raise ConfigError(f"{where}: {f.name} must be a number >= 0 in {f.metadata['unit']}, "
+                raise ConfigError(f"{where}: {f.name} must be a number >= 0{_in(f.metadata['unit'])}, "
                                   f"got {value!r}")
             if f.name.endswith("_points"):
                 if value != int(value) or value < 2:
@@ -578,12 +582,20 @@ class EngineSuspensionParameters:
 
     def resolved(self, default_layout: str) -> "EngineSuspensionParameters":
         """The parameters with the files read: ``powertrain`` and ``layout`` set."""
-        powertrain = load_powertrain(self.powertrain_file) if self.powertrain_file else self.powertrain
-        if self.layout_file:
-            layout = load_layout(self.layout_file)
-        else:
-            layout = self.layout if self.layout is not None else reference_layout(default_layout)
-        vehicle = load_vehicle(self.vehicle_file) if self.vehicle_file else self.vehicle
+        def read(field_name: str, loader, default):
+            path = getattr(self, field_name)
+            if not path:
+                return default
+            try:
+                return loader(path)
+            except ConfigError as exc:
+                # named after the study-file field that pointed at the file
+                raise ConfigError(f"model.parameters.{field_name}: {exc}") from None
+
+        powertrain = read("powertrain_file", load_powertrain, self.powertrain)
+        layout = read("layout_file", load_layout,
+                      self.layout if self.layout is not None else reference_layout(default_layout))
+        vehicle = read("vehicle_file", load_vehicle, self.vehicle)
         return replace(self, powertrain=powertrain, layout=layout, vehicle=vehicle, powertrain_file="",
                        layout_file="", vehicle_file="")
 
