@@ -153,10 +153,12 @@ def test_torque_roll_axis_is_the_free_body_rotation():
 def test_second_order_force_and_torque_match_the_physics_table():
     pt = Powertrain()
     rpm = np.array([1500.0, 3000.0, 4500.0, 6000.0])
-    force, _ = second_order_excitation(pt, rpm, gas=False)
-    _, torque = second_order_excitation(pt, rpm, gas=False)
+    force, torque = second_order_excitation(pt, rpm, gas=False)
     np.testing.assert_allclose(force, [647, 2586, 5820, 10346], atol=1.0)
     np.testing.assert_allclose(np.abs(torque), [41.7, 166.8, 375.4, 667.3], atol=0.06)
+    # the full-load gas torque is in anti-phase with the inertia torque: the net torque dips
+    _, with_gas = second_order_excitation(pt, rpm)
+    assert (np.abs(with_gas[1:]) < np.abs(torque[1:])).all()
 
 
 def test_second_order_force_against_exact_slider_crank_kinematics():
