@@ -113,13 +113,31 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
     ]
     for full, index in model.indexes:
         lines.append(f"#   {full:<40s} [{index.unit}] {index.description}")
+    # a model may name its objectives, default thresholds and reduction (``study_defaults()``):
+    # the engine suspension minimises three indexes under 40-52 displacement limits
+    defaults = model.study_defaults() if callable(getattr(model, "study_defaults", None)) else {}
     lines += ["", "[objectives]"]
-    lines += _objective_lines(model)
+    if defaults.get("objectives"):
+        lines.append("# the indexes to minimise (an empty table: the index's default sense); a target turns an "
+                     "index into goal programming, e.g. { target = 1.0 }")
+        lines += [f'"{name}" = {{}}' for name in defaults["objectives"]]
+    else:
+        lines += _objective_lines(model)
+    lines += ["", "[constraints]"]
+    if defaults.get("constraints"):
+        lines.append("# thresholds that a design must meet (engineering estimates: set your own)")
+        lines += [f'"{name}" = {{ min = {_num(-limit)}, max = {_num(limit)} }}   # {unit}'
+                  for name, (limit, unit) in defaults["constraints"].items()]
+    else:
+        lines += ["# thresholds that a design must meet, e.g.",
+                  f'# "{model.index_names[-1]}" = {{ max = 0.1 }}']
+    reduce_threshold = defaults.get("reduce_threshold", 0.95)
+    # one set of length scales per index is worth its cost on small spaces; on large ones
+    # (the 36-variable car) the shared set keeps the fit to seconds
+    fit = {"kinds": ["linear", "quadratic", "kriging", "neural"], "folds": 5,
+           "kriging": {"hyperparameters": "per_output" if len(model.space) <= 12 else "shared"},
+           **defaults.get("fit", {})}
     lines += [
-        "",
-        "[constraints]",
-        "# thresholds that a design must meet, e.g.",
-        f'# "{model.index_names[-1]}" = {{ max = 0.1 }}',
         "",
         "[doe]",
         f"n = {n}                  # training designs (Sobol; a power of two)",
@@ -135,16 +153,18 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         '# scheduler = "tcp://host:8786"   # an existing Dask scheduler',
         "",
         "[reduce]",
-        "threshold = 0.95         # Spearman Rs above which two objectives are redundant (one is dropped)",
+        f"threshold = {_num(reduce_threshold):<13s}# Spearman Rs above which two objectives are redundant "
+        f"(one is dropped{'; 1.0 keeps every objective' if reduce_threshold >= 1 else ''})",
         "",
         "[fit]",
-        'kinds = ["linear", "quadratic", "kriging", "neural"]   # compared on the validation set',
-        "folds = 5                # cross-validation folds for the coefficient of prognosis",
+        f"kinds = [{', '.join(repr(k).replace(chr(39), chr(34)) for k in fit['kinds'])}]   "
+        "# compared on the validation set",
+        f"folds = {fit['folds']}                # cross-validation folds for the coefficient of prognosis"
+        + ("" if fit["folds"] else " (0: none; the validation set measures the accuracy)"),
         "",
         "[fit.params.kriging]",
-        # one set of length scales per index is worth its cost on small spaces; on large ones
-        # (the 36-variable car) the shared set keeps the fit to seconds
-        f'hyperparameters = "{"per_output" if len(model.space) <= 12 else "shared"}"   # per_output | shared',
+        *(f"{key} = {value!r}".replace("'", '"') + ("   # per_output | shared" if key == "hyperparameters" else "")
+          for key, value in fit["kriging"].items()),
         "",
         "[search]",
         f"n = {candidates}            # Sobol candidates evaluated on the surrogates",
