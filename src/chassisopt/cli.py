@@ -295,6 +295,22 @@ def export_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     typer.echo(f"wrote {out}")
 
 
+@app.command("dashboard")
+@_guard
+def dashboard_cmd(study: Path = typer.Argument(..., help="study folder or file (a new folder opens on Set up)"),
+                  host: str = typer.Option("127.0.0.1", help="address to listen on; anything but loopback "
+                                                            "prints a warning"),
+                  port: int = typer.Option(8050, min=0, max=65535, help="port (0: any free port)"),
+                  allow_run: bool = typer.Option(False, "--allow-run", help="let Set up start `chassisopt run`")
+                  ) -> None:
+    """Set up, monitor and explore a study in the browser (read-only on the study; a token in the URL)."""
+    try:
+        from .dashboard import serve
+    except ModuleNotFoundError as exc:
+        raise ConfigError(f"dashboard: needs {exc.name!r}: pip install 'chassisopt[dashboard]'") from None
+    serve(study, host=host, port=port, allow_run=allow_run, echo=typer.echo)
+
+
 @app.command("demo")
 @_guard
 def demo_cmd(path: Path = typer.Argument(Path("chassisopt-demo"), help="a new folder for the demo study"),
