@@ -56,13 +56,17 @@ def _fmt(v: object) -> str:
     return str(v)
 
 
-def _table(frame: pd.DataFrame, table_id: str, *, max_rows: int = 200) -> html.Table:
-    """A read-only HTML table; each cell keeps its exact value in ``data-value`` (the tests read it)."""
+def _table(frame: pd.DataFrame, *, max_rows: int = 200) -> html.Table:
+    """A read-only HTML table; each cell keeps its exact value in ``data-value`` (the tests read it).
+
+    Content that callbacks return carries no ``id``: ids stay on the page's fixed containers (a
+    callback that returned a component of another type under the same id would not be drawn).
+    """
     head = html.Tr([html.Th(str(c), style=_CELL) for c in frame.columns])
     rows = []
     for rec in frame.head(max_rows).itertuples(index=False):
         rows.append(html.Tr([html.Td(_fmt(v), style=_CELL, **{"data-value": repr(v)}) for v in rec]))
-    return html.Table([html.Thead(head), html.Tbody(rows)], id=table_id, style=_TABLE)
+    return html.Table([html.Thead(head), html.Tbody(rows)], style=_TABLE)
 
 
 # ==========================================================================================
@@ -113,13 +117,12 @@ def rate_and_end(history: Sequence[Sequence[float]], pending: int, *, window: fl
 
 def _monitor_view(data: dict, history: list) -> list:
     if not data.get("available"):
-        return [html.P(data.get("why", ""), id="monitor-why")]
+        return [html.P(data.get("why", ""))]
     rate, end = rate_and_end(history, data["pending"])
-    counts = [html.Span(f"ok {data['ok']:,}", id="monitor-ok", style={"marginRight": "1.5em"}),
-              html.Span(f"failed {data['failed']:,}", id="monitor-failed", style={"marginRight": "1.5em"}),
-              html.Span(f"pending (queued or running) {data['pending']:,}", id="monitor-pending",
-                        style={"marginRight": "1.5em"}),
-              html.Span(f"of {data['expected']:,} evaluations", id="monitor-expected")]
+    counts = [html.Span(f"ok {data['ok']:,}", style={"marginRight": "1.5em"}),
+              html.Span(f"failed {data['failed']:,}", style={"marginRight": "1.5em"}),
+              html.Span(f"pending (queued or running) {data['pending']:,}", style={"marginRight": "1.5em"}),
+              html.Span(f"of {data['expected']:,} evaluations")]
     share = data["finished"] / data["expected"] if data["expected"] else 0.0
     running = data.get("running_stage")
     since = data.get("running_since")
@@ -131,13 +134,13 @@ def _monitor_view(data: dict, history: list) -> list:
                                                       f" UTC (in {max(end - time.time(), 0):.0f} s)" if end else ""))
     stages = pd.DataFrame(data["stages"])[["stage", "what", "status", "updated_utc", "error"]]
     failures = pd.DataFrame(data["failures"], columns=["design", "condition", "status", "message"])
-    parts = [html.H3(f"Study {data['study']}"), html.P(stage_line, id="monitor-stage"),
-             html.Div(counts, id="monitor-counts"),
+    parts = [html.H3(f"Study {data['study']}"), html.P(stage_line, className="monitor-stage"),
+             html.Div(counts, className="monitor-counts"),
              html.Progress(value=str(data["finished"]), max=str(max(data["expected"], 1)), style={"width": "40em"}),
-             html.Span(f" {100 * share:.1f} %"), html.P(rate_line, id="monitor-rate"),
-             html.H4("Stages"), _table(stages, "monitor-stages"),
+             html.Span(f" {100 * share:.1f} %"), html.P(rate_line, className="monitor-rate"),
+             html.H4("Stages"), html.Div(_table(stages), className="monitor-stages"),
              html.H4(f"Latest failures ({data['failed']:,} in all)"),
-             _table(failures, "monitor-failures") if len(failures) else html.P("none", id="monitor-failures")]
+             html.Div(_table(failures) if len(failures) else "none", className="monitor-failures")]
     if data.get("run"):
         run = data["run"]
         parts.append(html.P(f"run started here: process {run['pid']}, "
@@ -195,7 +198,7 @@ def _threshold_sliders(state: DashboardState) -> list:
     c = state.candidates()
     r = state.reader()
     if c is None or r is None:
-        return [html.P(state.candidate_status(), id="threshold-wait")]
+        return [html.P(state.candidate_status())]
     th = dq.default_thresholds(r, c)
     out = []
     for row in th.itertuples(index=False):
@@ -314,15 +317,19 @@ def parallel_figure(ex: ExploreData, colour: str, brush: Mapping | None, filters
     return fig
 
 
-def scatter_figure(ex: ExploreData, x: str, y: str, selected: np.ndarray, picked: Mapping | None = None) -> go.Figure:
-    """A projection on two indexes: candidate cloud, surrogate front (selected ones highlighted), verified, reference."""
+def scatter_figure(ex: ExploreData, x: str, y: str, selected: np.ndarray, picked: Mapping | None = None, *,
+                   active: bool = True) -> go.Figure:
+    """A projection on two indexes: candidate cloud, surrogate front (selected ones highlighted), verified, reference.
+
+    With *active* False (nothing brushed, drawn or filtered) the front is drawn plain.
+    """
     fig = go.Figure()
     if len(ex.cloud) and x in ex.cloud and y in ex.cloud:
         fig.add_trace(go.Scattergl(x=ex.cloud[x], y=ex.cloud[y], mode="markers", name="candidates (sample)",
                                    marker=dict(size=3, color=COLORS["cloud"]), hoverinfo="skip"))
     verified = ex.front["verified"].to_numpy(bool)
     rows = dq.display_rows(len(ex.front), DRAW_FRONT, selected | verified)
-    sel = selected[rows]
+    sel = selected[rows] & active
     fx, fy = ex.front[x].to_numpy(float), ex.front[y].to_numpy(float)
     fig.add_trace(go.Scattergl(x=fx[rows[~sel]], y=fy[rows[~sel]], mode="markers", name="surrogate front",
                                customdata=np.column_stack([np.zeros((~sel).sum()), rows[~sel]]),
@@ -332,20 +339,22 @@ def scatter_figure(ex: ExploreData, x: str, y: str, selected: np.ndarray, picked
                                marker=dict(size=6, color="#ff7f0e")))
     if ex.verified is not None and f"{x}.exact" in ex.verified and f"{y}.exact" in ex.verified:
         v = ex.verified
-        fig.add_trace(go.Scatter(x=v[f"{x}.exact"], y=v[f"{y}.exact"], mode="markers", name="verified (exact)",
+        # WebGL traces are drawn above SVG ones: every trace is WebGL so the verified stay on top
+        fig.add_trace(go.Scattergl(x=v[f"{x}.exact"], y=v[f"{y}.exact"], mode="markers", name="verified (exact)",
                                  customdata=np.column_stack([np.ones(len(v)), v["front_row"]]),
                                  marker=dict(size=9, symbol="diamond", color=COLORS["verified"],
                                              line=dict(width=1, color="white"))))
     if ex.reference is not None and x in ex.reference and y in ex.reference:
-        fig.add_trace(go.Scatter(x=[ex.reference[x]], y=[ex.reference[y]], mode="markers", name="reference (exact)",
+        fig.add_trace(go.Scattergl(x=[ex.reference[x]], y=[ex.reference[y]], mode="markers", name="reference (exact)",
                                  marker=dict(size=15, symbol="star", color=COLORS["reference"])))
     if picked is not None:
         px, py = _picked_point(ex, picked, x, y)
-        fig.add_trace(go.Scatter(x=[px], y=[py], mode="markers", name="picked", hoverinfo="skip",
+        fig.add_trace(go.Scattergl(x=[px], y=[py], mode="markers", name="picked", hoverinfo="skip",
                                  marker=dict(size=18, symbol="circle-open", color=COLORS["chosen"], line=dict(width=3))))
     fig.update_layout(**_LAYOUT, height=480, dragmode="select", uirevision=f"{x}|{y}",
                       xaxis_title=_label(x, ex.units), yaxis_title=_label(y, ex.units),
-                      title=f"{int(selected.sum()):,} of {len(selected):,} Pareto designs selected",
+                      title=(f"{int(selected.sum()):,} of {len(selected):,} Pareto designs selected" if active
+                             else f"{len(selected):,} Pareto designs (brush an axis or draw a box to select)"),
                       legend=dict(orientation="h", y=-0.2))
     return fig
 
@@ -499,6 +508,7 @@ def _collect(model: str, study: list, study_ids: list, conditions: list, kinds: 
         n = row["index"]
         indexes.append({**row, **{k: idx_vals[k].get(n, row[k]) for k in ("objective", "target", "min", "max")}})
     return {"model": model, "name": s.get("name"), "seed": s.get("seed"), "conditions": conditions,
+            "all_conditions": base_values["all_conditions"],
             "variables": variables, "indexes": indexes, "kinds": kinds,
             "budgets": {i["index"]: v for i, v in zip(budget_ids, budgets)}}
 
@@ -614,7 +624,7 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
             r = state.reader()
             why = state.why_not if r is None else "; ".join(
                 f"{m['what']}: {m['status']} ({m['why']})" for m in dq.q.missing(r)[:3]) or "no search result yet"
-            return (html.P(f"nothing to explore yet: {why}", id="explore-why"), [], [], [], None, None, [], None,
+            return (html.P(f"nothing to explore yet: {why}"), [], [], [], None, None, [], None,
                     False)
         c = state.candidates()
         new_key = [str(k) for k in ex.key] + [c is not None]
@@ -631,7 +641,7 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
                                           + ("" if row["ok"] else " - failed"), "value": int(row["front_row"])})
         status = html.P(f"{ex.n_candidates:,} candidates searched, {ex.n_feasible:,} feasible under the study's "
                         f"constraints, {len(ex.front):,} Pareto-optimal, "
-                        f"{0 if ex.verified is None else len(ex.verified):,} verified", id="explore-summary")
+                        f"{0 if ex.verified is None else len(ex.verified):,} verified")
         return status, _threshold_sliders(state), options, options, x, y, verified, new_key, c is not None
 
     @app.callback(Output("threshold-count", "children"), Output("threshold-note", "children"),
@@ -644,10 +654,9 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
         table = pd.DataFrame(res["table"])
         table = table[table["binding"] | (table["violated"] > 0)]
         binding = (html.Div([html.Div("which thresholds bind (relaxing one alone would admit):"),
-                             _table(table[["output", "lower", "upper", "violated", "only_this"]], "binding-table")])
-                   if len(table) else html.Div("no threshold binds", id="binding-table"))
-        return html.Span(res["text"], id="feasible-count", **{"data-value": str(res["n_feasible"])}), \
-            res["note"], binding
+                             _table(table[["output", "lower", "upper", "violated", "only_this"]])])
+                   if len(table) else html.Div("no threshold binds"))
+        return res["text"], res["note"], binding
 
     @app.callback(Output("brush", "data"), Input("parcoords", "restyleData"), Input("clear-selection", "n_clicks"),
                   State("brush", "data"), prevent_initial_call=True)
@@ -678,6 +687,9 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
                   Input("polygon", "data"), Input("filters", "value"), Input("picked", "data"),
                   Input({"type": "threshold", "index": ALL}, "value"), State("explore-key", "data"))
     def _selection(x, y, brush, polygon, filters, picked, values, key):
+        trigger = ctx.triggered_id
+        if isinstance(trigger, Mapping) and trigger.get("type") == "threshold" and "thresholds" not in (filters or []):
+            return no_update, no_update, no_update  # the thresholds do not filter the front now
         ex = state.explore()
         if ex is None or key is None or x is None or y is None:
             return go.Figure(), "", ""
@@ -689,10 +701,11 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
         if polygon is not None and (polygon["x"], polygon["y"]) != (x, y):
             polygon = None
         mask = selection_mask(ex, brush, polygon, filters or [], thresholds)
-        count = html.Span(f"{int(mask.sum()):,} of {len(mask):,} Pareto designs selected", id="selected-number",
-                          **{"data-value": str(int(mask.sum()))})
-        return (scatter_figure(ex, x, y, mask, picked), count,
-                _table(selected_table(ex, mask), "selected-designs", max_rows=100))
+        active = bool(brush) or polygon is not None or bool(filters)
+        count = f"{int(mask.sum()):,} of {len(mask):,} Pareto designs selected"
+        return (scatter_figure(ex, x, y, mask, picked, active=active), count,
+                html.Div(_table(selected_table(ex, mask), max_rows=100),
+                         style={"maxHeight": "24em", "overflow": "auto"}))
 
     @app.callback(Output("picked", "data"), Input("scatter", "clickData"), Input("pick-verified", "value"),
                   prevent_initial_call=True)
@@ -707,7 +720,7 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
         if ex is None:
             return "", ""
         title, table = picked_improvement(state, ex, picked)
-        return html.P(title, id="picked-label"), (_table(table, "improvement-table") if table is not None else "")
+        return title, (_table(table) if table is not None else "")
 
 
 def _setup_callbacks(app: Dash, state: DashboardState) -> None:

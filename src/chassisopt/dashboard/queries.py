@@ -210,7 +210,10 @@ def default_thresholds(r: StudyReader, c: CandidateSet) -> pd.DataFrame:
         rows.append({"output": name, "unit": units.get(name, ""), "sense": senses.get(name, "constraint"),
                      "lo": lo, "hi": hi, "lower": con.min if con is not None else None,
                      "upper": con.max if con is not None else None})
-    return pd.DataFrame(rows, columns=["output", "unit", "sense", "lo", "hi", "lower", "upper"])
+    frame = pd.DataFrame(rows, columns=["output", "unit", "sense", "lo", "hi", "lower", "upper"])
+    for side in ("lower", "upper"):  # None (open), never NaN: a NaN threshold would admit nothing
+        frame[side] = pd.Series([row[side] for row in rows], dtype=object)
+    return frame
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from pathlib import Path
 from .security import TokenGuard, allowed_hosts, is_loopback, new_token
 from .state import DashboardState
 
-__all__ = ["Dashboard", "build", "serve"]
+__all__ = ["Dashboard", "build", "serve", "bind_warning"]
 
 
 @dataclass
@@ -60,15 +60,23 @@ def build(study: str | Path, *, host: str = "127.0.0.1", port: int = 8050, allow
     return Dashboard(app.server, state, app, token, host, port)
 
 
+def bind_warning(host: str, port: int, *, allow_run: bool = False) -> str | None:
+    """The warning printed when the dashboard listens on an address other than loopback (None otherwise)."""
+    if is_loopback(host):
+        return None
+    return (f"warning: the dashboard listens on {host}, not only on this machine: anyone who can reach "
+            f"{host}:{port} and learns the URL (its token) can see this study" + (" and start runs" if allow_run
+                                                                                 else ""))
+
+
 def serve(study: str | Path, *, host: str = "127.0.0.1", port: int = 8050, allow_run: bool = False,
           echo: Callable[[str], None] = print) -> None:
     """Serve the dashboard until interrupted (one request at a time, debug off)."""
     from werkzeug.serving import make_server
 
-    if not is_loopback(host):
-        echo(f"warning: the dashboard listens on {host}, not only on this machine: anyone who can reach "
-             f"{host}:{port} and learns the URL (its token) can see this study"
-             + (" and start runs" if allow_run else ""))
+    warning = bind_warning(host, port, allow_run=allow_run)
+    if warning:
+        echo(warning)
     board = build(study, host=host, port=port, allow_run=allow_run)
     server = make_server(host, port, board.wsgi, threaded=False)
     board.port = server.server_port

@@ -70,7 +70,7 @@ def form_values(data: Mapping) -> dict:
     objectives = data.get("objectives", {})
     constraints = data.get("constraints", {})
     if model is not None:
-        all_conditions = [c.name for c in model.conditions]
+        all_conditions = [c.name for c in model.conditions if c.name]  # a model without named conditions has ""
         for v in model.space:
             spec = variables.get(v.name)
             rows.append({"variable": v.name, "unit": v.unit, "admissible": f"{v.lower:g} to {v.upper:g}",
@@ -122,8 +122,10 @@ def apply_form(base: Mapping, values: Mapping) -> dict:
     if seed is not None:
         study["seed"] = seed
     model = data.setdefault("model", {})
-    if values.get("conditions") is not None:
-        model["conditions"] = list(values["conditions"])
+    if values.get("conditions") is not None and values.get("all_conditions", True):
+        model["conditions"] = [c for c in values["conditions"] if c]
+    elif values.get("conditions") is not None:
+        model.pop("conditions", None)  # the model has no named running conditions
     variables = {}
     for row in values.get("variables", []):
         if str(row.get("include", "yes")).lower() not in ("yes", "true", "1"):
