@@ -15,7 +15,7 @@ from pathlib import Path
 from .security import TokenGuard, allowed_hosts, is_loopback, new_token
 from .state import DashboardState
 
-__all__ = ["Dashboard", "build", "serve", "bind_warning"]
+__all__ = ["Dashboard", "build", "listen", "serve", "bind_warning"]
 
 
 @dataclass
@@ -69,19 +69,31 @@ def bind_warning(host: str, port: int, *, allow_run: bool = False) -> str | None
                                                                                  else ""))
 
 
+def listen(study: str | Path, *, host: str = "127.0.0.1", port: int = 8050, allow_run: bool = False,
+           sample_only: bool = False):
+    """Bind *host*:*port* (0: a free port) and build the dashboard for the bound port.
+
+    Returns
+    -------
+    (Dashboard, server)
+        ``server.serve_forever()`` serves it, one request at a time (werkzeug, debug off).
+    """
+    from werkzeug.serving import make_server
+
+    holder: list[Callable] = []
+    server = make_server(host, port, lambda environ, start: holder[0](environ, start), threaded=False)
+    board = build(study, host=host, port=server.server_port, allow_run=allow_run, sample_only=sample_only)
+    holder.append(board.wsgi)
+    return board, server
+
+
 def serve(study: str | Path, *, host: str = "127.0.0.1", port: int = 8050, allow_run: bool = False,
           echo: Callable[[str], None] = print) -> None:
     """Serve the dashboard until interrupted (one request at a time, debug off)."""
-    from werkzeug.serving import make_server
-
     warning = bind_warning(host, port, allow_run=allow_run)
     if warning:
         echo(warning)
-    board = build(study, host=host, port=port, allow_run=allow_run)
-    server = make_server(host, port, board.wsgi, threaded=False)
-    board.port = server.server_port
-    board.wsgi.wsgi_app.hosts = allowed_hosts(host, board.port)  # port 0 binds a free port: allow that one
-    board.wsgi.wsgi_app.cookie = f"chassisopt_dashboard_{board.port}"
+    board, server = listen(study, host=host, port=port, allow_run=allow_run)
     # the candidate set of a finished search is prepared before the first page asks for it
     board.state.candidates()
     echo(f"chassisopt dashboard of {board.state.file}")
