@@ -568,7 +568,7 @@ def create_app(state: DashboardState) -> Dash:
         html.H2(f"chassisopt dashboard: {state.file}"),
         dcc.Tabs(id="tabs", value="explore" if state.file.exists() else "setup", children=[
             dcc.Tab(label="Monitor", value="monitor", children=[
-                html.Div(id="monitor"), dcc.Interval(id="monitor-poll", interval=2000, n_intervals=0),
+                html.Div(id="monitor"), dcc.Interval(id="monitor-poll", interval=1000, n_intervals=0),
                 dcc.Store(id="monitor-history", data=[])]),
             dcc.Tab(label="Explore", value="explore", children=[_explore_layout(state)]),
             dcc.Tab(label="Set up", value="setup", children=[
