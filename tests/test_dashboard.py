@@ -167,14 +167,18 @@ def test_figures_and_table_follow_the_selection(state):
     mask = A.selection_mask(ex, {col: [[ex.front[col].min(), ex.front[col].median()]]}, None, [])
     x, y = ex.pairs[0]
     fig = A.scatter_figure(ex, x, y, mask, {"row": int(ex.verified["front_row"].iloc[0])})
-    names = [t.name for t in fig.data]
+    names = [t["name"] for t in fig["data"]]
     assert names == ["candidates (sample)", "surrogate front", "selected", "verified (exact)", "reference (exact)",
                      "picked"]
-    assert len(fig.data[2].x) == int(mask.sum())  # the small front is drawn whole
-    assert fig.data[4].x[0] == pytest.approx(ex.reference[x])
+    assert len(fig["data"][2]["x"]) == int(mask.sum())  # the small front is drawn whole
+    assert fig["data"][4]["x"][0] == pytest.approx(ex.reference[x])
+    plain = A.scatter_figure(ex, x, y, mask, None, active=False)
+    assert len(plain["data"][2]["x"]) == 0 and len(plain["data"][1]["x"]) == len(ex.front)
     par = A.parallel_figure(ex, "robust_index", {col: [[1.0, 2.0]]}, [])
-    assert [d.label.split(" [")[0] for d in par.data[0].dimensions] == A.parallel_columns(ex)
-    assert par.data[0].dimensions[0].constraintrange == (1.0, 2.0)
+    dims = par["data"][0]["dimensions"]
+    assert [d["label"].split(" [")[0] for d in dims] == A.parallel_columns(ex)
+    assert dims[0]["constraintrange"] == [1.0, 2.0]
+    np.testing.assert_array_equal(par["data"][0]["line"]["color"], ex.front["robust_index"])
     table = A.selected_table(ex, mask)
     assert len(table) == min(int(mask.sum()), 100)
     assert (table[col] <= ex.front[col].median()).all()

@@ -16,6 +16,7 @@ Set up      a study from a built-in model or the current study file: conditions,
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -23,7 +24,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import plotly.graph_objects as go
 from dash import ALL, Dash, Input, Output, State, ctx, dcc, html, no_update
 
 from ..errors import ChassisoptError
@@ -41,7 +41,6 @@ __all__ = ["create_app", "monitor_data", "rate_and_end", "threshold_values", "co
 _PAGE = {"fontFamily": "system-ui, sans-serif", "margin": "0 1.5em", "fontSize": "14px"}
 _TABLE = {"borderCollapse": "collapse", "fontSize": "13px"}
 _CELL = {"border": "1px solid #ddd", "padding": "2px 6px", "textAlign": "right"}
-_LAYOUT = dict(template="plotly_white", margin=dict(l=60, r=20, t=40, b=50), font=dict(size=12))
 
 
 def _fmt(v: object) -> str:
@@ -57,16 +56,16 @@ def _fmt(v: object) -> str:
 
 
 def _table(frame: pd.DataFrame, *, max_rows: int = 200) -> html.Table:
-    """A read-only HTML table; each cell keeps its exact value in ``data-value`` (the tests read it).
+    """A read-only HTML table of the first *max_rows* rows, values shown to 4 significant digits.
 
     Content that callbacks return carries no ``id``: ids stay on the page's fixed containers (a
     callback that returned a component of another type under the same id would not be drawn).
     """
-    head = html.Tr([html.Th(str(c), style=_CELL) for c in frame.columns])
+    head = html.Tr([html.Th(str(c)) for c in frame.columns])
     rows = []
     for rec in frame.head(max_rows).itertuples(index=False):
-        rows.append(html.Tr([html.Td(_fmt(v), style=_CELL, **{"data-value": repr(v)}) for v in rec]))
-    return html.Table([html.Thead(head), html.Tbody(rows)], style=_TABLE)
+        rows.append(html.Tr([html.Td(_fmt(v)) for v in rec]))
+    return html.Table([html.Thead(head), html.Tbody(rows)], style=_TABLE, className="chassisopt-table")
 
 
 # ==========================================================================================
@@ -181,7 +180,7 @@ def count_thresholds(state: DashboardState, values: Sequence[Sequence[float]] | 
     """
     c = state.candidates()
     if c is None:
-        return {"ready": False, "text": state.candidate_status()}
+        return {"ready": False, "text": "no search result yet"}
     ex = state.explore()
     r = state.reader()
     th = dq.default_thresholds(r, c)
@@ -190,7 +189,8 @@ def count_thresholds(state: DashboardState, values: Sequence[Sequence[float]] | 
     text = (f"{res.n_feasible:,} of {res.n_candidates:,} candidates meet every threshold"
             + ("" if res.exact else " (estimated)"))
     return {"ready": True, "text": text, "n_feasible": res.n_feasible, "n_candidates": res.n_candidates,
-            "exact": res.exact, "note": c.note, "thresholds": {k: list(v) for k, v in chosen.items()},
+            "exact": res.exact, "note": c.note if c.exact else f"{c.note}; {state.candidate_status()}",
+            "thresholds": {k: list(v) for k, v in chosen.items()},
             "table": res.table.to_dict("records")}
 
 
@@ -198,7 +198,7 @@ def _threshold_sliders(state: DashboardState) -> list:
     c = state.candidates()
     r = state.reader()
     if c is None or r is None:
-        return [html.P(state.candidate_status())]
+        return [html.P("no search result yet")]
     th = dq.default_thresholds(r, c)
     out = []
     for row in th.itertuples(index=False):
@@ -294,69 +294,84 @@ def _colour(ex: ExploreData, by: str) -> tuple[np.ndarray | None, str]:
     return None, ""
 
 
-def parallel_figure(ex: ExploreData, colour: str, brush: Mapping | None, filters: Sequence[str]) -> go.Figure:
+@functools.lru_cache(maxsize=1)
+def _template() -> dict:
+    """The plotly_white template as plain JSON (a named template in a dict figure is not looked up)."""
+    import plotly.io as pio
+
+    return pio.templates["plotly_white"].to_plotly_json()
+
+
+def _layout(**kw) -> dict:
+    # figures are plain dicts: plotly.py's validation of a figure object costs more than the query behind it
+    return {"template": _template(), "margin": {"l": 60, "r": 20, "t": 40, "b": 50}, "font": {"size": 12}, **kw}
+
+
+def _trace(kind: str, x, y, name: str, marker: dict, **kw) -> dict:
+    return {"type": kind, "x": np.asarray(x, float), "y": np.asarray(y, float), "mode": "markers", "name": name,
+            "marker": marker, **kw}
+
+
+def parallel_figure(ex: ExploreData, colour: str, brush: Mapping | None, filters: Sequence[str]) -> dict:
     """Parallel coordinates of the Pareto designs (a seeded sample when there are many; verified kept)."""
     keep = selection_mask(ex, {}, None, [f for f in filters if f != "thresholds"])
     rows = np.flatnonzero(keep)
     shown = rows[dq.display_rows(len(rows), DRAW_FRONT, ex.front["verified"].to_numpy(bool)[rows])]
-    columns = parallel_columns(ex)
     values, label = _colour(ex, colour)
     dims = []
-    for col in columns:
+    for col in parallel_columns(ex):
         v = ex.front[col].to_numpy(float)
-        d = dict(label=_label(col, ex.units), values=v[shown], range=[float(np.nanmin(v)), float(np.nanmax(v))])
+        d = {"label": _label(col, ex.units), "values": v[shown], "range": [float(np.nanmin(v)), float(np.nanmax(v))]}
         if brush and col in brush:
             d["constraintrange"] = brush[col] if len(brush[col]) > 1 else brush[col][0]
         dims.append(d)
-    line = dict(color=values[shown], colorscale="Viridis", showscale=True, colorbar=dict(title=label)) \
-        if values is not None else dict(color=COLORS["front"])
-    fig = go.Figure(go.Parcoords(dimensions=dims, line=line, labelangle=-20))
-    fig.update_layout(**_LAYOUT, height=430, uirevision="parcoords",
-                      title=f"Pareto designs: {len(shown):,} drawn of {len(rows):,}")
-    fig.update_layout(margin=dict(l=80, r=80, t=110, b=30))
-    return fig
+    line = {"color": values[shown], "colorscale": "Viridis", "showscale": True, "colorbar": {"title": {"text": label}}} \
+        if values is not None else {"color": COLORS["front"]}
+    return {"data": [{"type": "parcoords", "dimensions": dims, "line": line, "labelangle": -20}],
+            "layout": _layout(height=430, uirevision="parcoords", margin={"l": 80, "r": 80, "t": 110, "b": 30},
+                              title={"text": f"Pareto designs: {len(shown):,} drawn of {len(rows):,}"})}
 
 
 def scatter_figure(ex: ExploreData, x: str, y: str, selected: np.ndarray, picked: Mapping | None = None, *,
-                   active: bool = True) -> go.Figure:
+                   active: bool = True) -> dict:
     """A projection on two indexes: candidate cloud, surrogate front (selected ones highlighted), verified, reference.
 
-    With *active* False (nothing brushed, drawn or filtered) the front is drawn plain.
+    With *active* False (nothing brushed, drawn or filtered) the front is drawn plain. Every trace is
+    WebGL, so they stack in the order drawn (WebGL traces cover SVG ones).
     """
-    fig = go.Figure()
+    data = []
     if len(ex.cloud) and x in ex.cloud and y in ex.cloud:
-        fig.add_trace(go.Scattergl(x=ex.cloud[x], y=ex.cloud[y], mode="markers", name="candidates (sample)",
-                                   marker=dict(size=3, color=COLORS["cloud"]), hoverinfo="skip"))
+        data.append(_trace("scattergl", ex.cloud[x], ex.cloud[y], "candidates (sample)",
+                           {"size": 3, "color": COLORS["cloud"]}, hoverinfo="skip"))
     verified = ex.front["verified"].to_numpy(bool)
     rows = dq.display_rows(len(ex.front), DRAW_FRONT, selected | verified)
     sel = selected[rows] & active
     fx, fy = ex.front[x].to_numpy(float), ex.front[y].to_numpy(float)
-    fig.add_trace(go.Scattergl(x=fx[rows[~sel]], y=fy[rows[~sel]], mode="markers", name="surrogate front",
-                               customdata=np.column_stack([np.zeros((~sel).sum()), rows[~sel]]),
-                               marker=dict(size=5, color=COLORS["front"], opacity=0.35 if sel.any() else 0.8)))
-    fig.add_trace(go.Scattergl(x=fx[rows[sel]], y=fy[rows[sel]], mode="markers", name="selected",
-                               customdata=np.column_stack([np.zeros(sel.sum()), rows[sel]]),
-                               marker=dict(size=6, color="#ff7f0e")))
+    for part, name, marker in ((rows[~sel], "surrogate front",
+                                {"size": 5, "color": COLORS["front"], "opacity": 0.35 if sel.any() else 0.8}),
+                               (rows[sel], "selected", {"size": 6, "color": "#ff7f0e"})):
+        data.append(_trace("scattergl", fx[part], fy[part], name, marker,
+                           customdata=np.column_stack([np.zeros(len(part)), part])))
     if ex.verified is not None and f"{x}.exact" in ex.verified and f"{y}.exact" in ex.verified:
         v = ex.verified
-        # WebGL traces are drawn above SVG ones: every trace is WebGL so the verified stay on top
-        fig.add_trace(go.Scattergl(x=v[f"{x}.exact"], y=v[f"{y}.exact"], mode="markers", name="verified (exact)",
-                                 customdata=np.column_stack([np.ones(len(v)), v["front_row"]]),
-                                 marker=dict(size=9, symbol="diamond", color=COLORS["verified"],
-                                             line=dict(width=1, color="white"))))
+        data.append(_trace("scattergl", v[f"{x}.exact"], v[f"{y}.exact"], "verified (exact)",
+                           {"size": 9, "symbol": "diamond", "color": COLORS["verified"],
+                            "line": {"width": 1, "color": "white"}},
+                           customdata=np.column_stack([np.ones(len(v)), v["front_row"]])))
     if ex.reference is not None and x in ex.reference and y in ex.reference:
-        fig.add_trace(go.Scattergl(x=[ex.reference[x]], y=[ex.reference[y]], mode="markers", name="reference (exact)",
-                                 marker=dict(size=15, symbol="star", color=COLORS["reference"])))
+        data.append(_trace("scattergl", [ex.reference[x]], [ex.reference[y]], "reference (exact)",
+                           {"size": 15, "symbol": "star", "color": COLORS["reference"]}))
     if picked is not None:
         px, py = _picked_point(ex, picked, x, y)
-        fig.add_trace(go.Scattergl(x=[px], y=[py], mode="markers", name="picked", hoverinfo="skip",
-                                 marker=dict(size=18, symbol="circle-open", color=COLORS["chosen"], line=dict(width=3))))
-    fig.update_layout(**_LAYOUT, height=480, dragmode="select", uirevision=f"{x}|{y}",
-                      xaxis_title=_label(x, ex.units), yaxis_title=_label(y, ex.units),
-                      title=(f"{int(selected.sum()):,} of {len(selected):,} Pareto designs selected" if active
-                             else f"{len(selected):,} Pareto designs (brush an axis or draw a box to select)"),
-                      legend=dict(orientation="h", y=-0.2))
-    return fig
+        data.append(_trace("scattergl", [px], [py], "picked", {"size": 18, "symbol": "circle-open",
+                                                                "color": COLORS["chosen"], "line": {"width": 3}},
+                           hoverinfo="skip"))
+    title = (f"{int(selected.sum()):,} of {len(selected):,} Pareto designs selected" if active
+             else f"{len(selected):,} Pareto designs (brush an axis or draw a box to select)")
+    return {"data": data, "layout": _layout(height=480, dragmode="select", uirevision=f"{x}|{y}",
+                                            xaxis={"title": {"text": _label(x, ex.units)}},
+                                            yaxis={"title": {"text": _label(y, ex.units)}},
+                                            title={"text": title}, legend={"orientation": "h", "y": -0.2})}
 
 
 def _picked_point(ex: ExploreData, picked: Mapping, x: str, y: str) -> tuple[float, float]:
@@ -371,9 +386,10 @@ def selected_table(ex: ExploreData, selected: np.ndarray, *, max_rows: int = 100
     """The selected Pareto designs: front row, candidate, variables, predicted outputs, robustness, verified."""
     cols = ["candidate", *ex.variables, *ex.outputs] + [c for c in ("robust_index", "robust", "verified")
                                                          if c in ex.front]
-    frame = ex.front.loc[selected, cols].head(max_rows)
-    frame.insert(0, "front_row", frame.index.to_numpy())
-    return frame.reset_index(drop=True)
+    rows = np.flatnonzero(selected)[:max_rows]  # index first: the front may hold 10^5 rows
+    frame = ex.front.iloc[rows][cols].reset_index(drop=True)
+    frame.insert(0, "front_row", rows)
+    return frame
 
 
 def pick_from_click(click: Mapping | None) -> dict | None:
@@ -564,6 +580,9 @@ def create_app(state: DashboardState) -> Dash:
     app.enable_dev_tools(debug=False, dev_tools_ui=False, dev_tools_props_check=False,
                          dev_tools_serve_dev_bundles=False, dev_tools_hot_reload=False,
                          dev_tools_silence_routes_logging=True, dev_tools_prune_errors=True)
+    app.index_string = app.index_string.replace("</head>", "<style>.chassisopt-table td, .chassisopt-table th "
+                                                "{border: 1px solid #ddd; padding: 2px 6px; text-align: right}"
+                                                "</style></head>")
     app.layout = html.Div([
         html.H2(f"chassisopt dashboard: {state.file}"),
         dcc.Tabs(id="tabs", value="explore" if state.file.exists() else "setup", children=[
@@ -627,9 +646,10 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
             return (html.P(f"nothing to explore yet: {why}"), [], [], [], None, None, [], None,
                     False)
         c = state.candidates()
-        new_key = [str(k) for k in ex.key] + [c is not None]
+        exact = c is not None and c.exact
+        new_key = [str(k) for k in ex.key] + [exact]
         if key == new_key:
-            return (no_update,) * 8 + (c is not None,)
+            return (no_update,) * 8 + (exact,)
         options = [{"label": _label(n, ex.units), "value": n} for n in ex.outputs]
         x, y = ex.pairs[0] if ex.pairs else (ex.outputs[0], ex.outputs[min(1, len(ex.outputs) - 1)])
         verified = []
@@ -642,7 +662,7 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
         status = html.P(f"{ex.n_candidates:,} candidates searched, {ex.n_feasible:,} feasible under the study's "
                         f"constraints, {len(ex.front):,} Pareto-optimal, "
                         f"{0 if ex.verified is None else len(ex.verified):,} verified")
-        return status, _threshold_sliders(state), options, options, x, y, verified, new_key, c is not None
+        return status, _threshold_sliders(state), options, options, x, y, verified, new_key, exact
 
     @app.callback(Output("threshold-count", "children"), Output("threshold-note", "children"),
                   Output("threshold-binding", "children"),
@@ -678,7 +698,7 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
     def _parcoords(colour, filters, key, _clear, brush):
         ex = state.explore()
         if ex is None or key is None:
-            return go.Figure()
+            return {}
         return parallel_figure(ex, colour, {} if ctx.triggered_id == "clear-selection" else brush, filters or [])
 
     @app.callback(Output("scatter", "figure"), Output("selected-count", "children"),
@@ -692,7 +712,7 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
             return no_update, no_update, no_update  # the thresholds do not filter the front now
         ex = state.explore()
         if ex is None or key is None or x is None or y is None:
-            return go.Figure(), "", ""
+            return {}, "", ""
         thresholds = None
         if "thresholds" in (filters or []):
             c = state.candidates()
@@ -704,7 +724,7 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
         active = bool(brush) or polygon is not None or bool(filters)
         count = f"{int(mask.sum()):,} of {len(mask):,} Pareto designs selected"
         return (scatter_figure(ex, x, y, mask, picked, active=active), count,
-                html.Div(_table(selected_table(ex, mask), max_rows=100),
+                html.Div(_table(selected_table(ex, mask, max_rows=50)),
                          style={"maxHeight": "24em", "overflow": "auto"}))
 
     @app.callback(Output("picked", "data"), Input("scatter", "clickData"), Input("pick-verified", "value"),

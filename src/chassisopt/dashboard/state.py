@@ -77,11 +77,13 @@ class DashboardState:
         self._lock = threading.Lock()
         self._explore: ExploreData | None = None
         self._candidates: tuple[tuple, dq.CandidateSet | None] | None = None
+        self._sample: tuple[tuple, dq.CandidateSet | None] | None = None
         self._candidate_thread: threading.Thread | None = None
         self._candidate_error: str | None = None
         self._candidate_started: float | None = None
         self.run_process: subprocess.Popen | None = None
         self.run_log: Path | None = None
+        self.why_not = ""
 
     # -- the reader ----------------------------------------------------------------------
     def reader(self) -> StudyReader | None:
@@ -109,8 +111,6 @@ class DashboardState:
             return None
         local.reader, local.mtime = r, mtime
         return r
-
-    why_not: str = ""
 
     # -- Explore data ---------------------------------------------------------------------
     def _key(self, r: StudyReader) -> tuple:
@@ -151,7 +151,8 @@ class DashboardState:
 
     # -- the candidate set (built once per search result, in the background) -------------------
     def candidates(self, *, wait: bool = False) -> dq.CandidateSet | None:
-        """The candidate set, or None while it is being built (see :meth:`candidate_status`)."""
+        """The candidate set; while every candidate is predicted again (in the background), the stored
+        uniform sample stands in (``exact`` False, see :meth:`candidate_status`); None before ``search``."""
         r = self.reader()
         if r is None or r.done("search") is None:
             return None
@@ -171,7 +172,10 @@ class DashboardState:
             thread.join()
             with self._lock:
                 return self._candidates[1] if self._candidates is not None and self._candidates[0] == key else None
-        return None
+        with self._lock:
+            if self._sample is None or self._sample[0] != key:
+                self._sample = (key, dq.candidates(r, sample_only=True))
+            return self._sample[1]
 
     def _build_candidates(self, key: tuple) -> None:
         # a reader of its own: SQLite connections stay in the thread that opened them
@@ -190,11 +194,13 @@ class DashboardState:
 
     def candidate_status(self) -> str:
         """A sentence about the candidate set being built, or its error."""
+        if self._candidates is not None and self._candidate_error is None:
+            return "every candidate predicted again"
         if self._candidate_error:
             return f"the candidates could not be predicted again ({self._candidate_error}); counting the sample"
         started = self._candidate_started
-        return f"predicting every candidate on the surrogates ({time.time() - started:.0f} s so far)" if started \
-            else "waiting for the search stage"
+        return (f"counting the stored sample while every candidate is predicted again on the surrogates "
+                f"({time.time() - started:.0f} s so far)") if started else "waiting for the search stage"
 
     # -- starting a run (only with --allow-run) ---------------------------------------------
     def start_run(self) -> str:
