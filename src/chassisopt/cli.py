@@ -307,6 +307,8 @@ def dashboard_cmd(study: Path = typer.Argument(..., help="study folder or file (
     try:
         from .dashboard import serve
     except ModuleNotFoundError as exc:
+        if exc.name not in ("dash", "plotly", "flask", "werkzeug", "matplotlib"):
+            raise
         raise ConfigError(f"dashboard: needs {exc.name!r}: pip install 'chassisopt[dashboard]'") from None
     serve(study, host=host, port=port, allow_run=allow_run, echo=typer.echo)
 
