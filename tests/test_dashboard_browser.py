@@ -186,11 +186,14 @@ def test_monitor_follows_a_study_another_process_writes(browser, tmp_path):
     s = Served(tmp_path)
     try:
         page, errors = _open(browser, s.board.url)
+        failed = []  # callbacks the server could not answer (a locked database would be one)
+        page.on("response", lambda r: failed.append(r.status) if "_dash-update-component" in r.url
+                and r.status >= 400 else None)
         page.get_by_text("Monitor", exact=True).click()
         _wait_text(page, "#monitor", lambda t: "no study database" in t)
         run = subprocess.Popen([sys.executable, "-m", "chassisopt.cli", "run", str(tmp_path / "study.toml"),
                                 "--until", "simulate"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        seen = set()
+        seen, rates = set(), 0
         expected = (32 + 8 + 1) * 2
         deadline = time.monotonic() + 90
         while run.poll() is None and time.monotonic() < deadline:
@@ -198,13 +201,15 @@ def test_monitor_follows_a_study_another_process_writes(browser, tmp_path):
             m = re.search(r"ok ([\d,]+)", text)
             if m:
                 seen.add(int(m.group(1).replace(",", "")))
+            rates += "evaluations/s; expected end" in text
             page.wait_for_timeout(300)
         output = run.communicate(timeout=60)[0]
         assert run.returncode == 0, output
         final = _wait_text(page, "#monitor", lambda t: f"ok {expected}" in t)
         # counts seen while the run was writing: more than one value short of the end
         assert len([n for n in seen if 0 < n < expected]) >= 2, seen
-        assert "simulate" in final and "database is locked" not in final
+        assert rates >= 1  # a rate and an expected end were shown while it ran
+        assert "database is locked" not in final and failed == []
         assert "database is locked" not in output and "locked" not in output.lower()
         assert errors == []
         page.screenshot(path=str(ARTIFACTS / "dashboard-monitor.png"), full_page=True)
