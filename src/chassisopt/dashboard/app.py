@@ -182,8 +182,7 @@ def count_thresholds(state: DashboardState, values: Sequence[Sequence[float]] | 
     if c is None:
         return {"ready": False, "text": "no search result yet"}
     ex = state.explore()
-    r = state.reader()
-    th = dq.default_thresholds(r, c)
+    th = state.thresholds(c)
     chosen = threshold_values(th, values)
     res = dq.feasible(c, chosen, ex.variable_limits if ex else ())
     text = (f"{res.n_feasible:,} of {res.n_candidates:,} candidates meet every threshold"
@@ -199,7 +198,7 @@ def _threshold_sliders(state: DashboardState) -> list:
     r = state.reader()
     if c is None or r is None:
         return [html.P("no search result yet")]
-    th = dq.default_thresholds(r, c)
+    th = state.thresholds(c)
     out = []
     for row in th.itertuples(index=False):
         step = (row.hi - row.lo) / 500 if row.hi > row.lo else None
@@ -717,7 +716,7 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
         if "thresholds" in (filters or []):
             c = state.candidates()
             if c is not None:
-                thresholds = threshold_values(dq.default_thresholds(state.reader(), c), values or None)
+                thresholds = threshold_values(state.thresholds(c), values or None)
         if polygon is not None and (polygon["x"], polygon["y"]) != (x, y):
             polygon = None
         mask = selection_mask(ex, brush, polygon, filters or [], thresholds)

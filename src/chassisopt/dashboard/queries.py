@@ -124,6 +124,14 @@ class CandidateSet:
     exact: bool
     note: str
     seconds: float
+    finite: np.ndarray = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        # column-major: a threshold reads one contiguous column; the search admits only finite rows
+        object.__setattr__(self, "Y", np.asfortranarray(self.Y))
+        object.__setattr__(self, "X", np.asfortranarray(self.X))
+        if self.finite is None:
+            object.__setattr__(self, "finite", np.isfinite(self.Y).all(axis=1))
 
     @property
     def scale(self) -> float:
@@ -204,8 +212,7 @@ def default_thresholds(r: StudyReader, c: CandidateSet) -> pd.DataFrame:
     rows = []
     for j, name in enumerate(c.names):
         col = c.Y[:, j]
-        col = col[np.isfinite(col)]
-        lo, hi = (float(col.min()), float(col.max())) if col.size else (0.0, 1.0)
+        lo, hi = (float(np.nanmin(col[c.finite])), float(np.nanmax(col[c.finite]))) if c.finite.any() else (0.0, 1.0)
         con = cons.get(name)
         rows.append({"output": name, "unit": units.get(name, ""), "sense": senses.get(name, "constraint"),
                      "lo": lo, "hi": hi, "lower": con.min if con is not None else None,
@@ -228,7 +235,8 @@ class Feasible:
     n_candidates : int
     table : DataFrame
         One row per threshold: ``output``, ``lower``, ``upper``, ``violated``
-        (candidates outside it), ``only_this`` (candidates that meet every other
+        (candidates outside it, among those with finite predictions that meet the
+        constraints on design variables), ``only_this`` (candidates that meet every other
         threshold but this one: how many relaxing it alone would admit) and
         ``binding`` (``only_this > 0``), sorted with the most binding first.
     exact : bool
@@ -248,39 +256,45 @@ def feasible(c: CandidateSet, thresholds: Mapping[str, tuple[float | None, float
     ----------
     c : CandidateSet
     thresholds : mapping of output name to (lower, upper)
-        ``lower <= y <= upper``; None leaves a side open. A candidate whose
-        prediction of a thresholded output is not finite fails it.
+        ``lower <= y <= upper``; None leaves a side open. A candidate with a
+        prediction that is not finite is never feasible (as in the search).
     variable_limits : sequence of (variable, lower, upper)
         The study's constraints on design variables (fixed, not sliders).
     """
     cols = {n: j for j, n in enumerate(c.names)}
     names = list(thresholds)
-    meets = np.ones((len(c.Y), len(names)), dtype=bool)
-    for k, name in enumerate(names):
-        y = c.Y[:, cols[name]]
-        lower, upper = thresholds[name]
-        m = np.isfinite(y)
-        if lower is not None:
-            m &= y >= lower
-        if upper is not None:
-            m &= y <= upper
-        meets[:, k] = m
-    fixed = np.ones(len(c.Y), dtype=bool)
+    # like the search: a candidate with a prediction that is not finite is never feasible
+    base = c.finite.copy()
     vcols = {n: j for j, n in enumerate(c.variable_names)}
     for name, lower, upper in variable_limits:
         x = c.X[:, vcols[name]]
         if lower is not None:
-            fixed &= x >= lower
+            base &= x >= lower
         if upper is not None:
-            fixed &= x <= upper
-    failed = (~meets).sum(axis=1)
-    ok = fixed & (failed == 0)
-    only = fixed[:, None] & (failed == 1)[:, None] & ~meets
+            base &= x <= upper
+    failed = np.zeros(len(c.Y), dtype=np.uint8)  # thresholds each candidate misses
+    outside: dict[str, np.ndarray] = {}
+    for name in names:
+        lower, upper = thresholds[name]
+        if lower is None and upper is None:
+            continue  # an open slider filters nothing
+        y = c.Y[:, cols[name]]
+        miss = np.zeros(len(y), dtype=bool)
+        if lower is not None:
+            miss |= y < lower
+        if upper is not None:
+            miss |= y > upper
+        outside[name] = miss
+        failed += miss
+    ok = base & (failed == 0)
+    one = base & (failed == 1)
     scale = c.scale if not c.exact else 1.0
+    violated = [np.count_nonzero(outside[n] & base) if n in outside else 0 for n in names]
+    only = [np.count_nonzero(outside[n] & one) if n in outside else 0 for n in names]
     table = pd.DataFrame({"output": names, "lower": [thresholds[n][0] for n in names],
                           "upper": [thresholds[n][1] for n in names],
-                          "violated": np.rint((~meets).sum(axis=0) * scale).astype(np.int64),
-                          "only_this": np.rint(only.sum(axis=0) * scale).astype(np.int64)})
+                          "violated": np.rint(np.array(violated, float) * scale).astype(np.int64),
+                          "only_this": np.rint(np.array(only, float) * scale).astype(np.int64)})
     table["binding"] = table["only_this"] > 0
     table = table.sort_values(["only_this", "violated"], ascending=False, kind="stable").reset_index(drop=True)
     return Feasible(int(np.rint(ok.sum() * scale)), c.n_candidates, table, c.exact)

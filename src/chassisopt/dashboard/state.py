@@ -78,6 +78,7 @@ class DashboardState:
         self._explore: ExploreData | None = None
         self._candidates: tuple[tuple, dq.CandidateSet | None] | None = None
         self._sample: tuple[tuple, dq.CandidateSet | None] | None = None
+        self._thresholds: tuple[dq.CandidateSet, pd.DataFrame] | None = None
         self._candidate_thread: threading.Thread | None = None
         self._candidate_error: str | None = None
         self._candidate_started: float | None = None
@@ -191,6 +192,16 @@ class DashboardState:
                 c = None
         with self._lock:
             self._candidates = (key, c)
+
+    def thresholds(self, c: dq.CandidateSet) -> pd.DataFrame:
+        """:func:`~chassisopt.dashboard.queries.default_thresholds` of *c*, computed once per candidate set."""
+        with self._lock:
+            if self._thresholds is not None and self._thresholds[0] is c:
+                return self._thresholds[1]
+        th = dq.default_thresholds(self.reader(), c)
+        with self._lock:
+            self._thresholds = (c, th)
+        return th
 
     def candidate_status(self) -> str:
         """A sentence about the candidate set being built, or its error."""
