@@ -11,7 +11,7 @@ Usage::
     python benchmarks/bench_dashboard.py STUDY      # a finished study with 10^6 candidates
 
 Without STUDY it writes ``bench-dashboard-study/`` from ``examples/quarter_car.toml`` (10^6
-candidates, two travel constraints) and runs it first (minutes).
+candidates, two travel constraints, quadratic surrogates) and runs it first (minutes).
 """
 
 from __future__ import annotations
@@ -45,6 +45,9 @@ def _study() -> Path:
         text = (ROOT / "examples" / "quarter_car.toml").read_text()
         text = text.replace('# "rough_60.travel_max" = { max = 0.1 }',
                             '"pothole_40.travel_max" = { max = 0.045 }\n"rough_60.travel_max" = { max = 0.047 }')
+        # quadratic surrogates: the search (and the dashboard's start-up pass) in minutes, not an hour
+        text = text.replace('kinds = ["linear", "quadratic", "kriging", "neural"]', 'kinds = ["quadratic"]')
+        text = text.replace("folds = 5", "folds = 0").replace('[fit.params.kriging]\nhyperparameters = "per_output"', "")
         file.write_text(text)
     print(f"running {file} up to decide (once)")
     Study.open(file).run(until="decide")
