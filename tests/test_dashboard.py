@@ -190,6 +190,10 @@ def test_display_rows_keep_the_required_rows_and_thin_the_rest():
     rows = dq.display_rows(10_000, 100, keep)
     assert len(rows) == 100 and {5, 9_999} <= set(rows) and np.all(np.diff(rows) > 0)
     np.testing.assert_array_equal(dq.display_rows(50, 100), np.arange(50))
+    many = np.zeros(10_000, dtype=bool)
+    many[::2] = True
+    rows = dq.display_rows(10_000, 100, many)
+    assert len(rows) == 100 and many[rows].all() and rows.max() > 5_000  # spread, not the first 100
 
 
 # -- picking a design ----------------------------------------------------------------------------

@@ -352,17 +352,20 @@ def _on_box(pts: np.ndarray, vertices: np.ndarray) -> np.ndarray:
 
 
 def display_rows(n: int, size: int, keep: np.ndarray | None = None, *, rng: int = 0) -> np.ndarray:
-    """Sorted row numbers to draw: every row of *keep*, then a seeded uniform sample up to *size* rows.
+    """Sorted row numbers to draw: every row of *keep*, then a seeded uniform sample up to *size* rows
+    (a uniform sample of the *keep* rows alone when they are more than *size*).
 
     The counts a page shows are over every row; only what is drawn is thinned, so a
     browser draws 10^4 lines instead of 10^5..10^6.
     """
     if n <= size:
         return np.arange(n)
+    gen = np.random.default_rng(rng)
     must = np.flatnonzero(keep) if keep is not None else np.empty(0, dtype=np.int64)
-    must = must[:size]
+    if len(must) >= size:  # more rows to keep than to draw: a uniform sample of them
+        return np.sort(gen.choice(must, size, replace=False))
     rest = np.setdiff1d(np.arange(n), must, assume_unique=True)
-    extra = np.random.default_rng(rng).choice(rest, max(size - len(must), 0), replace=False)
+    extra = gen.choice(rest, size - len(must), replace=False)
     return np.sort(np.concatenate([must, extra]))
 
 
