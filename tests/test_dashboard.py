@@ -300,3 +300,31 @@ def test_starting_a_run_needs_the_flag(tmp_path):
     shutil.copytree(small_study().parent, tmp_path / "s")
     state = DashboardState(tmp_path / "s")
     assert "command-line action" in state.start_run() and state.run_process is None
+
+
+HALF_FAILING = '''
+import numpy as np
+
+
+def evaluate(X):
+    """y = x^2, NaN (a failed row) for x above 0.5."""
+    y = X[:, :1] ** 2
+    y[X[:, 0] > 0.5] = np.nan
+    return y
+'''
+
+
+def test_monitor_lists_the_latest_failures_with_their_messages(tmp_path):
+    (tmp_path / "half_failing.py").write_text(HALF_FAILING)
+    (tmp_path / "study.toml").write_text('[study]\nname = "fails"\nmodel = "python:half_failing:evaluate"\n'
+                                         '[variables.x]\nlower = 0.0\nupper = 1.0\n[indexes.y]\n'
+                                         '[doe]\nn = 16\nvalidation = 0\n[run]\nexecutor = "serial"\n')
+    Study.open(tmp_path / "study.toml").run(until="simulate")
+    data = A.monitor_data(DashboardState(tmp_path))
+    with open_study(tmp_path) as r:
+        stored = r.store.failures()
+    assert data["failed"] == len(stored) > 0 and data["ok"] + data["failed"] == data["finished"] == 17
+    assert [f["design"] for f in data["failures"]] == [d for d, *_ in stored][::-1][:20]
+    assert all(f["status"] != "ok" and f["message"] for f in data["failures"])
+    view = A._monitor_view(data, [])
+    assert "Latest failures" in str(view) and data["failures"][0]["message"] in str(view)
