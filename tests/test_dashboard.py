@@ -300,6 +300,8 @@ def test_starting_a_run_needs_the_flag(tmp_path):
     shutil.copytree(small_study().parent, tmp_path / "s")
     state = DashboardState(tmp_path / "s")
     assert "command-line action" in state.start_run() and state.run_process is None
+    assert "setup-run" not in str(A.create_app(state).layout)
+    assert "setup-run" in str(A.create_app(DashboardState(tmp_path / "s", allow_run=True)).layout)
 
 
 HALF_FAILING = '''

@@ -326,7 +326,8 @@ def parallel_figure(ex: ExploreData, colour: str, brush: Mapping | None, filters
         dims.append(d)
     line = {"color": values[shown], "colorscale": "Viridis", "showscale": True, "colorbar": {"title": {"text": label}}} \
         if values is not None else {"color": COLORS["front"]}
-    return {"data": [{"type": "parcoords", "dimensions": dims, "line": line, "labelangle": -20}],
+    return {"data": [{"type": "parcoords", "dimensions": dims, "line": line, "labelangle": -30,
+                      "labelfont": {"size": 10}}],
             "layout": _layout(height=430, uirevision="parcoords", margin={"l": 80, "r": 80, "t": 110, "b": 30},
                               title={"text": f"Pareto designs: {len(shown):,} drawn of {len(rows):,}"})}
 
