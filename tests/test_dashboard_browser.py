@@ -216,3 +216,26 @@ def test_monitor_follows_a_study_another_process_writes(browser, tmp_path):
         page.close()
     finally:
         s.close()
+
+
+def test_set_up_writes_a_study_file_that_validates(browser, tmp_path):
+    s = Served(tmp_path / "new")
+    try:
+        page, errors = _open(browser, s.board.url)
+        _wait_text(page, "#setup-message", lambda t: "ok - model quarter_car" in t)  # a new folder opens on Set up
+        field = page.locator('[id*="doe.n"]').first
+        field.fill("64")
+        field.press("Enter")
+        page.get_by_text("write study file", exact=True).click()
+        message = _wait_text(page, "#setup-message", lambda t: t.startswith("wrote"))
+        file = tmp_path / "new" / "study.toml"
+        assert str(file) in message
+        from chassisopt import Study
+
+        assert Study.open(file).spec.doe.n == 64
+        page.get_by_text("write study file", exact=True).click()  # a second write needs 'overwrite'
+        _wait_text(page, "#setup-message", lambda t: "already exists" in t)
+        assert errors == []
+        page.close()
+    finally:
+        s.close()
