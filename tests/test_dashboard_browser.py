@@ -117,8 +117,9 @@ def test_explore_loads_without_console_errors_and_brushing_selects(browser, serv
 def test_a_threshold_slider_changes_the_feasible_count_to_the_query_layers(browser, served):
     page, errors = _open(browser, served.board.url)
     state = served.board.state
-    start = _number(_wait_text(page, "#threshold-count", lambda t: "candidates meet" in t))
-    assert start == A.count_thresholds(state, None)["n_feasible"]
+    page.wait_for_selector("#threshold-sliders [role=slider]")
+    start = A.count_thresholds(state, None)["n_feasible"]
+    _wait_text(page, "#threshold-count", lambda t: _number(t) == start)
     thumbs = page.query_selector_all("#threshold-sliders [role=slider]")
     # the upper thumb of the first slider, moved down by keyboard like a user would
     thumbs[1].focus()
