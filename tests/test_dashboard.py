@@ -22,7 +22,7 @@ from chassisopt.cli import app as cli_app  # noqa: E402
 from chassisopt.dashboard import app as A  # noqa: E402
 from chassisopt.dashboard import queries as dq  # noqa: E402
 from chassisopt.dashboard import studyform as sf  # noqa: E402
-from chassisopt.dashboard.state import DashboardState  # noqa: E402
+from chassisopt.dashboard.state import DRAW_LINES, DashboardState  # noqa: E402
 from chassisopt.objectives import orient  # noqa: E402
 from chassisopt.report import open_study  # noqa: E402
 from chassisopt.report import query as q  # noqa: E402
@@ -178,7 +178,9 @@ def test_figures_and_table_follow_the_selection(state):
     dims = par["data"][0]["dimensions"]
     assert [d["label"].split(" [")[0] for d in dims] == A.parallel_columns(ex)
     assert dims[0]["constraintrange"] == [1.0, 2.0]
-    np.testing.assert_array_equal(par["data"][0]["line"]["color"], ex.front["robust_index"])
+    colour = par["data"][0]["line"]["color"]
+    assert len(colour) == min(len(ex.front), DRAW_LINES) == len(dims[0]["values"])
+    assert np.isin(colour, ex.front["robust_index"]).all()  # a sample of the front's own values
     table = A.selected_table(ex, mask)
     assert len(table) == min(int(mask.sum()), 100)
     assert (table[col] <= ex.front[col].median()).all()

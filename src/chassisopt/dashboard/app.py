@@ -31,7 +31,7 @@ from ..registry import BUILTIN_MODELS
 from ..report.figures import COLORS, _label
 from . import queries as dq
 from . import studyform as sf
-from .state import DRAW_FRONT, DashboardState, ExploreData
+from .state import DRAW_FRONT, DRAW_LINES, DashboardState, ExploreData
 
 __all__ = ["create_app", "monitor_data", "rate_and_end", "threshold_values", "count_thresholds",
            "brush_from_restyle", "polygon_from_selection", "selection_mask", "parallel_figure", "scatter_figure",
@@ -315,7 +315,7 @@ def parallel_figure(ex: ExploreData, colour: str, brush: Mapping | None, filters
     """Parallel coordinates of the Pareto designs (a seeded sample when there are many; verified kept)."""
     keep = selection_mask(ex, {}, None, [f for f in filters if f != "thresholds"])
     rows = np.flatnonzero(keep)
-    shown = rows[dq.display_rows(len(rows), DRAW_FRONT, ex.front["verified"].to_numpy(bool)[rows])]
+    shown = rows[dq.display_rows(len(rows), DRAW_LINES, ex.front["verified"].to_numpy(bool)[rows])]
     values, label = _colour(ex, colour)
     dims = []
     for col in parallel_columns(ex):

@@ -27,6 +27,8 @@ __all__ = ["DashboardState", "ExploreData"]
 
 #: rows drawn at most per trace (the counts are over every row)
 DRAW_FRONT = 4000
+#: lines of the parallel coordinates at most: each brush redraws them all in the browser
+DRAW_LINES = 1500
 DRAW_CLOUD = 4000
 
 
