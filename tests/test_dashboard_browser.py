@@ -213,6 +213,7 @@ def test_monitor_follows_a_study_another_process_writes(browser, tmp_path):
         assert "database is locked" not in final and failed == []
         assert "database is locked" not in output and "locked" not in output.lower()
         assert errors == []
+        ARTIFACTS.mkdir(exist_ok=True)
         page.screenshot(path=str(ARTIFACTS / "dashboard-monitor.png"), full_page=True)
         page.close()
     finally:
