@@ -369,11 +369,11 @@ def test_a_study_with_failures_lists_every_failure_with_its_message(study_dir):
 
 def test_an_empty_feasible_set_gives_a_report_that_says_which_constraint_binds(study_dir):
     study = Study.open(write_study(study_dir, FAULTY.format(extra="[constraints]\ny1 = { max = -5.0 }")))
-    with pytest.raises(ConfigError, match="no candidate meets every constraint"):
+    with pytest.raises(ConfigError, match="no candidate of the [0-9,]+ meets every constraint"):
         study.run()
     page = study_dir / "report" / "report.html"
     text = page.read_text(encoding="utf-8")
-    assert 'data-missing="search"' in text and "no candidate meets every constraint: y1 violated by 100.0 %" in text
+    assert 'data-missing="search"' in text and "meets every constraint" in text and "y1 violated by 100.0 %" in text
     assert "This report is incomplete" in text
     for later in ("robust", "verify", "decide"):
         assert f'data-missing="{later}"' in text
@@ -389,7 +389,7 @@ def test_an_empty_feasible_set_gives_a_report_that_says_which_constraint_binds(s
     assert seen["problems"] == []
     assert [f["name"] for f in seen["rendered"]] == ["coverage", "correlation", "parity"]
     assert all(f["drawn"] and f["marks"] > 0 for f in seen["rendered"])
-    assert len(seen["missing"]) == 4 and "no candidate meets every constraint" in seen["missing"][0]
+    assert len(seen["missing"]) == 4 and "meets every constraint" in seen["missing"][0]
 
 
 def test_a_study_stopped_before_verification_says_the_front_is_unverified(study_dir):
