@@ -116,50 +116,123 @@ def reference_check(model: FullCarRide, X: np.ndarray, batch: dict[str, np.ndarr
           f"largest difference {100 * worst:.3f} % ({'within' if worst <= 0.01 else 'NOT within'} 1 %)")
 
 
-def bushing_deflections(model: FullCarRide) -> list[tuple[str, float, str]]:
-    """Largest deflection from static (m) of each design bushing of the reference design, and where."""
+def bushing_deflections(model: FullCarRide) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Deflections (m) of the eight design bushings of the reference design, per event.
+
+    Returns
+    -------
+    static : ndarray of shape (8,)
+        Static deflection from the design position (the larger of left and right).
+    dynamic : ndarray of shape (n_conditions, 8)
+        Largest |deflection - static| over each event (either side).
+    total : ndarray of shape (n_conditions, 8)
+        Largest |deflection| from the design position, static preload included: what
+        the progressive law sees (it acts beyond the linear limit of |x|).
+    """
     from chassisopt.vehicle.full_car.assembly import BUSHING, ELEMENTS
     from chassisopt.vehicle.integrate import integrate
     from chassisopt.vehicle.reference_car import BUSHINGS
 
+    assert [e[:-5] for e in ELEMENTS[BUSHING][:8]] == list(BUSHINGS)
     X = model.space.reference
-    best = np.zeros(len(BUSHINGS))
-    where = [""] * len(BUSHINGS)
-    for cond in model.conditions:
+    dynamic = np.zeros((len(model.conditions), 16))
+    total = np.zeros((len(model.conditions), 16))
+    static = np.zeros(16)
+    for k, cond in enumerate(model.conditions):
         prob = model.problem(X, cond.name)
-        d0 = (prob.rhs.B @ prob.y0.T[:24])[BUSHING, 0]
-        peak = np.zeros(16)
+        static = (prob.rhs.B @ prob.y0.T[:24])[BUSHING, 0]
 
-        def out(t, y, dy, prob=prob, d0=d0, peak=peak):
-            np.maximum(peak, np.abs((prob.rhs.B @ y.T[:24])[BUSHING, 0] - d0), out=peak)
+        def out(t, y, dy, prob=prob, d0=static, k=k):
+            x = (prob.rhs.B @ y.T[:24])[BUSHING, 0]
+            np.maximum(dynamic[k], np.abs(x - d0), out=dynamic[k])
+            np.maximum(total[k], np.abs(x), out=total[k])
 
         integrate(prob.rhs, prob.y0, dt=prob.time_step, n_steps=prob.n_steps, outputs=out, record_every=2)
-        both = np.maximum(peak[:8], peak[8:])
-        for j in np.flatnonzero(both > best):
-            best[j], where[j] = both[j], cond.name
-    assert [e[:-5] for e in ELEMENTS[BUSHING][:8]] == list(BUSHINGS)
-    return [(b, float(v), w) for b, v, w in zip(BUSHINGS, best, where)]
+    sides = lambda a: np.maximum(np.abs(a[..., :8]), np.abs(a[..., 8:]))  # noqa: E731
+    return sides(static), sides(dynamic), sides(total)
 
 
-def _inert_explanation(model: FullCarRide) -> list[str]:
-    """Markdown lines on where the bushings deflect, measured on the reference design."""
+#: The bushing linear limits and exponents: the variables the progressive zones act through.
+def _progressive_variables(model: FullCarRide) -> list[str]:
+    return [v for v in model.space.names if v.endswith(("bushing_x_linear_limit", "bushing_y_linear_limit",
+                                                         "mount_x_linear_limit", "mount_z_linear_limit"))
+            or (("bushing" in v or "mount" in v) and v.endswith("_exponent"))]
+
+
+def strongest_bushing_data(model: FullCarRide):
+    """The sweep of the linear limits and exponents with the bushing data at the top of PHYSICS §1.1.
+
+    Every bushing's F_max at 10 kN with the shortest progressive zone (X_max - X_it = 3 mm)
+    and the deepest pothole of PHYSICS §2.3 (80 mm): the most the progressive zones can act
+    with rubber data in the documented ranges. Obstacle events only (the rough road deflects
+    the bushings least).
+    """
+    from chassisopt.vehicle.full_car.model import FullCarParameters
+    from chassisopt.vehicle.reference_car import BUSHINGS
+
+    car = model.car.evolve(bushing_progressive_range=3e-3, **{f"{b}_max_force": 10e3 for b in BUSHINGS})
+    strong = FullCarRide(FullCarParameters(car=car, pothole_depth=0.08))
+    obstacles = [c.name for c in strong.conditions if c.parameters["kind"] != "rough"]
+    return variable_sweep(strong, conditions=obstacles, variables=_progressive_variables(strong))
+
+
+def _inert_explanation(model: FullCarRide, inert: list[str]) -> list[str]:
+    """Markdown lines on where the bushings deflect and how far the progressive zones can act."""
+    from chassisopt.vehicle.reference_car import BUSHINGS
+
+    static, dynamic, total = bushing_deflections(model)
+    names = [c.name for c in model.conditions]
+    lo = {v.name: v.lower for v in model.space.variables}
+    t0 = time.perf_counter()
+    strong = strongest_bushing_data(model)
+    strong_s = time.perf_counter() - t0
+    best, where = strong.largest()
+    head = "| event | " + " | ".join(f"`{b}`" for b in BUSHINGS) + " |"
+    rule = "|---|" + "---:|" * len(BUSHINGS)
     return [
-        "## Where the bushings deflect (why the inert variables are inert)",
+        "## Where the bushings deflect",
         "",
-        "A linear limit or an exponent can only act where a bushing deflects beyond its linear",
-        "zone (0.5-3 mm, reference 1.5 mm). The largest deflection from static of each bushing of",
-        "the reference design over the nine events (either side):",
+        "A linear limit or an exponent acts only where |x|, the bushing's deflection from the",
+        "design position with its static preload, passes the linear limit (0.5-3 mm, reference",
+        "1.5 mm). Static deflection of the reference design, and the largest |x| in each event",
+        "(either side), in mm:",
         "",
-        "| bushing | largest deflection | event |",
+        head,
+        rule,
+        "| static | " + " | ".join(f"{1e3 * v:.2f}" for v in static) + " |",
+        *[f"| `{c}` | " + " | ".join(f"{1e3 * v:.2f}" for v in row) + " |" for c, row in zip(names, total)],
+        "",
+        "Largest deflection from static over the nine events: "
+        + ", ".join(f"`{b}` {1e3 * v:.2f} mm" for b, v in zip(BUSHINGS, dynamic.max(axis=0))) + ".",
+        "",
+        "The longitudinal LCA and subframe directions pass 0.5 mm (the linear limits' lower",
+        f"bound, {lo[BUSHINGS[0] + '_linear_limit']:g} mm) in every obstacle event and reach about 2 mm in the potholes;",
+        "the stiff radial directions (LCA front y, subframe z) reach 0.6 mm at most, static preload",
+        "included. Where the progressive force does act it adds to a bushing that is in series with",
+        "the much softer springs and tyres: the bushing's deflection changes, the force it passes on",
+        "to the body hardly does. The body-level indexes of Tab. 7 (seat accelerations, pitch and",
+        "roll, wheel force, cleat noise) see the bushings' stiffness through the cleat's fore-aft",
+        "impact and the L-arm coupling (1.3-12 %), but the progressive zones only in the potholes,",
+        "where the longitudinal compliance matters least.",
+        "",
+        "### The strongest progressive zones the documented rubber data allow",
+        "",
+        "The same sweep of the 16 linear limits and exponents, over the 8 obstacle events, with",
+        "every bushing's F_max at the top of PHYSICS §1.1 (10 kN, reference data 4-6 kN), the",
+        "shortest progressive zone (X_max - X_it = 3 mm, as the reference) and the deepest pothole",
+        f"of PHYSICS §2.3 (80 mm, reference 60 mm); `strongest_bushing_data` in the benchmark, {strong_s:.0f} s:",
+        "",
+        "| variable | largest change of an index | index |",
         "|---|---:|---|",
-        *[f"| `{b}` | {1e3 * v:.2f} mm | `{w}` |" for b, v, w in bushing_deflections(model)],
+        *[f"| `{v}` | {100 * b:.2f} % | `{w}` |" for v, b, w in zip(strong.variables, best, where)],
         "",
-        "Where the deflection passes the linear limit (the longitudinal LCA and subframe",
-        "directions, about 2 mm in the potholes), the progressive force adds to a bushing that is",
-        "stiff against the springs and tyres in series with it, so the body-level indexes move by",
-        "well under 1 %; the stiff radial directions (LCA front y, subframe z) stay inside their",
-        "linear zone in every ride event. The subframe z mounts carry only the arms' pivot loads, in",
-        "series with the much softer springs and tyres: their stiffness moves the indexes by 0.5-0.7 %.",
+        f"Still {sum(b < 0.01 for b in best)} of {len(best)} below 1 %: the progressive zones of rubber "
+        "bushings with realistic data do not move",
+        "these indexes by 1 % in the seed's ride events, so the reference car keeps its mid-range",
+        "data rather than numbers chosen to pass the check. The subframe z-mount stiffness",
+        "(1000-3000 N/mm, seed Tab. 5) is in series with the rear springs (about 40 times softer",
+        "at the mounts) and carries only the arms' pivot loads: "
+        + ", ".join(v for v in inert if v.endswith("_z_stiffness")) + ".",
         "",
     ]
 
@@ -208,7 +281,7 @@ def main() -> None:
             "",
             f"Inert variables: {', '.join(inert) if inert else 'none'}.",
             "",
-            *(_inert_explanation(model) if inert else []),
+            *(_inert_explanation(model, inert) if inert else []),
             "## The reference design's indexes",
             "",
             "| index | unit | value |",

@@ -388,3 +388,24 @@ def test_example_vehicle_file_is_the_reference_car():
 
     example = Path(__file__).resolve().parents[1] / "examples" / "reference_car.toml"
     assert ReferenceCar.from_toml(example) == ReferenceCar()
+
+
+def test_variable_sweep_of_named_variables_matches_direct_evaluation():
+    """A sweep of some variables moves only those, and its change is |Y(bound) - Y(ref)| / |Y(ref)|."""
+    from chassisopt.vehicle.full_car.sweep import variable_sweep
+    from chassisopt.vehicle.quarter_car import QuarterCar
+
+    qc = QuarterCar()
+    names = ["damper_rebound_low_speed_ratio", "spring_stiffness"]
+    sweep = variable_sweep(qc, conditions=["pothole_40"], variables=names)
+    assert sweep.variables == tuple(names)
+    assert sweep.indexes == tuple(qc.condition("pothole_40").index_names)
+    j = list(qc.space.names).index("spring_stiffness")
+    X = np.repeat(qc.space.reference, 3, axis=0)
+    X[1, j], X[2, j] = qc.space.lower[j], qc.space.upper[j]
+    Y = qc.evaluate(X, condition="pothole_40").Y
+    expected = np.maximum(np.abs(Y[1] - Y[0]), np.abs(Y[2] - Y[0])) / np.abs(Y[0])
+    assert np.allclose(sweep.change[1], expected, rtol=1e-12, atol=0.0)
+    assert np.all(sweep.change[0] > 0)
+    with pytest.raises(ConfigError, match="spring_stifness"):
+        variable_sweep(qc, conditions=["pothole_40"], variables=["spring_stifness"])

@@ -16,9 +16,13 @@ def model() -> FullCarRide:
     return FullCarRide()
 
 
+@pytest.fixture(scope="module")
+def sweep(model):
+    return variable_sweep(model)
+
+
 #: The variables docs/full_car_sweep.md finds inert (< 1 % on every index): the linear limit and
-#: exponent of all 8 bushings and the stiffness of the subframe z mounts. The issue asks for none;
-#: this regression test keeps the documented table true until the model changes it.
+#: exponent of all 8 bushings and the stiffness of the subframe z mounts.
 DOCUMENTED_INERT = sorted(
     [f"{b}_{w}" for b in ("lca_front_bushing_x", "lca_front_bushing_y", "lca_rear_bushing_x", "lca_rear_bushing_y",
                           "subframe_front_mount_x", "subframe_front_mount_z", "subframe_rear_mount_x",
@@ -26,10 +30,16 @@ DOCUMENTED_INERT = sorted(
     + ["subframe_front_mount_z_stiffness", "subframe_rear_mount_z_stiffness"])
 
 
-def test_sweep_matches_the_documented_table(model):
+def test_sweep_matches_the_documented_table(sweep):
     """Every spring, bump-stop, damper and (but the subframe z mounts) bushing stiffness moves an index by 1 %."""
-    sweep = variable_sweep(model)
     assert sorted(sweep.inert(0.01)) == DOCUMENTED_INERT
+
+
+@pytest.mark.xfail(strict=True, reason="issue 4 point not met: the bushings' linear limits and exponents and the "
+                   "subframe z-mount stiffness move no index by 1 % (docs/full_car_sweep.md says why)")
+def test_every_variable_moves_an_index_by_one_percent(sweep):
+    """The issue's check: each of the 36 variables, swept over its range, moves some index by >= 1 %."""
+    assert sweep.inert(0.01) == []
 
 
 @pytest.mark.parametrize("condition", [c[0] for c in __import__(

@@ -56,15 +56,18 @@ class VariableSweep:
         return "\n".join(lines)
 
 
-def variable_sweep(model, *, conditions: Sequence[str] | None = None) -> VariableSweep:
-    """Sweep every variable of *model* to both bounds, one at a time.
+def variable_sweep(model, *, conditions: Sequence[str] | None = None,
+                   variables: Sequence[str] | None = None) -> VariableSweep:
+    """Sweep every variable of *model* (or those named) to both bounds, one at a time.
 
     Parameters
     ----------
     model : Model
-        Any vectorised model (one batch of ``2 n_vars + 1`` designs per condition).
+        Any vectorised model (one batch of ``2 n_swept + 1`` designs per condition).
     conditions : sequence of str, optional
         Default: all of the model's conditions.
+    variables : sequence of str, optional
+        Variables to sweep (default: all); the others stay at the reference.
 
     Returns
     -------
@@ -75,15 +78,20 @@ def variable_sweep(model, *, conditions: Sequence[str] | None = None) -> Variabl
     chassisopt.errors.SimulationError
         If a sweep design fails (the sweep needs every value).
     """
-    from ...errors import SimulationError
+    from ...errors import ConfigError, SimulationError, suggest
 
     space = model.space
     ref = space.reference[0]
-    n = len(space)
-    X = np.repeat(ref[None, :], 2 * n + 1, axis=0)
-    for j in range(n):
-        X[1 + 2 * j, j] = space.lower[j]
-        X[2 + 2 * j, j] = space.upper[j]
+    swept = list(space.names) if variables is None else list(variables)
+    unknown = [v for v in swept if v not in space.names]
+    if unknown:
+        raise ConfigError(f"variable_sweep: {unknown[0]!r} is not a variable of {model.name}"
+                          f"{suggest(unknown[0], list(space.names))}")
+    X = np.repeat(ref[None, :], 2 * len(swept) + 1, axis=0)
+    for k, name in enumerate(swept):
+        j = list(space.names).index(name)
+        X[1 + 2 * k, j] = space.lower[j]
+        X[2 + 2 * k, j] = space.upper[j]
     names = [c.name for c in model.conditions] if conditions is None else list(conditions)
     columns, index_names = [], []
     for c in names:
@@ -97,4 +105,4 @@ def variable_sweep(model, *, conditions: Sequence[str] | None = None) -> Variabl
     base = Y[0]
     rel = np.abs(Y[1:] - base) / np.where(np.abs(base) > 0, np.abs(base), 1.0)
     change = np.maximum(rel[0::2], rel[1::2])
-    return VariableSweep(tuple(space.names), tuple(index_names), base, change)
+    return VariableSweep(tuple(swept), tuple(index_names), base, change)
