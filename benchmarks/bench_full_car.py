@@ -152,6 +152,33 @@ def bushing_deflections(model: FullCarRide) -> tuple[np.ndarray, np.ndarray, np.
     return sides(static), sides(dynamic), sides(total)
 
 
+def pothole_tyre_deflection(model: FullCarRide, depths: tuple[float, ...] = (0.06, 0.08)) -> list[tuple]:
+    """Largest tyre deflection (m) and normal force (N) of the reference design in the symmetric potholes.
+
+    Returns ``(depth m, condition, front deflection m, rear deflection m, front force N,
+    rear force N, tyre deflection at rim contact m)`` per depth and pothole speed.
+    """
+    from chassisopt.vehicle.full_car.assembly import TYRE_Z
+    from chassisopt.vehicle.integrate import integrate
+
+    rows = []
+    for depth in depths:
+        m = FullCarRide(model.parameter_set.evolve(pothole_depth=depth))
+        for cond in (c.name for c in m.conditions if c.parameters["kind"] == "pothole"):
+            prob = m.problem(m.space.reference, cond)
+            rhs = prob.rhs
+            rho, f_n = np.zeros(4), np.zeros(4)
+
+            def out(t, y, dy, rhs=rhs, rho=rho, f_n=f_n):
+                here = rhs.road.at(t)[0:4] - (rhs.B @ y.T[:24])[TYRE_Z, 0] + rhs.rho_s[:, 0]
+                np.maximum(rho, here, out=rho)
+                np.maximum(f_n, rhs.normal_tyre_force[:, 0], out=f_n)
+
+            integrate(rhs, prob.y0, dt=prob.time_step, n_steps=prob.n_steps, outputs=out, record_every=1)
+            rows.append((depth, cond, rho[0], rho[2], f_n[0], f_n[2], rhs.rho_bottom))
+    return rows
+
+
 #: The bushing linear limits and exponents: the variables the progressive zones act through.
 def _progressive_variables(model: FullCarRide) -> list[str]:
     return [v for v in model.space.names if v.endswith(("bushing_x_linear_limit", "bushing_y_linear_limit",
@@ -176,7 +203,7 @@ def strongest_bushing_data(model: FullCarRide):
     return variable_sweep(strong, conditions=obstacles, variables=_progressive_variables(strong))
 
 
-def _inert_explanation(model: FullCarRide, inert: list[str]) -> list[str]:
+def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
     """Markdown lines on where the bushings deflect and how far the progressive zones can act."""
     from chassisopt.vehicle.reference_car import BUSHINGS
 
@@ -187,6 +214,13 @@ def _inert_explanation(model: FullCarRide, inert: list[str]) -> list[str]:
     strong = strongest_bushing_data(model)
     strong_s = time.perf_counter() - t0
     best, where = strong.largest()
+    tyre = pothole_tyre_deflection(model)
+    obstacles = [c.name for c in model.conditions if c.parameters["kind"] != "rough"]
+    stiff = variable_sweep(model, conditions=obstacles, variables=[
+        "lca_front_bushing_x_stiffness", "lca_rear_bushing_x_stiffness", "lca_rear_bushing_y_stiffness",
+        "subframe_front_mount_x_stiffness"])
+    cleat = np.array([i.startswith("cleat") for i in stiff.indexes])
+    split = [(row[cleat].max(), row[~cleat].max()) for row in stiff.change]
     head = "| event | " + " | ".join(f"`{b}`" for b in BUSHINGS) + " |"
     rule = "|---|" + "---:|" * len(BUSHINGS)
     return [
@@ -205,15 +239,33 @@ def _inert_explanation(model: FullCarRide, inert: list[str]) -> list[str]:
         "Largest deflection from static over the nine events: "
         + ", ".join(f"`{b}` {1e3 * v:.2f} mm" for b, v in zip(BUSHINGS, dynamic.max(axis=0))) + ".",
         "",
-        "The longitudinal LCA and subframe directions pass 0.5 mm (the linear limits' lower",
-        f"bound, {lo[BUSHINGS[0] + '_linear_limit']:g} mm) in every obstacle event and reach about 2 mm in the potholes;",
+        "The LCA x bushings, the LCA rear y bushing and the subframe x mounts pass the linear",
+        f"limits' lower bound ({lo[BUSHINGS[0] + '_linear_limit']:g} mm) in every obstacle event and reach "
+        "1.6-2.3 mm in the potholes;",
         "the stiff radial directions (LCA front y, subframe z) reach 0.6 mm at most, static preload",
-        "included. Where the progressive force does act it adds to a bushing that is in series with",
-        "the much softer springs and tyres: the bushing's deflection changes, the force it passes on",
-        "to the body hardly does. The body-level indexes of Tab. 7 (seat accelerations, pitch and",
-        "roll, wheel force, cleat noise) see the bushings' stiffness through the cleat's fore-aft",
-        "impact and the L-arm coupling (1.3-12 %), but the progressive zones only in the potholes,",
-        "where the longitudinal compliance matters least.",
+        "included. Over their ranges the stiffnesses of the four bushings that pass it move the",
+        "cleat's indexes by " + ", ".join(f"{100 * c:.1f}" for c, _ in split) + " % and the potholes' by "
+        + ", ".join(f"{100 * p:.1f}" for _, p in split) + " %",
+        f"({', '.join(f'`{v}`' for v in stiff.variables)}). The cleat deflects them by 1 mm at most,",
+        "within or just past the linear zone. The potholes pass it, but only around the peak of the",
+        "edge impact, where the progressive force (F_max 4-6 kN over 3 mm) adds to a K x of 1-4 kN:",
+        "the stiffness sets the whole response, the linear limit and the exponent a short peak.",
+        "",
+        "### The pothole: edge impact without rim contact",
+        "",
+        "Largest tyre deflection and normal force of the reference design in the symmetric pothole",
+        "(0.5 m long; `pothole_tyre_deflection` in the benchmark). The rim touches at "
+        f"{1e3 * tyre[0][6]:.1f} mm of tyre deflection:",
+        "",
+        "| depth | event | tyre deflection front / rear | normal force front / rear |",
+        "|---:|---|---:|---:|",
+        *[f"| {1e3 * d:.0f} mm | `{c}` | {1e3 * rf:.1f} / {1e3 * rr:.1f} mm | {ff / 1e3:.2f} / {fr / 1e3:.2f} kN |"
+          for d, c, rf, rr, ff, fr, _ in tyre],
+        "",
+        "In 0.5 m the wheel does not reach the pothole's floor (the far-edge impact is the same at",
+        "60 and 80 mm of depth, within 2 %), and the rim is not reached: the edge impact loads the",
+        "longitudinal bushings as the deflection table shows, and a deeper pothole within PHYSICS",
+        "§2.3 does not load them harder.",
         "",
         "### The strongest progressive zones the documented rubber data allow",
         "",
@@ -226,13 +278,20 @@ def _inert_explanation(model: FullCarRide, inert: list[str]) -> list[str]:
         "|---|---:|---|",
         *[f"| `{v}` | {100 * b:.2f} % | `{w}` |" for v, b, w in zip(strong.variables, best, where)],
         "",
-        f"Still {sum(b < 0.01 for b in best)} of {len(best)} below 1 %: the progressive zones of rubber "
-        "bushings with realistic data do not move",
-        "these indexes by 1 % in the seed's ride events, so the reference car keeps its mid-range",
-        "data rather than numbers chosen to pass the check. The subframe z-mount stiffness",
-        "(1000-3000 N/mm, seed Tab. 5) is in series with the rear springs (about 40 times softer",
-        "at the mounts) and carries only the arms' pivot loads: "
-        + ", ".join(v for v in inert if v.endswith("_z_stiffness")) + ".",
+        f"Even so, {sum(b < 0.01 for b in best)} of {len(best)} stay below 1 %; the "
+        f"{sum(b >= 0.01 for b in best)} that pass move the pitch",
+        "acceleration p-p of the one-sided pothole most, by at most "
+        f"{100 * best.max():.2f} %, and no exponent moves an index by more than "
+        f"{100 * max(b for v, b in zip(strong.variables, best) if v.endswith('exponent')):.2f} %.",
+        "The progressive zones of rubber bushings with data in the documented ranges do not move the",
+        "seed's ride indexes by 1 %, so the reference car keeps its mid-range data (F_max 4-6 kN,",
+        "pothole 60 mm) rather than the range ends chosen to pass the check. The subframe z mounts",
+        "(1000-3000 N/mm each, seed Tab. 5) are in series with the rear springs and tyres (rear wheel",
+        f"rate {model.car.rear_spring_stiffness / 1e3:g} N/mm) and carry only the subframe and the arms' "
+        "pivot loads, so their stiffness",
+        "moves no index by more than " + ", ".join(
+            f"{100 * b:.2f} % (`{v}`)" for v, b in zip(sweep.variables, sweep.largest()[0])
+            if v.endswith("_z_stiffness")) + ".",
         "",
     ]
 
@@ -281,7 +340,7 @@ def main() -> None:
             "",
             f"Inert variables: {', '.join(inert) if inert else 'none'}.",
             "",
-            *(_inert_explanation(model, inert) if inert else []),
+            *(_inert_explanation(model, sweep) if inert else []),
             "## The reference design's indexes",
             "",
             "| index | unit | value |",
