@@ -12,7 +12,10 @@ What it prints:
    relative difference from the batch result (the target: within 1 %), and the
    CPU seconds per design and condition of both, with their ratio;
 3. with ``--sweep-doc PATH``: the one-at-a-time sweep of the 36 variables written
-   as a Markdown table (``docs/full_car_sweep.md``).
+   as a Markdown table (``docs/full_car_sweep.md``); where variables are inert, the
+   measurements that say why: the bushings' static and largest deflections per event,
+   the tyre deflection in the potholes against rim contact, and the sweep of the
+   linear limits and exponents with the strongest rubber data of PHYSICS §1.1.
 
 CPU times are ``time.process_time()`` of this process (the reference) and, for
 the engine run, the CPU time of this process plus its worker processes
