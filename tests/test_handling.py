@@ -13,11 +13,11 @@ import pytest
 from chassisopt import check_model
 from chassisopt.errors import ConfigError
 from chassisopt.simulate.base import FAILED, OK, Model
+from chassisopt.vehicle.full_car import variables
 from chassisopt.vehicle.handling import (
     JTURN_INDEXES,
     Handling,
     HandlingParameters,
-    body_suspension_variables,
     step_response_metrics,
 )
 
@@ -69,7 +69,9 @@ def column(name: str) -> int:
 def test_contract(model):
     assert isinstance(model, Model) and model.name == "handling"
     assert list(model.space.names) == BODY_NAMES
-    assert [v.name for v in body_suspension_variables()] == BODY_NAMES
+    # one car in both models: the ride model's variables, references from the reference car
+    assert [(v.name, v.unit, v.lower, v.upper, v.reference, v.scale) for v in model.space] == \
+        [(v.name, v.unit, v.lower, v.upper, v.reference, v.scale) for v in variables()]
     assert model.space["front_spring_stiffness"].reference == 24.1 and model.space["front_spring_stiffness"].scale == 1e3
     assert model.space["lca_front_bushing_y_stiffness"].lower == 5000.0
     assert model.space["subframe_rear_mount_x_linear_limit"].unit == "mm"

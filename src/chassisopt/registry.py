@@ -49,6 +49,9 @@ class BuiltinModel:
                                       f"{suggest(key, allowed)}; options are {', '.join(allowed)}")
             return cls(**overrides)
         params_cls = getattr(module, self.parameters_class)
+        if hasattr(params_cls, "from_overrides"):
+            # parameters of several models, routed by the class itself
+            return getattr(module, self.model_class)(params_cls.from_overrides(overrides))
         fields = {f.name: f for f in dataclasses.fields(params_cls)}
         for key, value in overrides.items():
             if key not in fields:
@@ -85,6 +88,11 @@ BUILTIN_MODELS: dict[str, BuiltinModel] = {
             "handling",
             "Handling: ISO 7401 J-turn at 100 km/h of the C-segment car (36 body-suspension variables, MF tyres)",
             "chassisopt.vehicle.handling", "Handling", "HandlingParameters",
+        ),
+        BuiltinModel(
+            "full_car",
+            "Body-suspension study (seed section 7): full-car ride in 9 conditions and the J-turn, 36 variables",
+            "chassisopt.vehicle.body_suspension", "FullCar", "BodySuspensionParameters", doe_n=1024,
         ),
         BuiltinModel(
             "linear_quarter_car",

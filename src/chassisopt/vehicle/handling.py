@@ -79,18 +79,19 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..simulate.base import FAILED, OK, Condition, Evaluation, Index, Model
-from ..space import DesignSpace, Variable
+from ..space import DesignSpace
 from .components import _damper_force, _progressive_spring_force, _progressive_spring_stiffness
 from .integrate import integrate
 from .magic_formula import SHIPPED_TYRE, MagicFormulaTyre
 from .quarter_car import _p
+from .reference_car import ReferenceCar
+from .full_car.model import variables
 
 __all__ = [
     "Handling",
     "HandlingParameters",
     "JTurnResponse",
     "LinearGains",
-    "body_suspension_variables",
     "step_response_metrics",
     "STATE_NAMES",
     "JTURN_INDEXES",
@@ -102,47 +103,18 @@ EQUATIONS_VERSION = 1
 STATE_NAMES = ("lateral_velocity", "yaw_rate", "roll_angle", "roll_rate", "road_wheel_angle",
                "relaxed_slip_FL", "relaxed_slip_FR", "relaxed_slip_RL", "relaxed_slip_RR")
 
-_BUSHINGS = (
-    # name, stiffness reference, lower, upper (N/mm)  - seed Tab. 5, BODY_VARIABLES.md
-    ("lca_front_bushing_x", 1000.0, 500.0, 1500.0),
-    ("lca_front_bushing_y", 7000.0, 5000.0, 10000.0),
-    ("lca_rear_bushing_x", 600.0, 300.0, 1000.0),
-    ("lca_rear_bushing_y", 2000.0, 1000.0, 3000.0),
-    ("subframe_front_mount_x", 1000.0, 500.0, 2000.0),
-    ("subframe_front_mount_z", 2000.0, 1000.0, 3000.0),
-    ("subframe_rear_mount_x", 1000.0, 500.0, 2000.0),
-    ("subframe_rear_mount_z", 2000.0, 1000.0, 3000.0),
-)
+def _from_car(name: str) -> property:
+    """A read-only attribute that is the vehicle's field *name* (one source of truth, no copy)."""
+
+    def get(self: "HandlingParameters") -> float:
+        return getattr(self.vehicle(), name)
+
+    unit = {f.name: f.metadata["unit"] for f in fields(ReferenceCar)}[name]
+    return property(get, doc=f"ReferenceCar.{name}, {unit}")
 
 
-def body_suspension_variables() -> tuple[Variable, ...]:
-    """The 36 design variables of the body suspension (names fixed in BODY_VARIABLES.md).
-
-    Per axle (front, rear): spring wheel rate, bump-stop engagement and
-    exponent, three damper ratios; per bushing or mount of the seed's Tab. 5:
-    stiffness, linear limit and exponent of the progressive law.
-    """
-    out: list[Variable] = []
-    axles = {"front": (24.1, 17.0, 32.0, 60.0, 40.0, 80.0), "rear": (21.4, 15.0, 28.0, 65.0, 45.0, 85.0)}
-    for axle, (k, k_lo, k_hi, x, x_lo, x_hi) in axles.items():
-        out += [
-            Variable(f"{axle}_spring_stiffness", k_lo, k_hi, k, "N/mm", f"{axle} spring wheel rate K", 1000.0),
-            Variable(f"{axle}_bump_stop_engagement", x_lo, x_hi, x, "mm",
-                     f"{axle} free jounce travel to the bump stop X_it", 1e-3),
-            Variable(f"{axle}_bump_stop_exponent", 2.0, 4.0, 3.0, "-", f"{axle} bump-stop exponent i"),
-            Variable(f"{axle}_damper_bump_low_speed_ratio", 0.6, 1.6, 1.0, "-", f"{axle} c_bl / reference c_bl"),
-            Variable(f"{axle}_damper_rebound_low_speed_ratio", 0.6, 1.6, 1.0, "-",
-                     f"{axle} c_rl / reference c_rl"),
-            Variable(f"{axle}_damper_high_speed_ratio", 0.6, 1.6, 1.0, "-", f"{axle} r_h / reference r_h"),
-        ]
-    for name, k, lo, hi in _BUSHINGS:
-        text = name.replace("_", " ")
-        out += [
-            Variable(f"{name}_stiffness", lo, hi, k, "N/mm", f"{text} linear stiffness K", 1000.0),
-            Variable(f"{name}_linear_limit", 0.5, 3.0, 1.5, "mm", f"{text} linear-zone limit X_it", 1e-3),
-            Variable(f"{name}_exponent", 2.0, 3.0, 2.5, "-", f"{text} progressive exponent i"),
-        ]
-    return tuple(out)
+#: HandlingParameters fields that are not numbers
+_NOT_NUMBERS = ("tyre_file", "car", "car_file")
 
 
 @dataclass(frozen=True)
@@ -234,56 +206,25 @@ class HandlingParameters:
         |β| beyond which the car spins [E].
     """
 
-    total_mass: float = _p(1330.0, "kg", "E", "vehicle mass in test")
-    wheelbase: float = _p(2.60, "m", "S", "wheelbase L")
-    cg_to_front_axle: float = _p(1.04, "m", "E", "a, centre of gravity behind the front axle")
-    cg_height: float = _p(0.54, "m", "S/E", "centre-of-gravity height")
-    front_track: float = _p(1.50, "m", "E", "front track")
-    rear_track: float = _p(1.48, "m", "E", "rear track")
-    front_unsprung_mass: float = _p(40.0, "kg", "S/E", "front unsprung mass per corner")
-    rear_unsprung_mass: float = _p(35.0, "kg", "S/E", "rear unsprung mass per corner")
-    sprung_roll_inertia: float = _p(420.0, "kg*m^2", "E", "sprung I_xx about its centre of gravity")
-    sprung_yaw_inertia: float = _p(2000.0, "kg*m^2", "E", "sprung I_zz about its centre of gravity")
-    tyre_unloaded_radius: float = _p(0.316, "m", "C", "205/55 R16 unloaded radius")
-    tyre_vertical_stiffness: float = _p(230e3, "N/m", "E", "tyre C_z")
-    gravity: float = _p(9.81, "m/s^2", "S", "gravitational acceleration")
-    front_damper_bump_low_speed: float = _p(1200.0, "N*s/m", "E", "front reference c_bl at the wheel")
-    front_damper_rebound_low_speed: float = _p(3000.0, "N*s/m", "E", "front reference c_rl at the wheel")
-    front_damper_high_speed_ratio: float = _p(0.35, "-", "E", "front reference r_h")
-    rear_damper_bump_low_speed: float = _p(950.0, "N*s/m", "E", "rear reference c_bl at the wheel")
-    rear_damper_rebound_low_speed: float = _p(2500.0, "N*s/m", "E", "rear reference c_rl at the wheel")
-    rear_damper_high_speed_ratio: float = _p(0.35, "-", "E", "rear reference r_h")
-    damper_knee_speed: float = _p(0.13, "m/s", "E", "knee speed V0")
-    damper_knee_smoothing: float = _p(0.01, "m/s", "E", "softplus width of the knee")
-    damper_sign_smoothing: float = _p(1e-3, "m/s", "E", "tanh width of the bump/rebound switch")
-    bump_stop_max_force: float = _p(8000.0, "N", "E", "bump stop F_max")
-    bump_stop_range: float = _p(0.025, "m", "E", "bump stop X_max - X_it")
-    rebound_stop_engagement: float = _p(0.080, "m", "E", "rebound travel to the rebound stop")
-    rebound_stop_range: float = _p(0.025, "m", "E", "rebound stop X_max - X_it")
-    rebound_stop_max_force: float = _p(8000.0, "N", "E", "rebound stop F_max")
-    rebound_stop_exponent: float = _p(3.0, "-", "E", "rebound stop exponent")
-    bushing_progressive_range: float = _p(0.004, "m", "E", "X_max - X_it of every bushing and mount")
-    lca_front_bushing_y_max_force: float = _p(4000.0, "N", "E", "F_max of the lower-arm front bushing, y")
-    lca_rear_bushing_y_max_force: float = _p(3000.0, "N", "E", "F_max of the lower-arm rear bushing, y")
-    subframe_front_mount_x_max_force: float = _p(3000.0, "N", "E", "F_max of the subframe front mounts, x")
-    subframe_rear_mount_x_max_force: float = _p(3000.0, "N", "E", "F_max of the subframe rear mounts, x")
+    car: ReferenceCar = _p(ReferenceCar(), "-", "E/S", "the vehicle (chassisopt.vehicle.reference_car), shared "
+                           "with the ride model")
+    car_file: str = _p("", "-", "-", "TOML vehicle file replacing `car` (empty: the reference car)")
     tyre_file: str = _p(SHIPPED_TYRE, "-", "S", "Magic Formula property file (.tir)")
     tyre_cornering_stiffness_scale: float = _p(1.3, "-", "E", "λ_Ky")
     tyre_friction_scale: float = _p(1.0, "-", "E", "λ_μy")
     tyre_relaxation_scale: float = _p(1.0, "-", "E", "λ_σα")
     steering_ratio: float = _p(17.0, "-", "E", "overall steering ratio i_s")
-    steering_lag: float = _p(0.05024, "s", "calibration", "handwheel-to-road-wheel lag τ_s")
-    steering_compliance: float = _p(8.058e-6, "rad/N", "calibration", "steering-system compliance c_s")
-    front_anti_roll_bar: float = _p(18200.0, "N*m/rad", "calibration", "front anti-roll bar at the wheels")
+    steering_lag: float = _p(0.04623, "s", "calibration", "handwheel-to-road-wheel lag τ_s")
+    steering_compliance: float = _p(8.662e-6, "rad/N", "calibration", "steering-system compliance c_s")
+    front_anti_roll_bar: float = _p(10440.0, "N*m/rad", "calibration", "front anti-roll bar at the wheels")
     rear_anti_roll_bar: float = _p(0.0, "N*m/rad", "E", "rear anti-roll bar at the wheels")
     front_roll_centre_height: float = _p(0.08, "m", "E", "front roll-centre height")
     rear_roll_centre_height: float = _p(0.12, "m", "E", "rear roll-centre height")
     front_roll_steer: float = _p(0.06, "rad/rad", "E", "front roll steer ε_f")
-    rear_roll_steer: float = _p(-0.1718, "rad/rad", "calibration", "rear roll steer ε_r")
+    rear_roll_steer: float = _p(-0.1216, "rad/rad", "calibration", "rear roll steer ε_r")
     lca_front_bushing_load_share: float = _p(0.5, "-", "E", "share of the lateral force on the front bushing")
     lca_front_bushing_steer_lever: float = _p(0.10, "m", "E", "toe lever of the front bushing's deflection")
     lca_rear_bushing_steer_lever: float = _p(0.10, "m", "E", "toe lever of the rear bushing's deflection")
-    subframe_mount_half_spacing: float = _p(0.45, "m", "E", "lateral offset of the subframe mounts")
     subframe_steer_lever: float = _p(0.40, "m", "E", "lever of the rear lateral force about the subframe")
     rear_lateral_stiffness: float = _p(5e6, "N/m", "E", "rear suspension lateral stiffness at the wheel")
     speed: float = _p(100.0 / 3.6, "m/s", "S", "forward speed")
@@ -301,8 +242,14 @@ class HandlingParameters:
         where = "HandlingParameters"
         if not isinstance(self.tyre_file, str) or not self.tyre_file:
             raise ConfigError(f"{where}: tyre_file must be the path of a .tir file, got {self.tyre_file!r}")
+        if not isinstance(self.car, ReferenceCar):
+            raise ConfigError(f"{where}: car must be a ReferenceCar, got {type(self.car).__name__}")
+        if not isinstance(self.car_file, str):
+            raise ConfigError(f"{where}: car_file must be a file path string, got {self.car_file!r}")
+        # the vehicle is read once: every shared datum below comes from it
+        object.__setattr__(self, "_vehicle", ReferenceCar.from_toml(self.car_file) if self.car_file else self.car)
         for f in fields(self):
-            if f.name == "tyre_file":
+            if f.name in _NOT_NUMBERS:
                 continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
@@ -314,7 +261,7 @@ class HandlingParameters:
                   "front_anti_roll_bar", "rear_anti_roll_bar", "front_roll_centre_height",
                   "rear_roll_centre_height", "steering_start", "handwheel_angle", "lca_front_bushing_load_share")
         for f in fields(self):
-            if f.name in signed or f.name == "tyre_file":
+            if f.name in signed or f.name in _NOT_NUMBERS:
                 continue
             if getattr(self, f.name) <= 0:
                 raise ConfigError(f"{where}: {f.name} must be > 0 {f.metadata['unit']}, got {getattr(self, f.name)!r}")
@@ -347,8 +294,59 @@ class HandlingParameters:
         """A copy with *changes* applied (and validated)."""
         return replace(self, **changes)  # type: ignore[arg-type]
 
+    def vehicle(self) -> ReferenceCar:
+        """The car simulated: ``car``, or the one read from ``car_file``."""
+        return self._vehicle  # type: ignore[attr-defined]
+
     def to_dict(self) -> dict:
-        return asdict(self)
+        data = asdict(self)
+        data["car"] = self.vehicle().to_dict()
+        return data
+
+    # -- the vehicle data shared with the ride model (ReferenceCar) --------------------
+    total_mass = _from_car("total_mass")
+    wheelbase = _from_car("wheelbase")
+    cg_to_front_axle = _from_car("cg_to_front_axle")
+    cg_height = _from_car("cg_height")
+    front_track = _from_car("front_track")
+    rear_track = _from_car("rear_track")
+    front_unsprung_mass = _from_car("front_unsprung_mass")
+    rear_unsprung_mass = _from_car("rear_unsprung_mass")
+    #: the subframe is part of the sprung mass; its own roll and yaw inertias (a few kg·m²) are left out
+    sprung_roll_inertia = _from_car("body_roll_inertia")
+    sprung_yaw_inertia = _from_car("body_yaw_inertia")
+    gravity = _from_car("gravity")
+    front_damper_bump_low_speed = _from_car("front_damper_bump_low_speed")
+    front_damper_rebound_low_speed = _from_car("front_damper_rebound_low_speed")
+    front_damper_high_speed_ratio = _from_car("front_damper_high_speed_ratio")
+    rear_damper_bump_low_speed = _from_car("rear_damper_bump_low_speed")
+    rear_damper_rebound_low_speed = _from_car("rear_damper_rebound_low_speed")
+    rear_damper_high_speed_ratio = _from_car("rear_damper_high_speed_ratio")
+    damper_knee_speed = _from_car("damper_knee_speed")
+    damper_knee_smoothing = _from_car("damper_knee_smoothing")
+    damper_sign_smoothing = _from_car("damper_sign_smoothing")
+    bump_stop_max_force = _from_car("bump_stop_max_force")
+    bump_stop_range = _from_car("bump_stop_range")
+    rebound_stop_engagement = _from_car("rebound_stop_engagement")
+    rebound_stop_range = _from_car("rebound_stop_range")
+    rebound_stop_max_force = _from_car("rebound_stop_max_force")
+    rebound_stop_exponent = _from_car("rebound_stop_exponent")
+    bushing_progressive_range = _from_car("bushing_progressive_range")
+    lca_front_bushing_y_max_force = _from_car("lca_front_bushing_y_max_force")
+    lca_rear_bushing_y_max_force = _from_car("lca_rear_bushing_y_max_force")
+    subframe_front_mount_x_max_force = _from_car("subframe_front_mount_x_max_force")
+    subframe_rear_mount_x_max_force = _from_car("subframe_rear_mount_x_max_force")
+    subframe_mount_half_spacing = _from_car("subframe_mount_lateral")
+
+    @property
+    def tyre_unloaded_radius(self) -> float:
+        """R0 of the car's tyre, m."""
+        return self.vehicle().tyre.unloaded_radius
+
+    @property
+    def tyre_vertical_stiffness(self) -> float:
+        """C_z of the car's tyre, N/m."""
+        return self.vehicle().tyre.vertical_stiffness
 
     # -- derived data [C] ------------------------------------------------------------
     @property
@@ -794,7 +792,7 @@ class Handling(Model):
     def _setup(self, parameters: HandlingParameters, tyre: MagicFormulaTyre) -> None:
         self.parameter_set = parameters
         self.tyre = tyre
-        self.space = DesignSpace(body_suspension_variables())
+        self.space = DesignSpace(variables(parameters.vehicle()))
         p = parameters
         text = (f"ISO 7401 J-turn at {p.speed * 3.6:g} km/h, {math.degrees(p.handwheel_angle):g} deg handwheel "
                 f"in {p.steering_rise_time:g} s")

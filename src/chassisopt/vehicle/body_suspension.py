@@ -1,0 +1,142 @@
+"""The body-suspension study of the seed paper (its section 7): one car in all ten running conditions.
+
+:class:`FullCar` is the ride model (:class:`~chassisopt.vehicle.full_car.FullCarRide`:
+cleats, potholes, one-sided potholes, rough road; 32 indexes, all minimised)
+and the handling model (:class:`~chassisopt.vehicle.handling.Handling`: the
+ISO 7401 J-turn, 8 goal-programming indexes) side by side over the same 36
+design variables (:func:`chassisopt.vehicle.full_car.variables`), built from one
+vehicle (:class:`~chassisopt.vehicle.reference_car.ReferenceCar`), so that a
+design is one car in both. The conditions are sent to the model that owns them
+(:class:`chassisopt.simulate.Combined`); the J-turn targets are the reference
+car's own J-turn indexes.
+
+A study file changes fixed parameters under ``[model.parameters]`` by the field
+name of either model (``steering_rise_time``, ``road_class``, ...); a name both
+models have (``time_step``) takes the prefix ``ride_`` or ``handling_``;
+``car_file`` sets the vehicle of both.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from ..errors import ConfigError, suggest
+from ..simulate.composite import Combined
+from .full_car.model import FullCarParameters, FullCarRide
+from .handling import Handling, HandlingParameters
+
+__all__ = ["FullCar", "BodySuspensionParameters"]
+
+_PREFIXES = {"ride": FullCarParameters, "handling": HandlingParameters}
+
+
+@dataclass(frozen=True)
+class BodySuspensionParameters:
+    """Fixed data of the body-suspension study: the ride model's and the handling model's parameters.
+
+    Parameters
+    ----------
+    ride : FullCarParameters
+        Events and numerics of the nine ride conditions (and the car).
+    handling : HandlingParameters
+        The J-turn, the tyre and the handling-only data (and the car).
+    car_file : str
+        TOML vehicle file (:meth:`ReferenceCar.from_toml`) that replaces the car of
+        both models; empty keeps theirs, which must then be the same car.
+
+    Raises
+    ------
+    ConfigError
+        When the two models would simulate different cars.
+    """
+
+    ride: FullCarParameters = field(default_factory=FullCarParameters,
+                                    metadata={"unit": "-", "source": "-", "doc": "ride model parameters"})
+    handling: HandlingParameters = field(default_factory=HandlingParameters,
+                                         metadata={"unit": "-", "source": "-", "doc": "handling model parameters"})
+    car_file: str = field(default="", metadata={"unit": "-", "source": "-",
+                                                "doc": "TOML vehicle file for both models (empty: the reference car)"})
+
+    def __post_init__(self) -> None:
+        where = "BodySuspensionParameters"
+        if not isinstance(self.ride, FullCarParameters):
+            raise ConfigError(f"{where}: ride must be FullCarParameters, got {type(self.ride).__name__}")
+        if not isinstance(self.handling, HandlingParameters):
+            raise ConfigError(f"{where}: handling must be HandlingParameters, got {type(self.handling).__name__}")
+        if not isinstance(self.car_file, str):
+            raise ConfigError(f"{where}: car_file must be a file path string, got {self.car_file!r}")
+        if self.car_file:
+            object.__setattr__(self, "ride", self.ride.evolve(car_file=self.car_file))
+            object.__setattr__(self, "handling", self.handling.evolve(car_file=self.car_file))
+        if self.ride.vehicle() != self.handling.vehicle():
+            differ = [f.name for f in dataclasses.fields(self.ride.vehicle())
+                      if getattr(self.ride.vehicle(), f.name) != getattr(self.handling.vehicle(), f.name)]
+            raise ConfigError(f"{where}: the ride and handling parameters describe different cars "
+                              f"({', '.join(differ[:3])} differ); one design must be one car in both")
+
+    @classmethod
+    def from_overrides(cls, overrides: dict) -> "BodySuspensionParameters":
+        """The reference parameters changed by flat ``[model.parameters]`` entries (see the module docstring)."""
+        ride_names = {f.name for f in dataclasses.fields(FullCarParameters)} - {"car"}
+        handling_names = {f.name for f in dataclasses.fields(HandlingParameters)} - {"car"}
+        changes: dict[str, dict] = {"ride": {}, "handling": {}}
+        car_file = ""
+        for key, value in overrides.items():
+            if key == "car_file":
+                car_file = value
+                continue
+            prefix, _, rest = key.partition("_")
+            if prefix in _PREFIXES and rest in (ride_names if prefix == "ride" else handling_names):
+                changes[prefix][rest] = value
+            elif key in ride_names and key in handling_names:
+                raise ConfigError(f"model.parameters.{key}: both the ride and the handling model have it; "
+                                  f"write ride_{key} or handling_{key}")
+            elif key in ride_names:
+                changes["ride"][key] = value
+            elif key in handling_names:
+                changes["handling"][key] = value
+            else:
+                raise ConfigError(f"model.parameters.{key}: not a parameter of full_car"
+                                  f"{suggest(key, sorted(ride_names | handling_names))}")
+        try:
+            return cls(ride=FullCarParameters(**changes["ride"]), handling=HandlingParameters(**changes["handling"]),
+                       car_file=car_file)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"model.parameters: {exc}") from None
+
+
+class FullCar(Combined):
+    """The body-suspension study: 9 ride conditions and the J-turn, 36 variables, 40 indexes.
+
+    Parameters
+    ----------
+    parameters : BodySuspensionParameters, optional
+        Default: the reference car, the seed's events and the calibrated J-turn.
+
+    Notes
+    -----
+    Conditions and indexes: those of :class:`FullCarRide` (``cleat_30`` ...
+    ``rough_60``, 32 indexes, minimised) and of :class:`Handling`
+    (``jturn_100``, 8 indexes of sense ``target``); :meth:`targets` gives the
+    reference car's J-turn indexes.
+    """
+
+    def __init__(self, parameters: BodySuspensionParameters | None = None) -> None:
+        if parameters is None:
+            parameters = BodySuspensionParameters()
+        if not isinstance(parameters, BodySuspensionParameters):
+            raise ConfigError(f"FullCar: parameters must be BodySuspensionParameters, "
+                              f"got {type(parameters).__name__}")
+        self.parameter_set = parameters
+        super().__init__((FullCarRide(parameters.ride), Handling(parameters.handling)), name="full_car")
+
+    @property
+    def ride(self) -> FullCarRide:
+        """The ride model."""
+        return self.models[0]  # type: ignore[return-value]
+
+    @property
+    def handling(self) -> Handling:
+        """The handling model."""
+        return self.models[1]  # type: ignore[return-value]
