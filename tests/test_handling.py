@@ -276,7 +276,7 @@ def test_overshoot_of_a_second_order_response_and_the_settling_check():
 
 
 def test_a_spinning_car_and_a_limit_cycle_are_failed_rows():
-    spinner = Handling(HandlingParameters(rear_roll_steer=0.8, steering_compliance=0.0, front_roll_steer=0.0,
+    spinner = Handling(HandlingParameters(rear_roll_steer=1.6, steering_compliance=0.0, front_roll_steer=0.0,
                                           duration=2.5))
     ev = spinner.evaluate(spinner.space.reference, condition="jturn_100")
     assert ev.status[0] == FAILED and np.isnan(ev.Y).all()

@@ -360,20 +360,30 @@ def report_cmd(study: Path = typer.Argument(..., help="study file or folder"),
         typer.echo(f"  not written: {problem}", err=True)
 
 
+#: The demo's sizes per model: training and validation designs, candidates, verified designs.
+#: full_car: the body-suspension study (10 conditions, 40 objectives) at a size that runs in minutes.
+_DEMO_SIZES = {"full_car": (64, 16, 50_000, 20), "quarter_car": (256, 64, 200_000, 50)}
+
+
 @app.command("demo")
 @_guard
 def demo_cmd(path: Path = typer.Argument(Path("chassisopt-demo"), help="a new folder for the demo study"),
-             n: int = typer.Option(256, min=2, help="training designs"),
+             n: Optional[int] = typer.Option(None, min=2, help="training designs (default: 64 full_car, "
+                                                              "256 quarter_car)"),
+             model: str = typer.Option("full_car", help="full_car (the body-suspension study) | quarter_car"),
              executor: str = typer.Option("processes", help="serial | processes | dask")) -> None:
-    """Create the quarter-car demo study in a fresh folder and run it end to end."""
+    """Create a reduced body-suspension study (or the quarter car's) in a fresh folder and run it end to end."""
     from .templates import study_template
 
+    if model not in _DEMO_SIZES:
+        raise ConfigError(f"--model: {model!r} is not one of {', '.join(_DEMO_SIZES)}")
     file = path / "study.toml"
     if file.exists():
         raise ConfigError(f"{path}: already holds a study; give another folder, or `chassisopt run {file}`")
+    default_n, validation, candidates, verify = _DEMO_SIZES[model]
     path.mkdir(parents=True, exist_ok=True)
-    file.write_text(study_template("quarter_car", name="demo", n=n, validation=64, executor=executor,
-                                   candidates=200_000, verify=50), encoding="utf-8")
+    file.write_text(study_template(model, name="demo", n=n or default_n, validation=validation, executor=executor,
+                                   candidates=candidates, verify=verify), encoding="utf-8")
     typer.echo(f"demo study written to {file}")
     run_cmd(file, executor=None, workers=None, scheduler=None, batch_size=None, timeout=None, restart=False,
             until=None)

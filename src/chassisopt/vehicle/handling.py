@@ -208,7 +208,7 @@ class HandlingParameters:
 
     car: ReferenceCar = _p(ReferenceCar(), "-", "E/S", "the vehicle (chassisopt.vehicle.reference_car), shared "
                            "with the ride model")
-    car_file: str = _p("", "-", "-", "TOML vehicle file replacing `car` (empty: the reference car)")
+    car_file: str = _p("", "-", "E", "TOML vehicle file replacing `car` (empty: the reference car)")
     tyre_file: str = _p(SHIPPED_TYRE, "-", "S", "Magic Formula property file (.tir)")
     tyre_cornering_stiffness_scale: float = _p(1.3, "-", "E", "λ_Ky")
     tyre_friction_scale: float = _p(1.0, "-", "E", "λ_μy")
