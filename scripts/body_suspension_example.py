@@ -23,35 +23,9 @@ import argparse
 import time
 from pathlib import Path
 
-from chassisopt.templates import study_template
-from chassisopt.vehicle.body_suspension import FullCar
+from chassisopt.vehicle.body_suspension import study_file
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _num(value: float) -> str:
-    return f"{value:.6g}"
-
-
-def constraint_lines(model: FullCar, ride_slack: float, jturn_slack: float) -> list[str]:
-    """``[constraints]`` lines: ride indexes at most (1 + ride_slack) x reference, J-turn within ± jturn_slack."""
-    ride = model.ride
-    lines = [f"# The seed's way with ~40 objectives: no ride index worse than the reference car's by more than "
-             f"{100 * ride_slack:g} %,",
-             f"# no J-turn index further than {100 * jturn_slack:g} % from its target (the reference car's value).",
-             "# Reference values: exact simulation of the reference design "
-             "(python scripts/body_suspension_example.py)."]
-    for c in ride.conditions:
-        ev = ride.evaluate(ride.space.reference, condition=c.name)
-        if not ev.ok[0]:
-            raise RuntimeError(ev.message[0])
-        for index, value in zip(c.indexes, ev.Y[0]):
-            lines.append(f'"{c.name}.{index.name}" = {{ max = {_num((1 + ride_slack) * value)} }}'
-                         f'   # {index.unit}, reference {_num(value)}')
-    for name, target in model.targets().items():
-        low, high = sorted((target * (1 - jturn_slack), target * (1 + jturn_slack)))
-        lines.append(f'"{name}" = {{ min = {_num(low)}, max = {_num(high)} }}   # target {_num(target)}')
-    return lines
 
 
 def main() -> None:
@@ -66,13 +40,8 @@ def main() -> None:
     parser.add_argument("--output", type=Path, default=ROOT / "examples" / "body_suspension.toml")
     args = parser.parse_args()
     start = time.perf_counter()
-    model = FullCar()
-    text = study_template("full_car", name=args.name, n=args.n, validation=args.validation,
-                          candidates=args.candidates, verify=args.verify)
-    head, tail = text.split("[constraints]\n", 1)
-    tail = tail.split("\n\n", 1)[1]  # the template's commented example
-    body = "\n".join(constraint_lines(model, args.ride_slack, args.jturn_slack))
-    text = f"{head}[constraints]\n{body}\n\n{tail}"
+    text = study_file(name=args.name, n=args.n, validation=args.validation, candidates=args.candidates,
+                      verify=args.verify, ride_slack=args.ride_slack, jturn_slack=args.jturn_slack)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding="utf-8")
     print(f"wrote {args.output} ({time.perf_counter() - start:.1f} s)")

@@ -119,3 +119,14 @@ def test_car_file_sets_both_models(tmp_path):
     p = BodySuspensionParameters.from_overrides({"car_file": str(path)})
     assert p.ride.vehicle() == car == p.handling.vehicle()
     assert dataclasses.replace(p).car_file == str(path)
+
+
+def test_demo_refuses_an_unknown_model(tmp_path):
+    from typer.testing import CliRunner
+
+    from chassisopt.cli import app
+
+    result = CliRunner().invoke(app, ["demo", str(tmp_path / "d"), "--model", "half_car"])
+    assert result.exit_code != 0
+    assert "--model: 'half_car' is not one of full_car, quarter_car" in result.output
+    assert not (tmp_path / "d").exists()

@@ -381,9 +381,17 @@ def demo_cmd(path: Path = typer.Argument(Path("chassisopt-demo"), help="a new fo
     if file.exists():
         raise ConfigError(f"{path}: already holds a study; give another folder, or `chassisopt run {file}`")
     default_n, validation, candidates, verify = _DEMO_SIZES[model]
+    sizes = dict(name="demo", n=n or default_n, validation=validation, executor=executor, candidates=candidates,
+                 verify=verify)
+    if model == "full_car":
+        from .vehicle.body_suspension import study_file
+
+        typer.echo("simulating the reference car for the constraints ...")
+        text = study_file(**sizes)
+    else:
+        text = study_template(model, **sizes)
     path.mkdir(parents=True, exist_ok=True)
-    file.write_text(study_template(model, name="demo", n=n or default_n, validation=validation, executor=executor,
-                                   candidates=candidates, verify=verify), encoding="utf-8")
+    file.write_text(text, encoding="utf-8")
     typer.echo(f"demo study written to {file}")
     run_cmd(file, executor=None, workers=None, scheduler=None, batch_size=None, timeout=None, restart=False,
             until=None)

@@ -26,7 +26,7 @@ from ..simulate.composite import Combined
 from .full_car.model import FullCarParameters, FullCarRide
 from .handling import Handling, HandlingParameters
 
-__all__ = ["FullCar", "BodySuspensionParameters"]
+__all__ = ["FullCar", "BodySuspensionParameters", "reference_constraints", "study_file"]
 
 _PREFIXES = {"ride": FullCarParameters, "handling": HandlingParameters}
 
@@ -140,3 +140,57 @@ class FullCar(Combined):
     def handling(self) -> Handling:
         """The handling model."""
         return self.models[1]  # type: ignore[return-value]
+
+
+def reference_constraints(model: FullCar, ride_slack: float = 0.05, jturn_slack: float = 0.05) -> list[str]:
+    """``[constraints]`` lines in the seed's way, from the reference car's own indexes.
+
+    With some 40 objectives almost every candidate is non-dominated; the seed
+    keeps the candidates no worse than the reference car by more than a few
+    percent. Every ride index gets ``max = (1 + ride_slack) x reference`` (the
+    reference design simulated here with the exact ride model, all nine
+    conditions) and every J-turn index ``min``/``max`` at ``± jturn_slack`` of
+    its target.
+
+    Raises
+    ------
+    SimulationError
+        When the reference design fails a ride condition.
+    """
+    from ..errors import SimulationError
+
+    ride = model.ride
+    lines = [f"# The seed's way with ~40 objectives: no ride index worse than the reference car's by more than "
+             f"{100 * ride_slack:g} %,",
+             f"# no J-turn index further than {100 * jturn_slack:g} % from its target (the reference car's value).",
+             "# Reference values: exact simulation of the reference design."]
+    for c in ride.conditions:
+        ev = ride.evaluate(ride.space.reference, condition=c.name)
+        if not ev.ok[0]:
+            raise SimulationError(f"reference design: {ev.message[0]}")
+        for index, value in zip(c.indexes, ev.Y[0]):
+            lines.append(f'"{c.name}.{index.name}" = {{ max = {(1 + ride_slack) * value:.6g} }}'
+                         f"   # {index.unit}, reference {value:.6g}")
+    for name, target in model.targets().items():
+        low, high = sorted((target * (1 - jturn_slack), target * (1 + jturn_slack)))
+        lines.append(f'"{name}" = {{ min = {low:.6g}, max = {high:.6g} }}   # target {target:.6g}')
+    return lines
+
+
+def study_file(*, name: str = "body-suspension", n: int = 1024, validation: int = 100, candidates: int = 1_000_000,
+               verify: int = 200, ride_slack: float = 0.05, jturn_slack: float = 0.05,
+               executor: str = "processes") -> str:
+    """The body-suspension study file: ``chassisopt init full_car`` with :func:`reference_constraints`.
+
+    Defaults are the seed's set-up (1024 Sobol runs, 100 validation runs, 10^6
+    candidates, 200 verified); ``examples/body_suspension.toml`` is this text
+    (``python scripts/body_suspension_example.py``).
+    """
+    from ..templates import study_template
+
+    text = study_template("full_car", name=name, n=n, validation=validation, candidates=candidates, verify=verify,
+                          executor=executor)
+    head, tail = text.split("[constraints]\n", 1)
+    tail = tail.split("\n\n", 1)[1]  # drop the template's commented example
+    body = "\n".join(reference_constraints(FullCar(), ride_slack, jturn_slack))
+    return f"{head}[constraints]\n{body}\n\n{tail}"
