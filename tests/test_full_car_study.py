@@ -130,3 +130,21 @@ def test_demo_refuses_an_unknown_model(tmp_path):
     assert result.exit_code != 0
     assert "--model: 'half_car' is not one of full_car, quarter_car" in result.output
     assert not (tmp_path / "d").exists()
+
+
+def test_example_has_the_seed_set_up():
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "body_suspension.toml"
+    study = Study.open(example)
+    spec = study.spec
+    assert study.model.name == "full_car" and len(study.model.space) == 36
+    assert (spec.doe.n, spec.doe.validation, spec.search.n, spec.verify.max_designs) == (1024, 100, 10**6, 200)
+    # every ride index may worsen by 5 %, every J-turn index stays within 5 % of its target
+    assert len(spec.constraints) == 40
+    targets = {o.name: o.target for o in study.objectives() if o.sense == "target"}
+    assert len(targets) == 8
+    for name, target in targets.items():
+        c = spec.constraints[name]
+        assert sorted((c.min, c.max)) == pytest.approx(sorted((0.95 * target, 1.05 * target)), rel=1e-5)
+

@@ -2,8 +2,10 @@
 
 A nonlinear lateral-yaw-roll model at constant forward speed ``V``, four wheels
 with per-wheel load transfer and Magic Formula tyres with first-order
-relaxation, driven by the same 36 body-suspension design variables as the ride
-model (``BODY_VARIABLES``), so that one design is one car in both.
+relaxation, driven by the ride model's 36 body-suspension design variables
+(:func:`chassisopt.vehicle.full_car.variables`) on the ride model's vehicle
+(:class:`~chassisopt.vehicle.reference_car.ReferenceCar`), so that one design is
+one car in both.
 
 States (one row per design), ISO 8855 axes (x forward, y left, z up; roll
 positive when the left side goes up)::
@@ -124,34 +126,25 @@ class HandlingParameters:
     Every field carries ``unit`` and ``source`` in its metadata
     (``dataclasses.fields(HandlingParameters)``): [S] cited source, [C]
     computed, [E] engineering estimate, [M] formula from memory, ``calibration``
-    fitted to the seed's Tab. 4 by ``scripts/calibrate_handling.py``. The vehicle
-    data shared with the ride model are BODY_VARIABLES.md's (PHYSICS §2.6).
+    fitted to the seed's Tab. 4 by ``scripts/calibrate_handling.py``.
+
+    The vehicle data shared with the ride model are not copied here: they are
+    read-only attributes of the same names that return the fields of the car
+    (``total_mass``, ``wheelbase``, ``cg_to_front_axle``, ``cg_height``,
+    ``front_track``, ``rear_track``, ``front_unsprung_mass``,
+    ``rear_unsprung_mass``, the damper curves and knee, the bump- and
+    rebound-stop data, ``bushing_progressive_range`` and the bushings'
+    ``*_max_force``; ``sprung_roll_inertia`` / ``sprung_yaw_inertia`` are the
+    car's ``body_roll_inertia`` / ``body_yaw_inertia``,
+    ``subframe_mount_half_spacing`` its ``subframe_mount_lateral``,
+    ``tyre_unloaded_radius`` / ``tyre_vertical_stiffness`` its tyre's).
 
     Parameters
     ----------
-    total_mass, wheelbase, cg_to_front_axle, cg_height : float
-        1330 kg, 2.60 m, 1.04 m (60/40), 0.54 m [E/S, §2.6].
-    front_track, rear_track : float, m
-        1.50 / 1.48 [E, §2.6].
-    front_unsprung_mass, rear_unsprung_mass : float, kg
-        Per corner, 40 / 35 [S/E, §2.6].
-    sprung_roll_inertia, sprung_yaw_inertia : float, kg·m²
-        About the sprung centre of gravity, 420 / 2000 [E, §2.6].
-    tyre_unloaded_radius, tyre_vertical_stiffness : float
-        205/55 R16: 0.316 m, 230 kN/m (wheel-centre height of the unsprung masses) [C/E, §1.6].
-    front_/rear_damper_bump_low_speed, _rebound_low_speed, _high_speed_ratio : float
-        Reference damper curves at the wheel, c_bl / c_rl (N·s/m) and r_h [E, §1.2].
-    damper_knee_speed, damper_knee_smoothing, damper_sign_smoothing : float, m/s
-        V0 and the regularisation of the knee and of the bump/rebound switch [E, §1.2].
-    bump_stop_max_force, bump_stop_range : float
-        F_max 8000 N and X_max - X_it 25 mm of the bump stops, both axles [E, §1.1].
-    rebound_stop_engagement, rebound_stop_range, rebound_stop_max_force, rebound_stop_exponent
-        Rebound stop: 80 mm, 25 mm, 8000 N, 3 [E].
-    bushing_progressive_range : float, m
-        X_max - X_it = 4 mm of every bushing and mount [E, BODY_VARIABLES.md].
-    lca_front_bushing_y_max_force, lca_rear_bushing_y_max_force,
-    subframe_front_mount_x_max_force, subframe_rear_mount_x_max_force : float, N
-        F_max of the progressive laws, 3-10 kN [E, §1.1].
+    car : ReferenceCar
+        The vehicle, shared with the ride model (``chassisopt.vehicle.reference_car``).
+    car_file : str
+        TOML vehicle file (:meth:`ReferenceCar.from_toml`) replacing ``car``; empty keeps ``car``.
     tyre_file : str
         Magic Formula property file: the shipped Pacejka (2006) 205/60R15 set,
         or the path of a user's ``.tir`` (absolute, or relative to the working
