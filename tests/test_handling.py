@@ -13,11 +13,11 @@ import pytest
 from chassisopt import check_model
 from chassisopt.errors import ConfigError
 from chassisopt.simulate.base import FAILED, OK, Model
+from chassisopt.vehicle.full_car import variables
 from chassisopt.vehicle.handling import (
     JTURN_INDEXES,
     Handling,
     HandlingParameters,
-    body_suspension_variables,
     step_response_metrics,
 )
 
@@ -69,7 +69,9 @@ def column(name: str) -> int:
 def test_contract(model):
     assert isinstance(model, Model) and model.name == "handling"
     assert list(model.space.names) == BODY_NAMES
-    assert [v.name for v in body_suspension_variables()] == BODY_NAMES
+    # one car in both models: the ride model's variables, references from the reference car
+    assert [(v.name, v.unit, v.lower, v.upper, v.reference, v.scale) for v in model.space] == \
+        [(v.name, v.unit, v.lower, v.upper, v.reference, v.scale) for v in variables()]
     assert model.space["front_spring_stiffness"].reference == 24.1 and model.space["front_spring_stiffness"].scale == 1e3
     assert model.space["lca_front_bushing_y_stiffness"].lower == 5000.0
     assert model.space["subframe_rear_mount_x_linear_limit"].unit == "mm"
@@ -274,7 +276,7 @@ def test_overshoot_of_a_second_order_response_and_the_settling_check():
 
 
 def test_a_spinning_car_and_a_limit_cycle_are_failed_rows():
-    spinner = Handling(HandlingParameters(rear_roll_steer=0.8, steering_compliance=0.0, front_roll_steer=0.0,
+    spinner = Handling(HandlingParameters(rear_roll_steer=1.6, steering_compliance=0.0, front_roll_steer=0.0,
                                           duration=2.5))
     ev = spinner.evaluate(spinner.space.reference, condition="jturn_100")
     assert ev.status[0] == FAILED and np.isnan(ev.Y).all()
@@ -300,7 +302,9 @@ def test_every_handling_variable_moves_a_jturn_index(model, sweep):
         assert by_name[name].max() == 0.0, name
     # roll stiffness: stiffer springs roll less; a larger rear share of it moves load transfer to the
     # rear axle, which then slips more (more sideslip) and understeers less (more lateral acceleration)
-    assert by_name["front_spring_stiffness"][column("roll_angle")] > 0.2
+    # (measured 10.5 % across the front spring's range: the jounce bumpers, engaged at 35 mm on the
+    # outer wheel in this turn, carry part of the roll moment)
+    assert by_name["front_spring_stiffness"][column("roll_angle")] > 0.08
     j = model.space.index("rear_spring_stiffness")
     soft, stiff = Y[1 + 2 * j], Y[2 + 2 * j]
     assert stiff[column("roll_angle")] < soft[column("roll_angle")]

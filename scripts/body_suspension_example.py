@@ -1,0 +1,51 @@
+"""Write the body-suspension study file (examples/body_suspension.toml) with the seed paper's set-up.
+
+The study is ``chassisopt init full_car`` (36 variables, 9 ride conditions and
+the J-turn, ride indexes minimised, J-turn indexes as goal-programming targets
+at the reference car's values) with the seed's sizes (1024 Sobol runs, 100
+validation runs, 10^6 candidates, 200 verified) and constraints in the seed's
+way: with 40 objectives almost every candidate is non-dominated, so every ride
+index may be worse than the reference car's by at most ``--ride-slack`` and
+every J-turn index may leave its target by at most ``--jturn-slack``. The
+reference car's ride indexes are simulated here (exact model, one design, all
+nine conditions).
+
+Run::
+
+    python scripts/body_suspension_example.py                      # the example
+    python scripts/body_suspension_example.py --n 128 --validation 32 --candidates 100000 \\
+        --verify 30 --output studies/body-small/study.toml           # a reduced study
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from chassisopt.vehicle.body_suspension import study_file
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--n", type=int, default=1024, help="training designs (Sobol)")
+    parser.add_argument("--validation", type=int, default=100, help="validation designs")
+    parser.add_argument("--candidates", type=int, default=1_000_000, help="candidates searched on the surrogates")
+    parser.add_argument("--verify", type=int, default=200, help="Pareto designs verified with the exact model")
+    parser.add_argument("--ride-slack", type=float, default=0.05, help="share a ride index may worsen")
+    parser.add_argument("--jturn-slack", type=float, default=0.05, help="share a J-turn index may leave its target")
+    parser.add_argument("--name", default="body-suspension")
+    parser.add_argument("--output", type=Path, default=ROOT / "examples" / "body_suspension.toml")
+    args = parser.parse_args()
+    start = time.perf_counter()
+    text = study_file(name=args.name, n=args.n, validation=args.validation, candidates=args.candidates,
+                      verify=args.verify, ride_slack=args.ride_slack, jturn_slack=args.jturn_slack)
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(text, encoding="utf-8")
+    print(f"wrote {args.output} ({time.perf_counter() - start:.1f} s)")
+
+
+if __name__ == "__main__":
+    main()
