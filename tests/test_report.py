@@ -531,3 +531,19 @@ def test_a_front_above_front_points_is_drawn_as_densities_with_every_design_coun
         assert isinstance(static.parallel_plot(r), matplotlib.figure.Figure)
     text = write_report(Study.open(folder), static=False).html.read_text(encoding="utf-8")
     assert 'data-figure="front_spread"' in text and "more than <code>[report] front_points</code>" in text
+
+
+def test_the_engine_example_report_opens_in_headless_chromium(tmp_path):
+    """The engine-suspension example (two mounts + rod, 40 displacement constraints) at reduced size."""
+    text = study_template("engine_two_mounts_rod", name="engine-small", n=64, validation=16, executor="serial",
+                          candidates=20_000, verify=12)
+    study = Study.open(write_study(tmp_path, text))
+    study.run()
+    with query.open_study(study.folder) as r:
+        _, expected, _ = report_html_module.report_html(r)
+        assert query.missing(r) == []
+    seen = _open_in_chromium(study.folder / "report" / "report.html", tmp_path, "report-engine")
+    assert seen["problems"] == [] and seen["missing"] == []
+    assert [f["name"] for f in seen["rendered"]] == expected and len(expected) >= 10
+    for f in seen["rendered"]:
+        assert f["drawn"] and f["svg"] >= 1 and f["height"] > 200 and f["marks"] > 0, f
