@@ -42,7 +42,7 @@ start is discarded.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
@@ -61,6 +61,7 @@ from .components import (
 from .integrate import integrate
 from .road import cleat, iso8608_profile, pothole
 from .tyre import TyreVertical, _point_contact_force
+from .parameter import parameter as _p
 
 __all__ = ["QuarterCar", "QuarterCarParameters", "QuarterCarModes", "QuarterCarProblem", "STATE_NAMES"]
 
@@ -69,10 +70,6 @@ EQUATIONS_VERSION = 1
 
 STATE_NAMES = ("z_body", "v_body", "z_wheel", "v_wheel", "friction_force")
 
-
-def _p(default: object, unit: str, source: str, doc: str = "") -> object:
-    """A dataclass field carrying its unit and source tag (PHYSICS: [S]/[C]/[E]/[M])."""
-    return field(default=default, metadata={"unit": unit, "source": source, "doc": doc})
 
 
 @dataclass(frozen=True)

@@ -26,13 +26,14 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError, suggest
 from .tyre import TyreVertical
+from .parameter import parameter as _p
 
 __all__ = ["ReferenceCar", "BUSHINGS", "reference_car"]
 
@@ -58,10 +59,6 @@ _SIGNED = frozenset({
     "lca_front_bushing_inboard", "lca_rear_bushing_inboard", "subframe_mount_lateral",
 })
 
-
-def _p(default: object, unit: str, source: str, doc: str) -> object:
-    """A dataclass field carrying its unit, source tag and one line of meaning."""
-    return field(default=default, metadata={"unit": unit, "source": source, "doc": doc})
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ conditions and the :class:`FullCarRide` model.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -22,6 +22,7 @@ from .assembly import COORDINATES, NOISE_PATHS, WHEELS, Assembly, assemble
 from .equations import N_POS, N_STATES, STATE_NAMES, Designs, FullCarRHS, RoadTable, static_equilibrium
 from .events import road_table
 from .indexes import EventRecorder, NoiseTransferFunctions, load_noise_transfer_functions, sound_pressure
+from ..parameter import parameter as _p
 
 __all__ = ["FullCarRide", "FullCarParameters", "FullCarProblem", "variables", "CONDITIONS"]
 
@@ -31,9 +32,6 @@ _FREE = ("body_x", "body_y", "body_yaw", "fl_x", "fl_y", "fr_x", "fr_y", "rl_x",
 #: Bumped when the equations change, so a study store never mixes results of two versions.
 EQUATIONS_VERSION = 1
 
-
-def _p(default: object, unit: str, source: str, doc: str = "") -> object:
-    return field(default=default, metadata={"unit": unit, "source": source, "doc": doc})
 
 
 @dataclass(frozen=True)

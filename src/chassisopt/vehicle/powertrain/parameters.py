@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import ConfigError, suggest
+from ..parameter import parameter as _p
 
 __all__ = [
     "Mount",
@@ -40,12 +41,6 @@ __all__ = [
 LAYOUT_NAMES = ("three_mounts", "two_mounts_rod", "three_mounts_rod")
 _AXES = ("x", "y", "z")
 
-
-def _p(default: object, unit: str, source: str, doc: str = "") -> object:
-    """A dataclass field carrying its unit and source tag."""
-    if isinstance(default, (list, dict)):
-        return field(default_factory=lambda: default, metadata={"unit": unit, "source": source, "doc": doc})
-    return field(default=default, metadata={"unit": unit, "source": source, "doc": doc})
 
 
 def _in(unit: str) -> str:
