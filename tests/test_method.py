@@ -104,3 +104,14 @@ def test_improvement_table_and_choice():
     assert choose_design(Y, F, y_ref, names, objectives, pick="index", index="c.force") == 2
     text = table.to_text()
     assert "Goal programming" in text and "-10.0%" in text
+    assert f"mean |variation| over 1 targets: {100 * 0.1 / 3.2:.1f} %" in text
+
+
+def test_improvement_table_of_targets_only_says_so():
+    objectives = [Objective("j.roll", "target", 3.2), Objective("j.beta", "target", -1.4)]
+    table = improvement_table(np.array([3.0, -1.5]), np.array([3.2, -1.4]), ["j.roll", "j.beta"], objectives)
+    text = table.to_text()
+    assert "nan" not in text
+    assert "every objective is a goal-programming target" in text
+    mean = (100 * 0.2 / 3.2 + 100 * 0.1 / 1.4) / 2
+    assert f"mean |variation| over 2 targets: {mean:.1f} %, largest {100 * 0.1 / 1.4:.1f} %" in text

@@ -74,6 +74,19 @@ class ImprovementTable:
     average_improvement: float
     label: str = "chosen design"
 
+    def target_variation(self) -> np.ndarray:
+        """|Δ%| of the goal-programming rows from their targets (finite values only)."""
+        v = np.abs(self.delta[[k == "target" for k in self.kind]])
+        return v[np.isfinite(v)]
+
+    def summary(self) -> str:
+        """One phrase for a caption: the average improvement, or the targets' mean variation."""
+        if any(k != "target" for k in self.kind):
+            return f"average improvement {self.average_improvement:.2f} %"
+        v = self.target_variation()
+        return (f"goal-programming targets only: mean |variation| {v.mean():.2f} %" if v.size
+                else "no index to compare")
+
     def to_text(self) -> str:
         lines = [f"Improvement of the {self.label} with respect to the reference (Δ%; negative is better "
                  "for indexes to minimise)",
@@ -83,11 +96,18 @@ class ImprovementTable:
             cond, _, idx = n.rpartition(".")
             row = f"{cond:<14s} {idx:<28s} {u:<8s} {r:>11.4g} {d:>11.4g} {dl:>+7.1f}%"
             (goal_rows if k == "target" else lines).append(row)
-        lines.append(f"average improvement over {sum(k != 'target' for k in self.kind)} indexes: "
-                     f"{self.average_improvement:.1f} %")
+        judged = sum(k != "target" for k in self.kind)
+        if judged:
+            lines.append(f"average improvement over {judged} indexes: {self.average_improvement:.1f} %")
+        else:
+            lines.append("no index to minimise or maximise: every objective is a goal-programming target")
         if goal_rows:
             lines.append("Goal programming: variation with respect to the target")
             lines.extend(goal_rows)
+            variation = self.target_variation()
+            if variation.size:
+                lines.append(f"mean |variation| over {variation.size} targets: {variation.mean():.1f} %, "
+                             f"largest {variation.max():.1f} %")
         return "\n".join(lines)
 
 

@@ -325,7 +325,7 @@ def improvement_figure(r: q.StudyReader) -> go.Figure | None:
               for k, d in zip(table["kind"], table["delta_pct"])]
     fig = go.Figure(go.Bar(x=table["delta_pct"], y=table["objective"], orientation="h", marker_color=colors,
                            hovertemplate="%{y}: %{x:+.2f} %<extra></extra>"))
-    fig.update_layout(title=f"{table.attrs['label']}: Δ% against the reference (average improvement "
-                            f"{table.attrs['average_improvement']:.2f} %)", xaxis_title="Δ% (green: better)",
+    fig.update_layout(title=f"{table.attrs['label']}: Δ% against the reference ({table.attrs['summary']})",
+                      xaxis_title="Δ% (green: better)",
                       height=120 + 28 * len(table), yaxis=dict(autorange="reversed"), **_LAYOUT)
     return fig

@@ -350,8 +350,8 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
             tab10 = imp.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"})
             parts.append(table_html(tab10, name="improvement",
                                     caption=f"Improvement of the {imp.attrs['label']} with respect to the reference "
-                                            f"(Δ%; negative is better for indexes to minimise); average improvement "
-                                            f"{imp.attrs['average_improvement']:.2f} %"))
+                                            f"(Δ%; negative is better for indexes to minimise); "
+                                            f"{imp.attrs['summary']}"))
             chosen = q.chosen_design(r)
             vars_frame = pd.DataFrame({"variable": list(r.space.names),
                                        "unit": [v.unit for v in r.space],
@@ -363,7 +363,7 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
             if other is not None:
                 dec = r.done("decide")
                 parts.append(f"<details><summary>The {_esc(other.attrs['label'])} (verified design "
-                             f"{dec['balanced_row']}; average improvement {other.attrs['average_improvement']:.2f} %)"
+                             f"{dec['balanced_row']}; {other.attrs['summary']})"
                              "</summary>"
                              + table_html(other.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"}),
                                           name="improvement_other") + "</details>")

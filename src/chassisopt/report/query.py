@@ -625,7 +625,7 @@ def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
     Columns: ``condition``, ``index``, ``objective`` (full name), ``unit``,
     ``kind`` (min, max, target), ``reference``, ``design``, ``delta_pct``
     (Δ% against the reference, or against the target for a target objective).
-    The table's ``attrs`` hold ``label`` and ``average_improvement`` (%).
+    The table's ``attrs`` hold ``label``, ``average_improvement`` (%) and ``summary`` (a caption phrase).
     None before ``decide``.
     """
     if which not in ("chosen", "balanced"):
@@ -647,7 +647,8 @@ def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
                           "index": [n.rpartition(".")[2] for n in table.names], "objective": list(table.names),
                           "unit": list(table.units), "kind": list(table.kind), "reference": table.reference,
                           "design": table.design, "delta_pct": table.delta})
-    frame.attrs.update(label=label, average_improvement=table.average_improvement, text=table.to_text())
+    frame.attrs.update(label=label, average_improvement=table.average_improvement, text=table.to_text(),
+                       summary=table.summary())
     return frame
 
 

@@ -251,7 +251,7 @@ def improvement_plot(r: q.StudyReader):
     ax.axvline(0, color="black", lw=0.8)
     ax.tick_params(labelsize=7)
     ax.set_xlabel("Δ% against the reference (green: better)", fontsize=8)
-    ax.set_title(f"{table.attrs['label']}: average improvement {table.attrs['average_improvement']:.2f} %",
+    ax.set_title(f"{table.attrs['label']}: {table.attrs['summary']}",
                  fontsize=9)
     return fig
 
