@@ -41,7 +41,7 @@ from scipy.stats import qmc
 from chassisopt.simulate import simulate
 from chassisopt.simulate.executors import ProcessExecutor, SerialExecutor
 from chassisopt.vehicle.full_car import FullCarRide
-from chassisopt.vehicle.full_car.sweep import variable_sweep
+from chassisopt.screening import variable_sweep
 
 
 def sobol_designs(model: FullCarRide, n: int, seed: int) -> np.ndarray:

@@ -3,7 +3,7 @@
 Each variable goes to the lower and to the upper end of its admissible range
 with the others at the reference; the table gives the change of every J-turn
 index from the lower to the upper end, in % of the reference car's value
-(``100 (y(upper) - y(lower)) / |y(reference)|``). All 73 designs run as one batch.
+(``100 (y(upper) - y(lower)) / |y(reference)|``), from :func:`chassisopt.screening.variable_sweep`.
 
 Run::
 
@@ -16,35 +16,17 @@ import time
 
 import numpy as np
 
+from chassisopt.screening import variable_sweep
 from chassisopt.vehicle.handling import Handling
-
-
-def sweep(model: Handling) -> tuple[np.ndarray, np.ndarray]:
-    """The reference row and the (lower, upper) rows of every variable: Y of shape (1 + 2 n_vars, n_indexes)."""
-    space = model.space
-    X = np.repeat(space.reference, 1 + 2 * len(space), axis=0)
-    for j, var in enumerate(space):
-        X[1 + 2 * j, j] = var.lower
-        X[2 + 2 * j, j] = var.upper
-    ev = model.evaluate(X, condition="jturn_100")
-    if not ev.ok.all():
-        bad = int(np.flatnonzero(~ev.ok)[0])
-        raise RuntimeError(f"row {bad}: {ev.message[bad]}")
-    return X, ev.Y
-
-
-def changes(model: Handling, Y: np.ndarray) -> np.ndarray:
-    """Change lower -> upper of every index, % of |reference|: shape (n_vars, n_indexes)."""
-    ref = Y[0]
-    return 100.0 * (Y[2::2] - Y[1::2]) / np.abs(ref)
 
 
 def main() -> None:
     model = Handling()
     start = time.perf_counter()
-    X, Y = sweep(model)
+    sweep = variable_sweep(model, conditions=["jturn_100"])
     elapsed = time.perf_counter() - start
-    delta = changes(model, Y)
+    # change lower -> upper of every index, % of |reference|: shape (n_vars, n_indexes)
+    delta = 100.0 * (sweep.upper - sweep.lower)
     cond = model.condition("jturn_100")
     short = {"lateral_acc": "a_y", "sideslip_angle": "β", "roll_angle": "roll", "lateral_acc_delay": "D50 a_y",
              "yaw_rate_delay": "D50 r", "roll_angle_delay": "D50 roll", "yaw_rate_overshoot": "r overshoot",
@@ -59,7 +41,7 @@ def main() -> None:
     print("and linear limits (the bushing exponents, and the front lower-arm bushings' linear limits: they")
     print("stay below the smallest linear limit of 0.5 mm). The jounce bumpers, engaged at 35/32 mm, are")
     print("reached by the outer wheels, so their engagement and exponent act.\n")
-    ref = ", ".join(f"{short[i.name]} {v:.4g} {i.unit}" for i, v in zip(cond.indexes, Y[0]))
+    ref = ", ".join(f"{short[i.name]} {v:.4g} {i.unit}" for i, v in zip(cond.indexes, sweep.reference))
     print(f"Reference car: {ref}.\n")
     print("| variable | range | " + " | ".join(short[i.name] for i in cond.indexes) + " |")
     print("|---|---|" + "---:|" * len(cond.indexes))
@@ -68,7 +50,7 @@ def main() -> None:
         print(f"| `{var.name}` | {var.lower:g}-{var.upper:g} {var.unit} | {cells} |")
     moved = [v.name for j, v in enumerate(model.space) if np.abs(delta[j]).max() > 0]
     print(f"\n{len(moved)} of {len(model.space)} variables move at least one J-turn index; "
-          f"{len(X)} J-turns in {elapsed:.1f} s.")
+          f"{2 * len(sweep.variables) + 1} J-turns in {elapsed:.1f} s.")
 
 
 if __name__ == "__main__":

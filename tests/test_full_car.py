@@ -392,7 +392,7 @@ def test_example_vehicle_file_is_the_reference_car():
 
 def test_variable_sweep_of_named_variables_matches_direct_evaluation():
     """A sweep of some variables moves only those, and its change is |Y(bound) - Y(ref)| / |Y(ref)|."""
-    from chassisopt.vehicle.full_car.sweep import variable_sweep
+    from chassisopt.screening import variable_sweep
     from chassisopt.vehicle.quarter_car import QuarterCar
 
     qc = QuarterCar()

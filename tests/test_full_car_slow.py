@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from chassisopt.vehicle.full_car import FullCarRide
-from chassisopt.vehicle.full_car.sweep import variable_sweep
+from chassisopt.screening import variable_sweep
 
 pytestmark = pytest.mark.slow
 

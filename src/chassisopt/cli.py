@@ -376,6 +376,85 @@ def dashboard_cmd(study: Path = typer.Argument(..., help="study folder or file (
             raise
         raise ConfigError(f"dashboard: needs {exc.name!r}: pip install 'chassisopt[dashboard]'") from None
     serve(study, host=host, port=port, allow_run=allow_run, echo=typer.echo)
+
+
+@app.command("screen")
+@_guard
+def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
+               threshold: str = typer.Option("1.0", "--threshold", metavar="PERCENT",
+                                             help="change of an index, in % of its reference value, that a "
+                                                  "variable must reach to pass"),
+               conditions: Optional[str] = typer.Option(None, "--conditions", help="running conditions to "
+                                                        "sweep, comma-separated (default: the study's)"),
+               out: Optional[Path] = typer.Option(None, "--out", help="folder for screening.csv and screening.md, "
+                                                  "or a .md/.csv file whose stem names both (default: the study "
+                                                  "folder)"),
+               executor: Optional[str] = typer.Option(None, help="serial | processes | dask (default: the "
+                                                                 "study's run.executor)")) -> None:
+    """Sweep each variable to both bounds, one at a time, and name those that move no index (read-only on the study)."""
+    import math
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from .errors import suggest
+    from .screening import screening_advice, variable_sweep, write_screening
+
+    try:
+        percent = float(threshold)
+    except ValueError:
+        raise ConfigError(f"--threshold: {threshold!r} is not a number (a change in %, e.g. 1.0)") from None
+    if not (math.isfinite(percent) and percent > 0):
+        raise ConfigError(f"--threshold: must be a positive number of percent, got {threshold!r}")
+    if executor is not None and executor not in ("serial", "processes", "dask"):
+        raise ConfigError(f"--executor: {executor!r} is not one of serial, processes, dask")
+    s = _open(study)
+    known = [c.name for c in s.model.conditions]
+    names = None
+    if conditions is not None:
+        names = [c.strip() for c in conditions.split(",") if c.strip()]
+        if not names:
+            raise ConfigError(f"--conditions: {conditions!r} names no running condition; the study's are "
+                              f"{', '.join(known)}")
+        for c in names:
+            if c not in known:
+                raise ConfigError(f"--conditions: {c!r} is not a running condition of {s.path}"
+                                  f"{suggest(c, known)}; its conditions are {', '.join(known)}")
+    n_cond = len(names or known)
+    typer.echo(f"screening {len(s.space)} variables of {s.model.name}: {2 * len(s.space) + 1} designs x "
+               f"{n_cond} running conditions ...", err=True)
+    t0 = time.perf_counter()
+    sweep = variable_sweep(s.model, conditions=names, executor=s.executor(kind=executor),
+                           batch_size=s.spec.run.batch_size, timeout=s.spec.run.timeout)
+    seconds = time.perf_counter() - t0
+    fraction = percent / 100.0
+    table = Table(title=f"One-at-a-time sweep: change of each index against the reference design "
+                        f"({2 * len(s.space) + 1} designs x {n_cond} conditions, {seconds:.1f} s)",
+                  caption="at lower / at upper: signed change of the index it moves most, with the variable at "
+                          "its lower / upper bound")
+    for col in ("variable", "range", "largest change", "index it moves most", "at lower", "at upper",
+                f">= {percent:g} %"):
+        table.add_column(col, justify="left" if col in ("variable", "index it moves most") else "right",
+                         overflow="fold")
+    for r in sweep.summary(fraction):
+        table.add_row(r["variable"], f"{r['lower']:g} to {r['upper']:g} {r['unit']}", f"{r['largest_pct']:.2f} %",
+                      r["index"], f"{r['at_lower_pct']:+.2f} %", f"{r['at_upper_pct']:+.2f} %",
+                      "yes" if r["passes"] else "[bold red]no[/]")
+    console = Console(width=max(150, Console().width))
+    console.print(table)
+    inert = sweep.inert(fraction)
+    if inert:
+        console.print(f"inert (move no index by {percent:g} % or more): {', '.join(inert)}", highlight=False)
+    else:
+        console.print(f"no inert variable: each moves some index by {percent:g} % or more", highlight=False)
+    advice = screening_advice(s, inert)
+    if advice:
+        console.print(advice, highlight=False, markup=False)
+    paths = write_screening(sweep, out if out is not None else s.folder, threshold=fraction,
+                            title=f"Screening of the design variables of {Path(s.path).name}", advice=advice)
+    typer.echo(f"wrote {paths[0]} and {paths[1]}")
+
+
 #: The demo's sizes per model: training and validation designs, candidates, verified designs.
 #: full_car: the body-suspension study (10 conditions, 40 objectives) at a size that runs in minutes.
 _DEMO_SIZES = {"full_car": (64, 16, 50_000, 20), "quarter_car": (256, 64, 200_000, 50)}
