@@ -265,3 +265,21 @@ def test_a_study_that_does_not_validate_exits_2(function_study):
     assert result.exit_code == 2, out
     assert len(out.splitlines()) == 1 and out.startswith(f"error: {path}: variables.dead"), out
     assert "(10)" in out and not (function_study / "screening.csv").exists()
+
+
+def test_batch_solver_study_screens_through_the_same_path(tmp_path):
+    """A command-line solver model: the spring rate moves the natural frequency as sqrt(k) does."""
+    from test_batch import write
+
+    path = write(tmp_path, modes=("ok", "exit_nonzero"))
+    result = _screen(str(path), "--conditions", "ok")
+    assert result.exit_code == 0, result.output
+    rows = {r["index"]: r for r in _csv(tmp_path / "screening.csv")}
+    frequency = rows["ok.frequency"]  # reference 20 N/mm, bounds 10 and 40 N/mm
+    assert float(frequency["change_at_lower_pct"]) == pytest.approx(100 * (np.sqrt(0.5) - 1), rel=1e-6)
+    assert float(frequency["change_at_upper_pct"]) == pytest.approx(100 * (np.sqrt(2.0) - 1), rel=1e-6)
+    assert "no inert variable" in result.output
+    result = _screen(str(path), "--conditions", "exit_nonzero")
+    assert result.exit_code == 1
+    assert ("error: variable_sweep: the reference design failed in condition 'exit_nonzero': failed: "
+            "batch:python/exit_nonzero: solver ended with exit code 3") in result.output and "(2 more sweep designs failed)" in result.output

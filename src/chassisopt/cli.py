@@ -421,8 +421,8 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
                 raise ConfigError(f"--conditions: {c!r} is not a running condition of {s.path}"
                                   f"{suggest(c, known)}; its conditions are {', '.join(known)}")
     n_cond = len(names or known)
-    typer.echo(f"screening {len(s.space)} variables of {s.model.name}: {2 * len(s.space) + 1} designs x "
-               f"{n_cond} running conditions ...", err=True)
+    typer.echo(f"screening {len(s.space)} variable(s) of {s.model.name}: {2 * len(s.space) + 1} designs x "
+               f"{n_cond} running condition(s) ...", err=True)
     t0 = time.perf_counter()
     sweep = variable_sweep(s.model, conditions=names, executor=s.executor(kind=executor),
                            batch_size=s.spec.run.batch_size, timeout=s.spec.run.timeout)
