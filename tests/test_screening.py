@@ -282,4 +282,5 @@ def test_batch_solver_study_screens_through_the_same_path(tmp_path):
     result = _screen(str(path), "--conditions", "exit_nonzero")
     assert result.exit_code == 1
     assert ("error: variable_sweep: the reference design failed in condition 'exit_nonzero': failed: "
-            "batch:python/exit_nonzero: solver ended with exit code 3") in result.output and "(2 more sweep designs failed)" in result.output
+            "batch:python/exit_nonzero: solver ended with exit code 3") in result.output
+    assert "(2 more sweep designs failed)" in result.output

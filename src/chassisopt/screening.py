@@ -168,11 +168,11 @@ def variable_sweep(model: Model, *, conditions: Sequence[str] | None = None,
     space = model.space
     names = list(space.names)
     ref = space.reference[0]
-    swept = names if variables is None else list(variables)
+    swept = names if variables is None else list(dict.fromkeys(variables))
     for v in swept:
         if v not in names:
             raise ConfigError(f"variable_sweep: {v!r} is not a variable of {model.name}{suggest(v, names)}")
-    cond_names = [c.name for c in model.conditions] if conditions is None else list(conditions)
+    cond_names = [c.name for c in model.conditions] if conditions is None else list(dict.fromkeys(conditions))
     conds = [model.condition(c) for c in cond_names]
     X = np.repeat(ref[None, :], 2 * len(swept) + 1, axis=0)
     columns = [names.index(v) for v in swept]
@@ -205,7 +205,8 @@ def variable_sweep(model: Model, *, conditions: Sequence[str] | None = None,
             var = space[swept[k]]
             what = f"{var.name} at its {bound} bound {X[i, columns[k]]:g} {var.unit}"
         more = f" ({len(failures) - 1} more sweep designs failed)" if len(failures) > 1 else ""
-        raise SimulationError(f"variable_sweep: {what} failed in condition {cond!r}: {status}: {msg}{more}")
+        where = f"condition {cond!r}" if cond else "the model's only running condition"
+        raise SimulationError(f"variable_sweep: {what} failed in {where}: {status}: {msg}{more}")
     Yall = np.concatenate([Y[c] for c in cond_names], axis=1)
     base = Yall[0]
     rel = (Yall[1:] - base) / np.where(np.abs(base) > 0, np.abs(base), 1.0)
@@ -245,11 +246,13 @@ def write_screening(sweep: VariableSweep, out: str | Path, *, threshold: float =
     csv_path.parent.mkdir(parents=True, exist_ok=True)
     sweep.write_csv(csv_path)
     inert = sweep.inert(threshold)
+    n_var, n_cond = len(sweep.variables), len(sweep.conditions)
     text = [f"# {title}", "",
-            f"Each of the {len(sweep.variables)} variables at its lower and at its upper bound, the others at the "
-            f"reference ({2 * len(sweep.variables) + 1} designs x {len(sweep.conditions)} running conditions); the change of "
-            f"each of the {len(sweep.indexes)} indexes is relative to the reference design. A variable passes if "
-            f"it moves some index by at least {100 * threshold:g} %. Every value: `{csv_path.name}`.", "",
+            f"Each of the {n_var} variables at its lower and at its upper bound, the others at the reference "
+            f"({2 * n_var + 1} designs x {n_cond} running conditions); the change of each of the "
+            f"{len(sweep.indexes)} indexes is relative to the reference design. A variable passes if it moves "
+            f"some index by at least {100 * threshold:g} % (an index that is exactly 0 at the reference counts "
+            f"its change in its own unit). Every value: `{csv_path.name}`.", "",
             sweep.markdown(threshold), "",
             f"Inert variables: {', '.join(f'`{v}`' for v in inert) if inert else 'none'}."]
     if advice:
