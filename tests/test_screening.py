@@ -284,3 +284,31 @@ def test_batch_solver_study_screens_through_the_same_path(tmp_path):
     assert ("error: variable_sweep: the reference design failed in condition 'exit_nonzero': failed: "
             "batch:python/exit_nonzero: solver ended with exit code 3") in result.output
     assert "(2 more sweep designs failed)" in result.output
+
+
+def test_removing_the_inert_tables_keeps_the_others_changes(tmp_path):
+    """Variables whose tables are removed stay at their reference: the others sweep exactly as before.
+
+    (An active variable is removed too, so a wrong fixed value would change the others' numbers.)
+    """
+    import re
+
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    for folder in (full, cut):
+        assert CliRunner().invoke(app, ["init", "quarter_car", str(folder)]).exit_code == 0
+    text = (cut / "study.toml").read_text()
+    text, n = re.subn(r"\[variables\.(bump_stop_engagement|damper_high_speed_ratio)\]\n(?:#.*\n)?(?:\w+ = .*\n)+", "", text)
+    assert n == 2
+    (cut / "study.toml").write_text(text)
+    assert _screen(str(full), "--conditions", "cleat_30", "--executor", "serial").exit_code == 0
+    result = _screen(str(cut), "--conditions", "cleat_30", "--executor", "serial")
+    assert result.exit_code == 0, result.output
+    assert "inert (move no index by 1 % or more): bump_stop_exponent" in result.output
+    rows_full = {(r["variable"], r["index"]): r for r in _csv(full / "screening.csv")}
+    rows_cut = _csv(cut / "screening.csv")
+    assert {r["variable"] for r in rows_cut} == {"spring_stiffness", "bump_stop_exponent",
+                                                 "damper_bump_low_speed_ratio", "damper_rebound_low_speed_ratio"}
+    for r in rows_cut:
+        same = rows_full[(r["variable"], r["index"])]
+        assert r["change_at_lower_pct"] == same["change_at_lower_pct"]
+        assert r["change_at_upper_pct"] == same["change_at_upper_pct"]
