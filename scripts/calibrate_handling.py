@@ -14,12 +14,15 @@ Run::
     python scripts/calibrate_handling.py --check   # only print the table of the current defaults
 
 The fitted values are the ``calibration`` defaults of
-:class:`chassisopt.vehicle.handling.HandlingParameters`.
+:class:`chassisopt.vehicle.handling.HandlingParameters` and, for the front
+anti-roll bar, of the car both models share
+(:class:`chassisopt.vehicle.reference_car.ReferenceCar`).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 
@@ -27,6 +30,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from chassisopt.vehicle.handling import Handling, HandlingParameters
+from chassisopt.vehicle.reference_car import ReferenceCar
 
 #: Tab. 4, computed column: sideslip (deg, magnitude), roll (deg), steady yaw rate (deg/s), D50 of a_y (s)
 TABLE_4 = {"sideslip": 1.4, "roll": 3.2, "yaw_rate": 13.0, "lateral_acc_delay": 0.11}
@@ -36,6 +40,15 @@ FITTED = (("steering_compliance", "deg/kN", math.degrees(1.0) * 1e3),
           ("rear_roll_steer", "-", 1.0),
           ("front_anti_roll_bar", "kN*m/rad", 1e-3),
           ("steering_lag", "s", 1.0))
+#: fitted parameters that belong to the car (shared with the ride model), not to HandlingParameters
+CAR_FIELDS = frozenset(f.name for f in dataclasses.fields(ReferenceCar))
+
+
+def with_values(base: HandlingParameters, values: dict[str, float]) -> HandlingParameters:
+    """*base* with the fitted *values* set, the car's fields on its car."""
+    car = {k: v for k, v in values.items() if k in CAR_FIELDS}
+    own = {k: v for k, v in values.items() if k not in CAR_FIELDS}
+    return base.evolve(car=base.vehicle().evolve(**car), **own) if car else base.evolve(**own)
 
 
 def jturn(parameters: HandlingParameters) -> dict[str, float]:
@@ -78,12 +91,12 @@ def main() -> None:
 
         def residual(z: np.ndarray) -> np.ndarray:
             x = z * scale
-            got = jturn(base.evolve(**{name: float(v) for (name, _, _), v in zip(FITTED, x)}))
+            got = jturn(with_values(base, {name: float(v) for (name, _, _), v in zip(FITTED, x)}))
             return np.array([got[k] / TABLE_4[k] - 1.0 for k in keys])
 
         fit = least_squares(residual, x0 / scale, diff_step=1e-3, xtol=1e-8, ftol=1e-8)
         x = fit.x * scale
-        base = base.evolve(**{name: float(v) for (name, _, _), v in zip(FITTED, x)})
+        base = with_values(base, {name: float(v) for (name, _, _), v in zip(FITTED, x)})
         print(f"fit: {fit.nfev} J-turns, {fit.message}")
         for (name, unit, factor), value in zip(FITTED, x):
             print(f"  {name} = {float(value):.6g}   ({value * factor:.4g} {unit})")

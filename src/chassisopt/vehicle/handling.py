@@ -25,8 +25,9 @@ the roll axis, ``I_xr = I_xs + m_s h_s²``::
 
 Suspension, per wheel at ``y_i = ±t/2``: the jounce ``-y_i φ`` loads the spring
 with its bump and rebound stops (seed eq. 2, PHYSICS §1.1), the extension speed
-``y_i φ̇`` the bilinear damper (§1.2), and the fixed anti-roll bar adds
-``-y_i K_arb φ / (t²/2)``; their sum ``F_susp,i`` gives the roll moment
+``y_i φ̇`` the bilinear damper (§1.2), and the car's anti-roll bar
+(``ReferenceCar.front_anti_roll_bar``, ``rear_anti_roll_bar``, the same bars as in
+the ride model) adds ``-y_i K_arb φ / (t²/2)``; their sum ``F_susp,i`` gives the roll moment
 ``M_susp = Σ y_i F_susp,i`` and the wheel load
 
     F_z,i = F_z,static,i + F_susp,i - (2 y_i / t) (F_y,axle h_rc + m_u,axle A h_wc) / t
@@ -132,7 +133,9 @@ class HandlingParameters:
     read-only attributes of the same names that return the fields of the car
     (``total_mass``, ``wheelbase``, ``cg_to_front_axle``, ``cg_height``,
     ``front_track``, ``rear_track``, ``front_unsprung_mass``,
-    ``rear_unsprung_mass``, the damper curves and knee, the bump- and
+    ``rear_unsprung_mass``, ``front_anti_roll_bar`` and ``rear_anti_roll_bar``
+    (N·m/rad of roll at the wheels; the front bar is calibrated to the seed's
+    Tab. 4 roll angle), the damper curves and knee, the bump- and
     rebound-stop data, ``bushing_progressive_range`` and the bushings'
     ``*_max_force``; ``sprung_roll_inertia`` / ``sprung_yaw_inertia`` are the
     car's ``body_roll_inertia`` / ``body_yaw_inertia``,
@@ -161,8 +164,6 @@ class HandlingParameters:
     steering_compliance : float, rad/N
         c_s: road-wheel steer per newton of front axle lateral force through the
         steering system (aligning torque) [calibration, §3.3].
-    front_anti_roll_bar, rear_anti_roll_bar : float, N·m/rad
-        Fixed anti-roll bars, at the wheels [calibration / E, §2.6].
     front_roll_centre_height, rear_roll_centre_height : float, m
         0.08 / 0.12 [E, §3.5].
     front_roll_steer, rear_roll_steer : float, rad/rad
@@ -209,8 +210,6 @@ class HandlingParameters:
     steering_ratio: float = _p(17.0, "-", "E", "overall steering ratio i_s")
     steering_lag: float = _p(0.04623, "s", "calibration", "handwheel-to-road-wheel lag τ_s")
     steering_compliance: float = _p(8.662e-6, "rad/N", "calibration", "steering-system compliance c_s")
-    front_anti_roll_bar: float = _p(10440.0, "N*m/rad", "calibration", "front anti-roll bar at the wheels")
-    rear_anti_roll_bar: float = _p(0.0, "N*m/rad", "E", "rear anti-roll bar at the wheels")
     front_roll_centre_height: float = _p(0.08, "m", "E", "front roll-centre height")
     rear_roll_centre_height: float = _p(0.12, "m", "E", "rear roll-centre height")
     front_roll_steer: float = _p(0.06, "rad/rad", "E", "front roll steer ε_f")
@@ -251,7 +250,7 @@ class HandlingParameters:
                 raise ConfigError(f"{where}: {f.name} must be finite, got {value!r}")
             object.__setattr__(self, f.name, float(value))
         signed = ("front_roll_steer", "rear_roll_steer", "subframe_steer_lever", "steering_compliance",
-                  "front_anti_roll_bar", "rear_anti_roll_bar", "front_roll_centre_height",
+                  "front_roll_centre_height",
                   "rear_roll_centre_height", "steering_start", "handwheel_angle", "lca_front_bushing_load_share")
         for f in fields(self):
             if f.name in signed or f.name in _NOT_NUMBERS:
@@ -305,6 +304,8 @@ class HandlingParameters:
     rear_track = _from_car("rear_track")
     front_unsprung_mass = _from_car("front_unsprung_mass")
     rear_unsprung_mass = _from_car("rear_unsprung_mass")
+    front_anti_roll_bar = _from_car("front_anti_roll_bar")
+    rear_anti_roll_bar = _from_car("rear_anti_roll_bar")
     #: the subframe is part of the sprung mass; its own roll and yaw inertias (a few kg·m²) are left out
     sprung_roll_inertia = _from_car("body_roll_inertia")
     sprung_yaw_inertia = _from_car("body_yaw_inertia")

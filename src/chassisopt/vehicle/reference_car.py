@@ -2,7 +2,8 @@
 
 One frozen parameter set, SI units inside, every field with its unit and a
 source tag in its metadata (PHYSICS.md: [S] cited source, [C] computed,
-[E] engineering estimate, [M] formula from memory)::
+[E] engineering estimate, [M] formula from memory, ``calibration`` fitted to the
+seed paper by ``scripts/calibrate_handling.py``)::
 
     >>> from dataclasses import fields
     >>> f = {f.name: f for f in fields(ReferenceCar)}["front_spring_stiffness"]
@@ -11,7 +12,7 @@ source tag in its metadata (PHYSICS.md: [S] cited source, [C] computed,
 
 The car is shared by the ride model (``chassisopt.vehicle.full_car``) and any
 other model of the same vehicle (mass, inertias, CG, wheelbase, tracks, springs,
-dampers, bushings). A user describes their own car in a TOML file:
+anti-roll bars, dampers, bushings), such as the handling model (``chassisopt.vehicle.handling``). A user describes their own car in a TOML file:
 :meth:`ReferenceCar.to_toml` writes every field with its unit and source as a
 comment, :meth:`ReferenceCar.from_toml` reads one back (fields left out keep the
 reference value; unknown keys are an error naming the key). Values in the file
@@ -136,6 +137,15 @@ class ReferenceCar:
     rebound_stop_max_force: float = _p(8000.0, "N", "E", "rebound stop F_max")
     rebound_stop_exponent: float = _p(3.0, "-", "E", "rebound stop exponent")
 
+    # -- anti-roll bars (at the wheels, shared by the ride and handling models) --------------
+    front_anti_roll_bar: float = _p(10440.0, "N*m/rad", "calibration",
+                                    "front anti-roll bar: roll moment per radian of relative left/right wheel "
+                                    "travel over the track, (z_left - z_right)/front_track, at the wheels "
+                                    "(fitted to the seed's Tab. 4 roll angle by scripts/calibrate_handling.py)")
+    rear_anti_roll_bar: float = _p(0.0, "N*m/rad", "E",
+                                   "rear anti-roll bar: roll moment per radian of relative left/right wheel "
+                                   "travel over the track, (z_left - z_right)/rear_track, at the wheels (0: none)")
+
     # -- dampers (at the wheel, PHYSICS 1.2) and friction (1.3) -----------------------------------
     front_damper_bump_low_speed: float = _p(1200.0, "N*s/m", "E", "front reference c_bl")
     front_damper_rebound_low_speed: float = _p(3000.0, "N*s/m", "E", "front reference c_rl")
@@ -198,7 +208,8 @@ class ReferenceCar:
             if value < 0 and f.name not in _SIGNED:
                 raise ConfigError(f"{where}: {f.name} must be finite and >= 0 {f.metadata['unit']}, got {value!r}")
             object.__setattr__(self, f.name, float(value))
-        zero_allowed = {"damper_knee_smoothing", "damper_sign_smoothing", "bushing_loss_factor"}
+        zero_allowed = {"damper_knee_smoothing", "damper_sign_smoothing", "bushing_loss_factor",
+                        "front_anti_roll_bar", "rear_anti_roll_bar"}
         for f in fields(self):
             if f.name != "tyre" and f.name not in zero_allowed | _SIGNED and getattr(self, f.name) <= 0:
                 raise ConfigError(f"{where}: {f.name} must be > 0 {f.metadata['unit']}, got {getattr(self, f.name)!r}")
@@ -270,7 +281,8 @@ class ReferenceCar:
             The file's text; :meth:`from_toml` reads it back to an equal car.
         """
         lines = ["# chassisopt vehicle description (SI units; each comment gives unit, [source tag] and meaning).",
-                 "# Source tags: S cited source, C computed, E engineering estimate, M formula from memory.",
+                 "# Source tags: S cited source, C computed, E engineering estimate, M formula from memory,",
+                 "# calibration fitted to the seed paper by scripts/calibrate_handling.py.",
                  "# A key left out keeps the reference value.", ""]
         for f in fields(self):
             if f.name == "tyre":

@@ -1,6 +1,6 @@
 """Geometry and assembly of the full-car ride model: coordinates, hard points, connector matrix.
 
-Every connector (spring, damper, bushing, tyre) has a deflection that is a
+Every connector (spring, damper, bushing, anti-roll bar, tyre) has a deflection that is a
 *linear* function of the generalised coordinates (small displacements about the
 design position, PHYSICS §2.2 item 1)::
 
@@ -57,15 +57,20 @@ _PIVOTS = tuple(f"rear_arm_pivot_{a}_{s}" for s in SIDES for a in ("x", "z"))
 _TYRE_Z = tuple(f"{w}_tyre_z" for w in WHEELS)
 _TYRE_X = tuple(f"{w}_tyre_x" for w in WHEELS)
 _TYRE_Y = tuple(f"{w}_tyre_y" for w in WHEELS)
-ELEMENTS = _SUSPENSION + _BUSHINGS + _PIVOTS + _TYRE_Z + _TYRE_X + _TYRE_Y
+_ANTI_ROLL_BARS = ("front_anti_roll_bar", "rear_anti_roll_bar")
+ELEMENTS = _SUSPENSION + _BUSHINGS + _PIVOTS + _TYRE_Z + _TYRE_X + _TYRE_Y + _ANTI_ROLL_BARS
 SUSPENSION = slice(0, 4)
 BUSHING = slice(4, 20)
 PIVOT = slice(20, 24)
 TYRE_Z = slice(24, 28)
 TYRE_X = slice(28, 32)
 TYRE_Y = slice(32, 36)
+#: deflection u = δ_left - δ_right of the axle's two suspension rows (wheel-equivalent jounce, m)
+ANTI_ROLL_BAR = slice(36, 38)
 
-#: Body attachment forces of the transfer-path noise synthesis (PHYSICS §2.5), 22 paths.
+#: Body attachment forces of the transfer-path noise synthesis (PHYSICS §2.5), 22 paths. The anti-roll
+#: bars' body reactions are not among them (PHYSICS §2.5 lists none): their element forces carry no weight
+#: in :attr:`Assembly.noise_paths`.
 NOISE_PATHS = (
     tuple(f"strut_top_{a}_{s}" for s in SIDES for a in ("x", "z"))
     + tuple(f"{b}_{s}" for s in SIDES for b in BUSHINGS[:4])
@@ -80,7 +85,7 @@ class Assembly:
 
     Attributes
     ----------
-    B : ndarray of shape (36, 24)
+    B : ndarray of shape (38, 24)
         Element deflections per coordinate (rows :data:`ELEMENTS`, columns q then ψ_arm).
     mass : ndarray of shape (22,)
         Diagonal generalised mass, kg or kg·m².
@@ -94,7 +99,7 @@ class Assembly:
         Tyre deflection at the design position, m.
     arm_yaw : ndarray of shape (16, 2)
         ``∂δ/∂ψ_arm`` of the bushing elements (the ψ columns of B's bushing rows).
-    noise_paths : ndarray of shape (36, 22)
+    noise_paths : ndarray of shape (38, 22)
         Body attachment force of each noise path as a combination of the element forces.
     seat : ndarray of shape (3,)
         Seat point relative to the body CG, m.
@@ -278,6 +283,10 @@ def assemble(car: ReferenceCar) -> Assembly:
             rows.append(kin.front_wheel(side)[a])
         for side, w in (("left", "rl"), ("right", "rr")):
             rows.append(kin.rear_arm(side, centres[w])[a])
+    # -- anti-roll bars: left minus right wheel-equivalent jounce of each axle, so that the bar reacts
+    #    where the springs react (on the body above the front wheels, on the rear arms' spring seats)
+    rows.append(rows[0] - rows[1])
+    rows.append(rows[2] - rows[3])
     B = np.array(rows)
     assert B.shape == (len(ELEMENTS), 24)
 

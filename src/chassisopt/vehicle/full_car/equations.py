@@ -10,7 +10,7 @@ State of one design (62 columns, column-major batches as :func:`~chassisopt.vehi
     54-57  F_y      relaxed lateral (cornering) force, N
     58-61  F_f      Dahl friction of the dampers, N (extension sense)
 
-Element forces ``f`` (compression or deflection sense, 36 of them in the rows of
+Element forces ``f`` (compression or deflection sense, 38 of them in the rows of
 ``B``) give the generalised forces ``Q = -f B``; accelerations are
 ``(Q + G) / m`` with the shared diagonal mass ``m`` and gravity ``G``:
 
@@ -18,6 +18,10 @@ Element forces ``f`` (compression or deflection sense, 36 of them in the rows of
   damper on the extension speed ``-δ̇`` (PHYSICS §1.2) and Dahl friction (§1.3);
 - the 16 design bushings: progressive law (§1.1, ``X_max = X_it + range``) plus a
   Kelvin–Voigt damper ``c = η K / ω_ref``; the arm pivots: linear plus Kelvin–Voigt;
+- anti-roll bars, front and rear: linear, ``f = K_arb / t² u`` on the left-minus-right
+  wheel-equivalent jounce ``u = δ_left - δ_right`` of the axle's suspension rows, i.e. a roll
+  moment ``K_arb`` (N·m/rad, ``ReferenceCar.front_anti_roll_bar``) per radian of relative roll
+  ``u / t``; it reacts where the springs react and carries no load on a level car;
 - LCA yaw: the massless arm's moment balance ``Σ ∂δ/∂ψ (F_el + c δ̇) = 0`` solved for ψ̇;
 - tyres: ``F_n = max(0, C_z ρ + c_z ρ̇)`` with lift-off and rim contact, on the
   effective road plane (tandem cams): ``F_z = F_n cos β``, ``F_x,env = -F_n sin β``;
@@ -37,7 +41,7 @@ from scipy.sparse import csr_matrix
 from ...errors import ConfigError
 from ..components import _dahl_friction_rate, _damper_force, _progressive_spring_force
 from ..reference_car import ReferenceCar
-from .assembly import BUSHING, N_Q, PIVOT, SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z, Assembly
+from .assembly import ANTI_ROLL_BAR, BUSHING, N_Q, PIVOT, SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z, Assembly
 
 __all__ = ["Designs", "RoadTable", "FullCarRHS", "STATE_NAMES", "N_STATES", "static_equilibrium"]
 
@@ -127,7 +131,7 @@ class FullCarRHS:
     state or element group is a contiguous block of rows (a strided column
     slice of a row-major array costs 5-20 times more per operation).
 
-    After every call the attributes ``element_force`` (36, n, N, deflection
+    After every call the attributes ``element_force`` (38, n, N, deflection
     sense), ``vertical_tyre_force`` (4, n, N) and ``normal_tyre_force`` (4, n, N)
     hold that call's values, for the output callback.
 
@@ -146,9 +150,9 @@ class FullCarRHS:
         # Sparse products (132 non-zeros of 864): a compressed-row product sums each output in the
         # same order whatever the number of designs, so a design alone gives bit for bit what it
         # gives in a batch; a BLAS matrix product does not (its kernels depend on the batch width).
-        self.B = csr_matrix(B)  # (36, 24)
-        self.B_vel = csr_matrix(B[:, :N_Q])  # (36, 22)
-        self.B_qT = csr_matrix(B[:, :N_Q].T)  # (22, 36)
+        self.B = csr_matrix(B)  # (38, 24)
+        self.B_vel = csr_matrix(B[:, :N_Q])  # (38, 22)
+        self.B_qT = csr_matrix(B[:, :N_Q].T)  # (22, 38)
         self.arm = csr_matrix(asm.arm_yaw)  # (16, 2)
         self.armT = csr_matrix(asm.arm_yaw.T)  # (2, 16)
         self.inv_m = 1.0 / asm.mass
@@ -186,6 +190,9 @@ class FullCarRHS:
         k_p = np.array([car.rear_arm_pivot_x_stiffness, car.rear_arm_pivot_z_stiffness] * 2)
         self.k_p = k_p[:, None]
         self.c_p = (car.bushing_loss_factor * k_p / omega_ref)[:, None]
+        # anti-roll bars, (2, 1): N per metre of left-minus-right jounce, K_arb / t²
+        self.k_arb = np.array([car.front_anti_roll_bar / car.front_track ** 2,
+                               car.rear_anti_roll_bar / car.rear_track ** 2])[:, None]
         # tyres, per wheel (4, 1)
         tyre = car.tyre
         self.c_z = tyre.vertical_stiffness
@@ -235,7 +242,7 @@ class FullCarRHS:
         if not y.flags.f_contiguous:
             y = np.asfortranarray(y)
         yt = y.T  # (62, n), row-major: every state a contiguous row
-        delta = self.B @ yt[:N_POS]  # (36, n)
+        delta = self.B @ yt[:N_POS]  # (38, n)
         rate = self.B_vel @ yt[V0:V0 + N_Q]
         road = self.road.at(t)
         w, w_dot, cos_b, sin_b = road[0:4, None], road[4:8, None], road[8:12, None], road[12:16, None]
@@ -254,6 +261,7 @@ class FullCarRHS:
         fp = f[PIVOT]
         np.multiply(self.k_p, delta[PIVOT], out=fp)
         fp += self.c_p * rate[PIVOT]
+        np.multiply(self.k_arb, delta[ANTI_ROLL_BAR], out=f[ANTI_ROLL_BAR])
         # suspension: compression-sense force = elastic - damper(extension speed) - friction
         v_ext = -rate[SUSPENSION]
         fs = self.suspension_elastic(delta[SUSPENSION])

@@ -12,7 +12,8 @@ Signals are sampled at ``fs`` (1 kHz by default) while the batch integrates:
 - the dynamic vertical tyre force ``F_z - F_z,static`` of each wheel: RMS over
   the event window, the largest of the four wheels reported;
 - interior sound pressure by transfer-path synthesis ``p = Σ_j NTF_j * F_j`` of
-  the 22 body attachment forces (:data:`~.assembly.NOISE_PATHS`), RMS;
+  the 22 body attachment forces (:data:`~.assembly.NOISE_PATHS`), RMS; the
+  anti-roll bars' body reactions are not a noise path;
 - rough road: ISO 2631-1 discomfort ``(a_wx² + a_wz²)^½`` (Wd on x, Wk on z),
   filtered chunk by chunk while integrating, so 30 s of 1000 designs need no
   stored history.
@@ -208,7 +209,7 @@ class EventRecorder:
         Rough road: Wd/Wk filtered on the fly after ``discard``; otherwise histories kept.
     noise : bool
         Keep the 22 body attachment forces (cleats).
-    noise_paths : ndarray of shape (36, 22)
+    noise_paths : ndarray of shape (38, 22)
         Attachment forces as combinations of the element forces.
     discard : float, s
         Start left out of the RMS values (rough road).

@@ -30,7 +30,7 @@ __all__ = ["FullCarRide", "FullCarParameters", "FullCarProblem", "variables", "C
 _FREE = ("body_x", "body_y", "body_yaw", "fl_x", "fl_y", "fr_x", "fr_y", "rl_x", "rr_x", "subframe_x")
 
 #: Bumped when the equations change, so a study store never mixes results of two versions.
-EQUATIONS_VERSION = 1
+EQUATIONS_VERSION = 2  # 2: front and rear anti-roll bars (ReferenceCar.front_anti_roll_bar)
 
 
 

@@ -7,7 +7,8 @@ of two independent ways:
 - ``"jacobian"``: forward differences of the batched right-hand side's
   generalised forces (what the time integration uses);
 - ``"assembled"``: ``K = Bᵀ diag(k) B`` from the connector list, each element's
-  tangent stiffness at the static deflection (springs, bushings, pivots, tyres).
+  tangent stiffness at the static deflection (springs, bushings, pivots, anti-roll
+  bars, tyres).
 
 Both give ``K q = ω² M q`` with the diagonal mass; the body's x, y and yaw
 have no stiffness (the tyres' longitudinal and lateral forces are relaxed
@@ -25,7 +26,7 @@ import scipy.linalg
 from ...errors import ConfigError
 from ..components import progressive_spring_stiffness
 from ..reference_car import BUSHINGS
-from .assembly import BUSHING, COORDINATES, N_Q, PIVOT, SUSPENSION, TYRE_Z
+from .assembly import ANTI_ROLL_BAR, BUSHING, COORDINATES, N_Q, PIVOT, SUSPENSION, TYRE_Z
 from .equations import N_POS, FullCarRHS, RoadTable, _static_residual, static_equilibrium
 
 __all__ = ["FullCarModes", "linearised_modes", "seven_dof_frequencies", "MODE_GROUPS"]
@@ -91,7 +92,7 @@ def _assembled_stiffness(model, rhs: FullCarRHS, pos: np.ndarray) -> np.ndarray:
     """Bᵀ diag(k) B with each element's tangent stiffness at the static deflection: (n, 24, 24)."""
     car = model.car
     B = model.assembly.B
-    delta = B @ pos.T  # (36, n), element-major as in the right-hand side
+    delta = B @ pos.T  # (38, n), element-major as in the right-hand side
     k = np.zeros_like(delta)
     x = delta[SUSPENSION]
     bump = progressive_spring_stiffness(np.maximum(x, 0.0), 0.0, rhs.bump_x, rhs.bump_i, car.bump_stop_max_force,
@@ -101,6 +102,7 @@ def _assembled_stiffness(model, rhs: FullCarRHS, pos: np.ndarray) -> np.ndarray:
     k[BUSHING] = progressive_spring_stiffness(delta[BUSHING], rhs.k_b, rhs.x_b, rhs.i_b, fmax,
                                               rhs.x_b + car.bushing_progressive_range)
     k[PIVOT] = rhs.k_p
+    k[ANTI_ROLL_BAR] = rhs.k_arb
     rho = rhs.rho_s - delta[TYRE_Z]
     k[TYRE_Z] = np.where(rho > 0, car.tyre.vertical_stiffness, 0.0)
     return np.einsum("ea,en,eb->nab", B, k, B)
