@@ -21,9 +21,10 @@ from chassisopt.space import DesignSpace
 from chassisopt.templates import study_template
 from chassisopt.vehicle.full_car import (
     COORDINATES, ELEMENTS, FullCarParameters, FullCarRHS, FullCarRide, RoadTable, assemble,
-    linearised_modes, load_noise_transfer_functions, seven_dof_frequencies, sound_pressure, static_equilibrium,
+    linearised_modes, load_noise_transfer_functions, roll_stiffness, seven_dof_frequencies, sound_pressure,
+    static_equilibrium,
 )
-from chassisopt.vehicle.full_car.assembly import BUSHING, PIVOT, SUSPENSION
+from chassisopt.vehicle.full_car.assembly import ANTI_ROLL_BAR, BUSHING, PIVOT, SUSPENSION
 from chassisopt.vehicle.full_car.equations import N_POS, N_STATES
 from chassisopt.vehicle.integrate import integrate
 from chassisopt.vehicle.reference_car import ReferenceCar
@@ -55,10 +56,17 @@ def random_designs(model: FullCarRide, n: int, seed: int = 0) -> np.ndarray:
 
 
 def test_reference_car_fields_have_unit_and_source():
+    calibrated = []
     for f in dataclasses.fields(ReferenceCar):
         assert f.metadata.get("unit"), f.name
-        assert set(f.metadata["source"].split("/")) <= {"S", "C", "E", "M"}, f.name
+        source = f.metadata["source"]
+        assert source == "calibration" or set(source.split("/")) <= {"S", "C", "E", "M"}, f.name
         assert f.metadata.get("doc"), f.name
+        if source == "calibration":
+            calibrated.append(f.name)
+    # the front anti-roll bar is fitted to the seed's Tab. 4 roll angle (scripts/calibrate_handling.py)
+    assert calibrated == ["front_anti_roll_bar"]
+    assert ReferenceCar().front_anti_roll_bar == 10440.0 and ReferenceCar().rear_anti_roll_bar == 0.0
 
 
 def test_reference_car_toml_round_trip(tmp_path):
@@ -80,6 +88,9 @@ def test_reference_car_bad_input_names_the_field(tmp_path):
     (tmp_path / "neg.toml").write_text("total_mass = -1.0\n")
     with pytest.raises(ConfigError, match="total_mass must be finite and >= 0 kg"):
         ReferenceCar.from_toml(tmp_path / "neg.toml")
+    (tmp_path / "arb.toml").write_text("rear_anti_roll_bar = -5.0\n")
+    with pytest.raises(ConfigError, match=r"rear_anti_roll_bar must be finite and >= 0 N\*m/rad, got -5.0"):
+        ReferenceCar.from_toml(tmp_path / "arb.toml")
     with pytest.raises(ConfigError, match="no such vehicle file"):
         ReferenceCar.from_toml(tmp_path / "missing.toml")
 
@@ -185,7 +196,8 @@ def _rigid_motion(asm, which: str, amount: float = 1e-3) -> np.ndarray:
 def test_rigid_motion_leaves_every_connector_undeflected(which):
     asm = assemble(ReferenceCar())
     delta = asm.B @ _rigid_motion(asm, which)
-    internal = np.r_[np.arange(36)[SUSPENSION], np.arange(36)[BUSHING], np.arange(36)[PIVOT]]
+    rows = np.arange(len(ELEMENTS))
+    internal = np.r_[rows[SUSPENSION], rows[BUSHING], rows[PIVOT], rows[ANTI_ROLL_BAR]]
     assert np.abs(delta[internal]).max() < 1e-15, [ELEMENTS[i] for i in internal if abs(delta[i]) > 1e-15]
 
 
@@ -249,8 +261,10 @@ def test_modes_of_the_equations_match_the_assembled_stiffness(model):
         assert np.allclose(a.of(group), b.of(group), rtol=1e-3), group
 
 
-def test_stiffened_car_matches_the_seven_dof_car():
-    car = ReferenceCar()
+@pytest.mark.parametrize("bars", [(0.0, 0.0), (10440.0, 6000.0)], ids=["no_bars", "bars"])
+def test_stiffened_car_matches_the_seven_dof_car(bars):
+    # PHYSICS §2.7's 7-DOF values are for no anti-roll bar; with bars, the 7-DOF car gets the same ones
+    car = ReferenceCar().evolve(front_anti_roll_bar=bars[0], rear_anti_roll_bar=bars[1])
     stiff = {f"{b}_stiffness": 1e3 * getattr(car, f"{b}_stiffness") for b in (
         "lca_front_bushing_x", "lca_front_bushing_y", "lca_rear_bushing_x", "lca_rear_bushing_y",
         "subframe_front_mount_x", "subframe_front_mount_z", "subframe_rear_mount_x", "subframe_rear_mount_z")}
@@ -281,10 +295,80 @@ def test_stiffened_car_matches_the_seven_dof_car():
         front_unsprung_mass=car.front_unsprung_mass,
         # the trailing arm's own pitch inertia adds I/l² to the hopping mass
         rear_unsprung_mass=car.rear_unsprung_mass + car.rear_arm_pitch_inertia / car.rear_arm_length**2,
-        tyre_stiffness=car.tyre.vertical_stiffness)
+        tyre_stiffness=car.tyre.vertical_stiffness, front_anti_roll_bar=car.front_anti_roll_bar,
+        rear_anti_roll_bar=car.rear_anti_roll_bar)
     for name, value in ref.items():
         assert modes.of(name)[0] == pytest.approx(value, rel=0.05), name
         assert modes.of(name)[0] == pytest.approx(value, rel=0.01), name  # in fact within 1 %
+
+
+def _without_bars(**changes: float) -> FullCarRide:
+    return FullCarRide(FullCarParameters(car=ReferenceCar().evolve(front_anti_roll_bar=0.0, rear_anti_roll_bar=0.0,
+                                                                   **changes)))
+
+
+@pytest.mark.parametrize("method", ["jacobian", "assembled"])
+def test_anti_roll_bars_add_their_rate_to_the_roll_stiffness(model, method):
+    """Static roll test, wheel centres held: the front bar adds exactly K_arb; the springs give Σ K t²/2."""
+    car = model.car
+    X = np.vstack([model.space.reference, random_designs(model, 2, seed=3)])
+    bare = roll_stiffness(_without_bars(), X, method=method)
+    with_front = roll_stiffness(model, X, method=method)
+    # the front bar deflects by -t φ whatever the rest of the car does: its rate adds exactly
+    np.testing.assert_allclose(with_front - bare, car.front_anti_roll_bar, rtol=1e-7)
+    # the springs' closed form, within the rear subframe's compliance in series (0.13 % on the reference car)
+    springs = (car.front_spring_stiffness * car.front_track**2 + car.rear_spring_stiffness * car.rear_track**2) / 2
+    assert bare[0] == pytest.approx(springs, rel=5e-3) and bare[0] < springs
+    # the rear bar reacts on the trailing arms, which pivot in the subframe: a little less than its rate
+    # on the compliant car, all of it once the subframe mounts and the arm pivots are made rigid
+    rear = 6000.0
+    both = FullCarRide(FullCarParameters(car=car.evolve(rear_anti_roll_bar=rear)))
+    share = (roll_stiffness(both, X, method=method) - with_front) / rear
+    assert np.all((share > 0.98) & (share < 1.0)), share
+    stiff = dict(rear_arm_pivot_x_stiffness=5e9, rear_arm_pivot_z_stiffness=5e9)
+    rigid, rigid_bare = (FullCarRide(FullCarParameters(car=car.evolve(front_anti_roll_bar=f, rear_anti_roll_bar=r,
+                                                                      **stiff)))
+                         for f, r in ((car.front_anti_roll_bar, rear), (0.0, 0.0)))
+    Xr = model.space.reference.copy()
+    for name in ("subframe_front_mount_z_stiffness", "subframe_rear_mount_z_stiffness"):
+        Xr[0, model.space.index(name)] *= 1e3
+    for m in (rigid, rigid_bare):  # the rigid mounts lie outside the admissible range
+        m.space = DesignSpace(tuple(dataclasses.replace(v, upper=max(v.upper, float(Xr[0, j])))
+                                    for j, v in enumerate(m.space)))
+    gain = roll_stiffness(rigid, Xr, method=method) - roll_stiffness(rigid_bare, Xr, method=method)
+    assert gain[0] == pytest.approx(car.front_anti_roll_bar + rear, rel=1e-4)
+
+
+def test_anti_roll_bars_carry_no_static_load(model):
+    X = np.vstack([model.space.reference, random_designs(model, 3, seed=4)])
+    with_bars, without = _flat_rhs(model, X), _flat_rhs(_without_bars(), X)
+    pos, ok = static_equilibrium(with_bars)
+    pos0, ok0 = static_equilibrium(without)
+    assert ok.all() and ok0.all()
+    np.testing.assert_allclose(pos, pos0, rtol=0.0, atol=1e-9)  # m or rad
+    y = np.zeros((X.shape[0], N_STATES), order="F")
+    y[:, :N_POS] = pos
+    with_bars(0.0, y)
+    assert np.abs(with_bars.element_force[ANTI_ROLL_BAR]).max() < 1e-6  # N: a level car does not wind them up
+
+
+def test_anti_roll_bar_rolls_the_body_harder_on_the_one_sided_pothole():
+    """Without the bar the body is coupled to the dropping wheel by the springs alone: less roll."""
+    short = dict(obstacle_duration=0.8)
+    with_bar = FullCarRide(FullCarParameters(**short))
+    without = FullCarRide(FullCarParameters(car=with_bar.car.evolve(front_anti_roll_bar=0.0), **short))
+    X = np.vstack([with_bar.space.reference, random_designs(with_bar, 2, seed=6)])
+    names = list(with_bar.condition("one_sided_pothole_40").index_names)
+    a = with_bar.evaluate(X, condition="one_sided_pothole_40")
+    b = without.evaluate(X, condition="one_sided_pothole_40")
+    assert a.ok.all() and b.ok.all()
+    for index in ("roll_acc_pp", "roll_acc_rms"):
+        j = names.index(f"one_sided_pothole_40.{index}")
+        assert np.all(b.Y[:, j] < a.Y[:, j]), index
+    # the symmetric pothole does not wind the bar up: the same indexes to rounding (the static
+    # equilibrium's Newton steps see the bar's roll stiffness)
+    np.testing.assert_allclose(with_bar.evaluate(X[:1], condition="pothole_40").Y,
+                               without.evaluate(X[:1], condition="pothole_40").Y, rtol=1e-12)
 
 
 def test_y_bushings_and_subframe_mounts_set_the_fore_aft_compliance(model):

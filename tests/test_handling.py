@@ -13,7 +13,8 @@ import pytest
 from chassisopt import check_model
 from chassisopt.errors import ConfigError
 from chassisopt.simulate.base import FAILED, OK, Model
-from chassisopt.vehicle.full_car import variables
+from chassisopt.vehicle.full_car import FullCarParameters, FullCarRide, roll_stiffness, variables
+from chassisopt.vehicle.reference_car import ReferenceCar
 from chassisopt.vehicle.handling import (
     JTURN_INDEXES,
     Handling,
@@ -92,7 +93,29 @@ def test_every_parameter_has_unit_and_source():
         assert source == "calibration" or set(source.split("/")) <= {"S", "C", "E", "M"}, f.name
         if source == "calibration":
             calibrated.append(f.name)
-    assert sorted(calibrated) == ["front_anti_roll_bar", "rear_roll_steer", "steering_compliance", "steering_lag"]
+    assert sorted(calibrated) == ["rear_roll_steer", "steering_compliance", "steering_lag"]
+    # the fourth fitted value, the front anti-roll bar, is the car's (shared with the ride model)
+    assert "front_anti_roll_bar" not in {f.name for f in dataclasses.fields(HandlingParameters)}
+    assert HandlingParameters().front_anti_roll_bar == ReferenceCar().front_anti_roll_bar == 10440.0
+
+
+def test_anti_roll_bars_come_from_the_car(tmp_path, model):
+    """A car file sets the bars of the handling model and of the ride model: one car, one roll stiffness."""
+    ReferenceCar().evolve(front_anti_roll_bar=20e3, rear_anti_roll_bar=5e3).to_toml(tmp_path / "car.toml")
+    p = HandlingParameters(car_file=str(tmp_path / "car.toml"))
+    assert (p.front_anti_roll_bar, p.rear_anti_roll_bar) == (20e3, 5e3)
+    X = model.space.reference
+    k_phi = lambda m: (m.parameter_set.sprung_mass * m.parameter_set.roll_arm  # noqa: E731
+                       * (1.0 / m.linear_gains(X).roll + m.parameter_set.gravity))
+    stiffer = Handling(p)
+    # the linear roll stiffness grows by exactly the added bar rates (N·m/rad)
+    assert k_phi(stiffer)[0] - k_phi(model)[0] == pytest.approx(20e3 - 10440.0 + 5e3, rel=1e-9)
+    # and equals the ride model's static roll test of the same car, within the rear subframe's
+    # compliance that the ride model has and the handling model does not (0.11 % on the reference car)
+    for handling, ride in ((model, FullCarRide()), (stiffer, FullCarRide(FullCarParameters(car_file=p.car_file)))):
+        assert roll_stiffness(ride, X)[0] == pytest.approx(k_phi(handling)[0], rel=5e-3)
+    with pytest.raises(TypeError, match="front_anti_roll_bar"):
+        HandlingParameters(front_anti_roll_bar=1.0)  # not a handling parameter any more: the car's
 
 
 def test_bad_parameters_are_reported():

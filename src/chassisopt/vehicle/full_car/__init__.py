@@ -6,7 +6,7 @@ about the strut top, a massless L-shaped lower control arm on its front and rear
 bushings (plan-view yaw condensed to a first-order state); rear trailing arms
 (wheel-centre x, z, arm pitch, wheel spin) pivoting on bushings in a rear
 subframe (x, z, pitch, roll) that sits on four mounts; springs with bump and
-rebound stops, three-parameter dampers with Dahl friction, Kelvin–Voigt rubber;
+rebound stops, front and rear anti-roll bars (``ReferenceCar.front_anti_roll_bar``), three-parameter dampers with Dahl friction, Kelvin–Voigt rubber;
 tyres on Schmeitz's tandem-cam effective road with lift-off, rim contact,
 relaxed longitudinal slip from wheel spin and relaxed cornering force.
 62 states per design, integrated for a whole batch of designs at once
@@ -19,12 +19,12 @@ from .equations import N_STATES, STATE_NAMES, Designs, FullCarRHS, RoadTable, st
 from .events import road_table
 from .indexes import NoiseTransferFunctions, load_noise_transfer_functions, sound_pressure
 from .model import CONDITIONS, FullCarParameters, FullCarProblem, FullCarRide, variables
-from .modes import FullCarModes, linearised_modes, seven_dof_frequencies
+from .modes import FullCarModes, linearised_modes, roll_stiffness, seven_dof_frequencies
 
 __all__ = [
     "COORDINATES", "ELEMENTS", "NOISE_PATHS", "WHEELS", "Assembly", "assemble",
     "N_STATES", "STATE_NAMES", "Designs", "FullCarRHS", "RoadTable", "static_equilibrium",
     "road_table", "NoiseTransferFunctions", "load_noise_transfer_functions", "sound_pressure",
     "CONDITIONS", "FullCarParameters", "FullCarProblem", "FullCarRide", "variables",
-    "FullCarModes", "linearised_modes", "seven_dof_frequencies",
+    "FullCarModes", "linearised_modes", "roll_stiffness", "seven_dof_frequencies",
 ]

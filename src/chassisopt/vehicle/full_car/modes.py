@@ -13,6 +13,7 @@ of two independent ways:
 Both give ``K q = ω² M q`` with the diagonal mass; the body's x, y and yaw
 have no stiffness (the tyres' longitudinal and lateral forces are relaxed
 slip states, not springs) and come out as zero modes.
+:func:`roll_stiffness` is the static roll test of the same linearisation.
 :func:`seven_dof_frequencies` is the textbook 7-DOF vertical car (PHYSICS §2.7).
 """
 
@@ -29,7 +30,11 @@ from ..reference_car import BUSHINGS
 from .assembly import ANTI_ROLL_BAR, BUSHING, COORDINATES, N_Q, PIVOT, SUSPENSION, TYRE_Z
 from .equations import N_POS, FullCarRHS, RoadTable, _static_residual, static_equilibrium
 
-__all__ = ["FullCarModes", "linearised_modes", "seven_dof_frequencies", "MODE_GROUPS"]
+__all__ = ["FullCarModes", "linearised_modes", "roll_stiffness", "seven_dof_frequencies", "MODE_GROUPS"]
+
+#: Coordinates held in the static roll test: the wheel centres' heights (the tyres are not part of the
+#: suspension's roll stiffness) and the body's x, y and yaw, which have no stiffness at all.
+ROLL_TEST_HELD = ("body_x", "body_y", "body_yaw", "fl_z", "fr_z", "rl_z", "rr_z")
 
 #: Coordinates whose kinetic energy names a mode.
 MODE_GROUPS = {
@@ -114,6 +119,52 @@ def _condense(K: np.ndarray) -> np.ndarray:
     return Kqq - Kqp @ np.linalg.solve(Kpp, Kpq)
 
 
+def _stiffness(model, X: np.ndarray, method: str, where: str) -> np.ndarray:
+    """Stiffness (n, 24, 24) about each design's static equilibrium, by *method*.
+
+    Not symmetrised: the jacobian's arm-yaw rows are moment balances of the massless arms,
+    which the static condensation needs as they are.
+    """
+    if method not in ("jacobian", "assembled"):
+        raise ConfigError(f"{where}: method must be 'jacobian' or 'assembled', got {method!r}")
+    rhs = _flat_rhs(model, X)
+    pos, _ = static_equilibrium(rhs)
+    return _jacobian_stiffness(rhs, pos) if method == "jacobian" else _assembled_stiffness(model, rhs, pos)
+
+
+def roll_stiffness(model, X: np.ndarray, *, method: str = "jacobian") -> np.ndarray:
+    """Suspension roll stiffness of each design: a static roll test of the linearised model.
+
+    The body roll moment per radian of body roll with the wheel centres held at
+    their static height (:data:`ROLL_TEST_HELD`; tyres left out) and every other
+    coordinate (body heave and pitch, subframe, trailing-arm pitch, lower-arm
+    yaw) free: the Schur complement of the stiffness of :func:`linearised_modes`
+    on ``body_roll``. With a rigid rear subframe and pivots it is the closed form
+    ``Σ_axles K_spring t²/2 + front_anti_roll_bar + rear_anti_roll_bar``; the
+    front bar adds exactly its own rate (its deflection is ``-t φ`` whatever the
+    rest of the car does), the rear bar a little less than its own (it reacts on
+    the trailing arms, which pivot in the compliant subframe).
+
+    Parameters
+    ----------
+    model : FullCarRide
+    X : ndarray of shape (n_designs, 36)
+        Designs in the variables' units.
+    method : {"jacobian", "assembled"}
+
+    Returns
+    -------
+    ndarray of shape (n_designs,), N·m/rad
+    """
+    K = _stiffness(model, X, method, "roll_stiffness")
+    roll = COORDINATES.index("body_roll")
+    held = {COORDINATES.index(c) for c in ROLL_TEST_HELD}
+    free = [j for j in range(N_POS) if j not in held and j != roll]
+    k_rf, k_fr = K[:, roll, free], K[:, free, roll]
+    return K[:, roll, roll] - np.einsum("nf,nf->n", k_rf,
+                                        np.linalg.solve(K[:, free][:, :, free], k_fr[:, :, None])[:, :, 0])
+
+
 def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian") -> FullCarModes:
     """Undamped modes of the model linearised about each design's static equilibrium.
 
@@ -129,12 +180,8 @@ def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian") -> FullC
     -------
     FullCarModes
     """
-    if method not in ("jacobian", "assembled"):
-        raise ConfigError(f"linearised_modes: method must be 'jacobian' or 'assembled', got {method!r}")
-    rhs = _flat_rhs(model, X)
-    pos, _ = static_equilibrium(rhs)
-    K = _jacobian_stiffness(rhs, pos) if method == "jacobian" else _assembled_stiffness(model, rhs, pos)
-    Kc = _condense(K)
+    Kc = _condense(_stiffness(model, X, method, "linearised_modes"))
+    Kc = 0.5 * (Kc + np.transpose(Kc, (0, 2, 1)))
     Kc = 0.5 * (Kc + np.transpose(Kc, (0, 2, 1)))
     m = model.assembly.mass
     n = Kc.shape[0]
@@ -151,10 +198,13 @@ def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian") -> FullC
 def seven_dof_frequencies(*, sprung_mass: float, roll_inertia: float, pitch_inertia: float, cg_to_front_axle: float,
                           wheelbase: float, front_track: float, rear_track: float, front_wheel_rate: float,
                           rear_wheel_rate: float, front_unsprung_mass: float, rear_unsprung_mass: float,
-                          tyre_stiffness: float) -> dict[str, float]:
+                          tyre_stiffness: float, front_anti_roll_bar: float = 0.0,
+                          rear_anti_roll_bar: float = 0.0) -> dict[str, float]:
     """Undamped frequencies (Hz) of the 7-DOF vertical full car (body heave, pitch, roll, 4 wheels).
 
-    Springs at the wheels (wheel rates), tyres as springs, no anti-roll bar.
+    Springs at the wheels (wheel rates), tyres as springs, anti-roll bars
+    (N·m/rad, default none as in PHYSICS §2.7) as a spring ``K_arb / t²`` on the
+    left-minus-right spring deflection of the axle.
     Modes are named by their largest kinetic-energy share: ``bounce``, ``pitch``,
     ``roll``, ``front_hop``, ``rear_hop`` (the higher-energy one of each axle's pair).
     SI units: kg, kg·m², m, N/m.
@@ -167,12 +217,18 @@ def seven_dof_frequencies(*, sprung_mass: float, roll_inertia: float, pitch_iner
               (-b, -rear_track / 2, rear_wheel_rate, rear_unsprung_mass)]
     K = np.zeros((7, 7))
     M = np.diag([sprung_mass, pitch_inertia, roll_inertia] + [w[3] for w in wheels])
+    rows = []
     for j, (x, y, k, _) in enumerate(wheels):
         # body point: z + φ y - θ x (θ nose down); spring between it and wheel j
         r = np.zeros(7)
         r[0], r[1], r[2], r[3 + j] = 1.0, -x, y, -1.0
         K += k * np.outer(r, r)
         K[3 + j, 3 + j] += tyre_stiffness
+        rows.append(r)
+    for (left, right), k_arb, track in (((0, 1), front_anti_roll_bar, front_track),
+                                        ((2, 3), rear_anti_roll_bar, rear_track)):
+        u = rows[left] - rows[right]
+        K += k_arb / track**2 * np.outer(u, u)
     lam, vec = scipy.linalg.eigh(K, M)
     f = np.sqrt(lam) / (2 * np.pi)
     e = vec**2 * np.diag(M)[:, None]
