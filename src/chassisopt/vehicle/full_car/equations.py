@@ -147,7 +147,7 @@ class FullCarRHS:
         self.road = road
         self.V = road.speed
         B = asm.B
-        # Sparse products (132 non-zeros of 864): a compressed-row product sums each output in the
+        # Sparse products (140 non-zeros of 912): a compressed-row product sums each output in the
         # same order whatever the number of designs, so a design alone gives bit for bit what it
         # gives in a batch; a BLAS matrix product does not (its kernels depend on the batch width).
         self.B = csr_matrix(B)  # (38, 24)
