@@ -335,8 +335,11 @@ def test_anti_roll_bars_add_their_rate_to_the_roll_stiffness(model, method):
     for m in (rigid, rigid_bare):  # the rigid mounts lie outside the admissible range
         m.space = DesignSpace(tuple(dataclasses.replace(v, upper=max(v.upper, float(Xr[0, j])))
                                     for j, v in enumerate(m.space)))
-    gain = roll_stiffness(rigid, Xr, method=method) - roll_stiffness(rigid_bare, Xr, method=method)
+    stiffer = roll_stiffness(rigid, Xr, method=method)
+    gain = stiffer - roll_stiffness(rigid_bare, Xr, method=method)
     assert gain[0] == pytest.approx(car.front_anti_roll_bar + rear, rel=1e-4)
+    # and the whole car is then the closed form Σ K t²/2 + K_arb,front + K_arb,rear (1.5e-6 off)
+    assert stiffer[0] == pytest.approx(springs + car.front_anti_roll_bar + rear, rel=1e-5)
 
 
 def test_anti_roll_bars_carry_no_static_load(model):

@@ -6,7 +6,8 @@ about the strut top, a massless L-shaped lower control arm on its front and rear
 bushings (plan-view yaw condensed to a first-order state); rear trailing arms
 (wheel-centre x, z, arm pitch, wheel spin) pivoting on bushings in a rear
 subframe (x, z, pitch, roll) that sits on four mounts; springs with bump and
-rebound stops, front and rear anti-roll bars (``ReferenceCar.front_anti_roll_bar``), three-parameter dampers with Dahl friction, Kelvin–Voigt rubber;
+rebound stops, front and rear anti-roll bars (``ReferenceCar.front_anti_roll_bar``,
+``rear_anti_roll_bar``), three-parameter dampers with Dahl friction, Kelvin–Voigt rubber;
 tyres on Schmeitz's tandem-cam effective road with lift-off, rim contact,
 relaxed longitudinal slip from wheel spin and relaxed cornering force.
 62 states per design, integrated for a whole batch of designs at once

@@ -182,7 +182,6 @@ def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian") -> FullC
     """
     Kc = _condense(_stiffness(model, X, method, "linearised_modes"))
     Kc = 0.5 * (Kc + np.transpose(Kc, (0, 2, 1)))
-    Kc = 0.5 * (Kc + np.transpose(Kc, (0, 2, 1)))
     m = model.assembly.mass
     n = Kc.shape[0]
     freq = np.empty((n, N_Q))
