@@ -12,6 +12,7 @@ import pytest
 
 from chassisopt import check_model
 from chassisopt.errors import ConfigError
+from chassisopt.registry import build_builtin
 from chassisopt.simulate.base import FAILED, OK, Model
 from chassisopt.vehicle.full_car import FullCarParameters, FullCarRide, roll_stiffness, variables
 from chassisopt.vehicle.reference_car import ReferenceCar
@@ -116,6 +117,9 @@ def test_anti_roll_bars_come_from_the_car(tmp_path, model):
         assert roll_stiffness(ride, X)[0] == pytest.approx(k_phi(handling)[0], rel=5e-3)
     with pytest.raises(TypeError, match="front_anti_roll_bar"):
         HandlingParameters(front_anti_roll_bar=1.0)  # not a handling parameter any more: the car's
+    for name in ("handling", "full_car"):  # a study file is sent to the car file
+        with pytest.raises(ConfigError, match="front_anti_roll_bar is a vehicle parameter .*car_file"):
+            build_builtin(name, {"front_anti_roll_bar": 1.0})
 
 
 def test_bad_parameters_are_reported():

@@ -55,8 +55,11 @@ class BuiltinModel:
         fields = {f.name: f for f in dataclasses.fields(params_cls)}
         for key, value in overrides.items():
             if key not in fields:
+                from .vehicle.reference_car import vehicle_parameter_hint
+
+                hint = vehicle_parameter_hint(key) if "car_file" in fields else ""
                 raise ConfigError(f"model.parameters.{key}: not a parameter of {self.name}"
-                                  f"{suggest(key, fields)}")
+                                  f"{hint or suggest(key, fields)}")
         params = params_cls()
         try:
             params = dataclasses.replace(params, **overrides)

@@ -25,6 +25,7 @@ from ..errors import ConfigError, suggest
 from ..simulate.composite import Combined
 from .full_car.model import FullCarParameters, FullCarRide
 from .handling import Handling, HandlingParameters
+from .reference_car import vehicle_parameter_hint
 
 __all__ = ["FullCar", "BodySuspensionParameters", "reference_constraints", "study_file"]
 
@@ -97,8 +98,8 @@ class BodySuspensionParameters:
             elif key in handling_names:
                 changes["handling"][key] = value
             else:
-                raise ConfigError(f"model.parameters.{key}: not a parameter of full_car"
-                                  f"{suggest(key, sorted(ride_names | handling_names))}")
+                hint = vehicle_parameter_hint(key) or suggest(key, sorted(ride_names | handling_names))
+                raise ConfigError(f"model.parameters.{key}: not a parameter of full_car{hint}")
         try:
             return cls(ride=FullCarParameters(**changes["ride"]), handling=HandlingParameters(**changes["handling"]),
                        car_file=car_file)

@@ -36,7 +36,7 @@ from ..errors import ConfigError, suggest
 from .tyre import TyreVertical
 from .parameter import parameter as _p
 
-__all__ = ["ReferenceCar", "BUSHINGS", "reference_car"]
+__all__ = ["ReferenceCar", "BUSHINGS", "reference_car", "vehicle_parameter_hint"]
 
 #: The eight bushings/mounts whose laws are design variables (seed paper Tab. 5), as
 #: ``bushing_axis`` names; each has ``*_stiffness``, ``*_max_force`` fields here.
@@ -347,3 +347,15 @@ def _toml_number(value: float) -> str:
 def reference_car() -> ReferenceCar:
     """The frozen reference car (the defaults of :class:`ReferenceCar`)."""
     return ReferenceCar()
+
+
+def vehicle_parameter_hint(key: str) -> str:
+    """The end of an error for a model parameter *key* that is a field of the car, else ``""``.
+
+    A study sets the vehicle (the anti-roll bars, the masses, ...) in a car file, not under
+    ``[model.parameters]``, so that every model of the study simulates the same car.
+    """
+    if key in {f.name for f in fields(ReferenceCar)}:
+        return (f"; {key} is a vehicle parameter (ReferenceCar): set it in the car file that "
+                f"model.parameters.car_file names (ReferenceCar().to_toml(path) writes one)")
+    return ""
