@@ -296,7 +296,85 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
             f"{100 * b:.2f} % (`{v}`)" for v, b in zip(sweep.variables, sweep.largest()[0])
             if v.endswith("_z_stiffness")) + ".",
         "",
+        *_law_shape_ceiling(model, sweep, total.max(axis=0)),
     ]
+
+
+def _law_shape_ceiling(model: FullCarRide, sweep, largest: np.ndarray) -> list[str]:
+    """Markdown: per bushing, the force its law's shape can add against the force its stiffness range changes.
+
+    *largest* (m, shape (8,)) is each bushing's largest |deflection| over the events, static
+    preload included.
+    """
+    from chassisopt.vehicle.full_car import linearised_modes
+    from chassisopt.vehicle.full_car.assembly import COORDINATES
+    from chassisopt.vehicle.reference_car import BUSHINGS
+
+    car = model.car
+    best = dict(zip(sweep.variables, sweep.largest()[0]))
+    var = {v.name: v for v in model.space.variables}
+    modes = linearised_modes(model, model.space.reference, method="assembled")
+    subframe = []
+    for k in range(modes.frequency.shape[1]):
+        j = int(np.argmax(modes.energy[0, k]))
+        if COORDINATES[j].startswith("subframe") and COORDINATES[j] not in [c for c, _ in subframe]:
+            subframe.append((COORDINATES[j], float(modes.frequency[0, k])))
+    rows, dominated, other = [], [], []
+    for b, x in zip(BUSHINGS, largest):
+        k, lim, ex = var[f"{b}_stiffness"], var[f"{b}_linear_limit"], var[f"{b}_exponent"]
+        # the most the progressive zone adds at x: the lowest linear limit and, as e < 1, the lowest exponent
+        e = max(0.0, (x - lim.lower * lim.scale) / car.bushing_progressive_range)
+        progressive = car.bushing(b)[1] * min(e, 1.0) ** ex.lower
+        swing = max(k.upper - k.reference, k.reference - k.lower) * k.scale * x
+        (dominated if progressive < swing else other).append(b)
+        rows.append(f"| `{b}` | {1e3 * x:.2f} mm | {progressive:.0f} N | {swing:.0f} N | "
+                    f"{100 * best[f'{b}_stiffness']:.2f} % | {100 * best[f'{b}_linear_limit']:.2f} % | "
+                    f"{100 * best[f'{b}_exponent']:.2f} % |")
+    return [
+        "### A law's shape moves the force less than its stiffness range does",
+        "",
+        "At each bushing's largest deflection of any event, the most its progressive zone adds (the",
+        "linear limit and the exponent at the bounds that maximise it, F_max as in the reference data)",
+        "against the largest change of K·x that its stiffness range makes at the same deflection, and",
+        "the largest change of an index each of the three variables makes (from the sweep above):",
+        "",
+        "| bushing | largest deflection | progressive force | K range x deflection | K | linear limit | exponent |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+        *rows,
+        "",
+        *_ceiling_verdict(dominated, other, best),
+        "The subframe's own modes on its mounts lie above the 0-30 Hz band of the",
+        "tyre input and of the seat signals' low-pass: "
+        + ", ".join(f"{c.removeprefix('subframe_')} {f:.0f} Hz" for c, f in subframe)
+        + " (assembled stiffness, reference design); the z mounts set how the rear axle's forces reach",
+        "the body above those modes, which a quasi-static enveloping tyre (PHYSICS §1.6 option 4) does",
+        "not excite.",
+        "",
+    ]
+
+
+def _ceiling_verdict(dominated: list[str], other: list[str], best: dict) -> list[str]:
+    def names(bs):
+        return ", ".join(f"`{b}`" for b in bs)
+
+    def span(bs, what):
+        v = [100 * best[f"{b}_{w}"] for b in bs for w in what]
+        return f"{min(v):.2f}-{max(v):.2f} %"
+
+    out = []
+    if dominated:
+        out += [f"For {names(dominated)} the stiffness range changes the force more than the progressive",
+                "zone can add, and over the whole event instead of around the peak: their stiffnesses move",
+                f"the indexes by {span(dominated, ['stiffness'])}, their linear limits and exponents by "
+                f"{span(dominated, ['linear_limit', 'exponent'])}.", ""]
+    if other:
+        out += [f"For {names(other)} the progressive zone can add more than the stiffness range, but only",
+                "around the edge impact of the potholes, where they deflect most, and the potholes' vertical,",
+                f"pitch and roll indexes respond weakly to these longitudinal forces: their stiffnesses move the "
+                f"indexes by {span(other, ['stiffness'])}",
+                f"through the whole event, their linear limits and exponents by {span(other, ['linear_limit', 'exponent'])}.",
+                ""]
+    return out
 
 
 def main() -> None:
