@@ -123,7 +123,7 @@ def _print_summary(study, report) -> None:
         f"designs: {n_by['train']} train ({study.spec.doe.method}, seed {study.spec.study.seed}), "
         f"{n_by['validation']} validation, 1 reference; {len(study.model.conditions)} running conditions; "
         f"{s.submitted} evaluations computed now, {report.skipped} already stored; "
-        f"{failed} designs with a failed evaluation; {report.seconds:.1f} s")
+        f"{failed} designs with a failed evaluation; the whole run took {report.seconds:.1f} s of wall time")
     if failed:
         for r, st, msg in zip(roles, status, message):
             if st not in ("ok", "pending"):
