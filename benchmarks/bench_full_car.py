@@ -131,6 +131,9 @@ def bushing_deflections(model: FullCarRide) -> tuple[np.ndarray, np.ndarray, np.
     total : ndarray of shape (n_conditions, 8)
         Largest |deflection| from the design position, static preload included: what
         the progressive law sees (it acts beyond the linear limit of |x|).
+    beyond : ndarray of shape (n_conditions, 8)
+        Time (s) the deflection spends beyond the linear limits' lower bound (the longer
+        side): how long the progressive zone can act at all.
     """
     from chassisopt.vehicle.full_car.assembly import BUSHING, ELEMENTS
     from chassisopt.vehicle.integrate import integrate
@@ -140,7 +143,10 @@ def bushing_deflections(model: FullCarRide) -> tuple[np.ndarray, np.ndarray, np.
     X = model.space.reference
     dynamic = np.zeros((len(model.conditions), 16))
     total = np.zeros((len(model.conditions), 16))
+    beyond = np.zeros((len(model.conditions), 16))
     static = np.zeros(16)
+    x_lo = np.tile([model.space[f"{b}_linear_limit"].lower * model.space[f"{b}_linear_limit"].scale
+                    for b in BUSHINGS], 2)
     for k, cond in enumerate(model.conditions):
         prob = model.problem(X, cond.name)
         static = (prob.rhs.B @ prob.y0.T[:24])[BUSHING, 0]
@@ -149,10 +155,11 @@ def bushing_deflections(model: FullCarRide) -> tuple[np.ndarray, np.ndarray, np.
             x = (prob.rhs.B @ y.T[:24])[BUSHING, 0]
             np.maximum(dynamic[k], np.abs(x - d0), out=dynamic[k])
             np.maximum(total[k], np.abs(x), out=total[k])
+            beyond[k] += 2 * prob.time_step * (np.abs(x) > x_lo)
 
         integrate(prob.rhs, prob.y0, dt=prob.time_step, n_steps=prob.n_steps, outputs=out, record_every=2)
     sides = lambda a: np.maximum(np.abs(a[..., :8]), np.abs(a[..., 8:]))  # noqa: E731
-    return sides(static), sides(dynamic), sides(total)
+    return sides(static), sides(dynamic), sides(total), sides(beyond)
 
 
 def pothole_tyre_deflection(model: FullCarRide, depths: tuple[float, ...] = (0.06, 0.08)) -> list[tuple]:
@@ -210,7 +217,7 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
     """Markdown lines on where the bushings deflect and how far the progressive zones can act."""
     from chassisopt.vehicle.reference_car import BUSHINGS
 
-    static, dynamic, total = bushing_deflections(model)
+    static, dynamic, total, beyond = bushing_deflections(model)
     names = [c.name for c in model.conditions]
     lo = {v.name: v.lower for v in model.space.variables}
     t0 = time.perf_counter()
@@ -296,16 +303,18 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
             f"{100 * b:.2f} % (`{v}`)" for v, b in zip(sweep.variables, sweep.largest()[0])
             if v.endswith("_z_stiffness")) + ".",
         "",
-        *_law_shape_ceiling(model, sweep, total.max(axis=0)),
+        *_law_shape_ceiling(model, sweep, total.max(axis=0), beyond),
     ]
 
 
-def _law_shape_ceiling(model: FullCarRide, sweep, largest: np.ndarray) -> list[str]:
+def _law_shape_ceiling(model: FullCarRide, sweep, largest: np.ndarray, beyond: np.ndarray) -> list[str]:
     """Markdown: per bushing, the force its law's shape can add against the force its stiffness range changes.
 
     *largest* (m, shape (8,)) is each bushing's largest |deflection| over the events, static
-    preload included.
+    preload included; *beyond* (s, shape (n_conditions, 8)) the time each event keeps it past
+    the linear limits' lower bound.
     """
+    from chassisopt.vehicle.components import progressive_spring_force
     from chassisopt.vehicle.full_car import linearised_modes
     from chassisopt.vehicle.full_car.assembly import COORDINATES
     from chassisopt.vehicle.reference_car import BUSHINGS
@@ -319,41 +328,55 @@ def _law_shape_ceiling(model: FullCarRide, sweep, largest: np.ndarray) -> list[s
         j = int(np.argmax(modes.energy[0, k]))
         if COORDINATES[j].startswith("subframe") and COORDINATES[j] not in [c for c, _ in subframe]:
             subframe.append((COORDINATES[j], float(modes.frequency[0, k])))
-    rows, dominated, other = [], [], []
-    for b, x in zip(BUSHINGS, largest):
+    obstacle = np.array([c.parameters["kind"] != "rough" for c in model.conditions])
+    rows, dominated, other, longest = [], [], [], {}
+    for n, (b, x) in enumerate(zip(BUSHINGS, largest)):
         k, lim, ex = var[f"{b}_stiffness"], var[f"{b}_linear_limit"], var[f"{b}_exponent"]
-        # the most the progressive zone adds at x: the lowest linear limit and, as e < 1, the lowest exponent
-        e = max(0.0, (x - lim.lower * lim.scale) / car.bushing_progressive_range)
-        progressive = car.bushing(b)[1] * min(e, 1.0) ** ex.lower
+        # the most the progressive zone adds at x: the lowest linear limit, either exponent bound
+        x_it = lim.lower * lim.scale
+        progressive = max(float(progressive_spring_force(x, 0.0, x_it, i, car.bushing(b)[1],
+                                                         x_it + car.bushing_progressive_range))
+                          for i in (ex.lower, ex.upper))
         swing = max(k.upper - k.reference, k.reference - k.lower) * k.scale * x
+        longest[b] = float(beyond[obstacle, n].max())
         (dominated if progressive < swing else other).append(b)
-        rows.append(f"| `{b}` | {1e3 * x:.2f} mm | {progressive:.0f} N | {swing:.0f} N | "
+        rows.append(f"| `{b}` | {1e3 * x:.2f} mm | {1e3 * longest[b]:.0f} ms | {progressive:.0f} N | {swing:.0f} N | "
                     f"{100 * best[f'{b}_stiffness']:.2f} % | {100 * best[f'{b}_linear_limit']:.2f} % | "
                     f"{100 * best[f'{b}_exponent']:.2f} % |")
+    noise = [j for j, name in enumerate(sweep.indexes) if name.endswith("interior_noise_rms")]
+    z_noise = {v: 100 * sweep.change[i, noise].max() for i, v in enumerate(sweep.variables)
+               if v.endswith("_z_stiffness")}
+    window = max(float(c.parameters["duration"]) for c in model.conditions if c.parameters["kind"] != "rough")
+    above = all(f > model.parameter_set.seat_lowpass_frequency for _, f in subframe)
+    ntf_modes = sorted({f for modes_ in model.ntf.modes for f, _, _ in modes_})
     return [
-        "### A law's shape moves the force less than its stiffness range does",
+        "### The law's shape against the stiffness range",
         "",
         "At each bushing's largest deflection of any event, the most its progressive zone adds (the",
-        "linear limit and the exponent at the bounds that maximise it, F_max as in the reference data)",
-        "against the largest change of K·x that its stiffness range makes at the same deflection, and",
-        "the largest change of an index each of the three variables makes (from the sweep above):",
+        "linear limit at its lower bound, the exponent at either bound, F_max as in the reference data)",
+        f"against the largest change of K·x that its stiffness range makes at the same deflection; the",
+        f"longest time any obstacle event ({window:g} s) keeps it past that lowest linear limit; and the",
+        "largest change of an index each of the three variables makes (from the sweep above):",
         "",
-        "| bushing | largest deflection | progressive force | K range x deflection | K | linear limit | exponent |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "| bushing | largest deflection | time past the lowest X_it | progressive force | K range x deflection "
+        "| K | linear limit | exponent |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
         *rows,
         "",
-        *_ceiling_verdict(dominated, other, best),
-        "The subframe's own modes on its mounts lie above the 0-30 Hz band of the",
-        "tyre input and of the seat signals' low-pass: "
+        *_ceiling_verdict(dominated, other, best, longest),
+        "The subframe's own modes on its mounts: "
         + ", ".join(f"{c.removeprefix('subframe_')} {f:.0f} Hz" for c, f in subframe)
-        + " (assembled stiffness, reference design); the z mounts set how the rear axle's forces reach",
-        "the body above those modes, which a quasi-static enveloping tyre (PHYSICS §1.6 option 4) does",
-        "not excite.",
+        + " (assembled stiffness, reference design)"
+        + (f", all above the seat signals' {model.parameter_set.seat_lowpass_frequency:g} Hz low-pass. "
+           if above else ". ")
+        + "The cleats' interior noise, which takes the four mounts' forces through the noise transfer",
+        f"functions (modes at {' and '.join(f'{f:g}' for f in ntf_modes)} Hz), moves by "
+        + ", ".join(f"{v:.2f} % (`{k}`)" for k, v in z_noise.items()) + " with the z stiffnesses.",
         "",
     ]
 
 
-def _ceiling_verdict(dominated: list[str], other: list[str], best: dict) -> list[str]:
+def _ceiling_verdict(dominated: list[str], other: list[str], best: dict, longest: dict) -> list[str]:
     def names(bs):
         return ", ".join(f"`{b}`" for b in bs)
 
@@ -364,16 +387,15 @@ def _ceiling_verdict(dominated: list[str], other: list[str], best: dict) -> list
     out = []
     if dominated:
         out += [f"For {names(dominated)} the stiffness range changes the force more than the progressive",
-                "zone can add, and over the whole event instead of around the peak: their stiffnesses move",
-                f"the indexes by {span(dominated, ['stiffness'])}, their linear limits and exponents by "
-                f"{span(dominated, ['linear_limit', 'exponent'])}.", ""]
+                f"zone can add: their stiffnesses move the indexes by {span(dominated, ['stiffness'])}, their "
+                f"linear limits and exponents by {span(dominated, ['linear_limit', 'exponent'])}.", ""]
     if other:
-        out += [f"For {names(other)} the progressive zone can add more than the stiffness range, but only",
-                "around the edge impact of the potholes, where they deflect most, and the potholes' vertical,",
-                f"pitch and roll indexes respond weakly to these longitudinal forces: their stiffnesses move the "
-                f"indexes by {span(other, ['stiffness'])}",
-                f"through the whole event, their linear limits and exponents by {span(other, ['linear_limit', 'exponent'])}.",
-                ""]
+        t = max(longest[b] for b in other)
+        out += [f"For {names(other)} the progressive zone can add more than the stiffness range at the",
+                f"largest deflection, but it spends at most {1e3 * t:.0f} ms of an event past the lowest "
+                "linear limit, while K acts throughout:",
+                f"their stiffnesses move the indexes by {span(other, ['stiffness'])}, their linear limits and "
+                f"exponents by {span(other, ['linear_limit', 'exponent'])}.", ""]
     return out
 
 

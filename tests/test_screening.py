@@ -198,6 +198,15 @@ def test_function_model_dead_variable_is_reported_inert(function_study):
     assert not (function_study / "study.db").exists()
 
 
+def test_screening_some_conditions_says_which_were_left_out(function_study):
+    result = _screen(str(function_study), "--conditions", "slow")
+    assert result.exit_code == 0, result.output
+    text = " ".join(result.output.split())
+    assert "Swept in slow only: a variable inert there may move an index of fast" in text
+    full = " ".join(_screen(str(function_study)).output.split())
+    assert "Swept in" not in full
+
+
 def test_quarter_car_study_screens_through_the_cli(tmp_path):
     """The built-in study screens as `run` would build it; the files hold the values the function returns."""
     folder = tmp_path / "qc"

@@ -447,7 +447,7 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
         console.print(f"inert (move no index by {percent:g} % or more): {', '.join(inert)}", highlight=False)
     else:
         console.print(f"no inert variable: each moves some index by {percent:g} % or more", highlight=False)
-    advice = screening_advice(s, inert)
+    advice = screening_advice(s, inert, names)
     if advice:
         console.print(advice, highlight=False, markup=False)
     paths = write_screening(sweep, out if out is not None else s.folder, threshold=fraction,

@@ -261,7 +261,7 @@ def write_screening(sweep: VariableSweep, out: str | Path, *, threshold: float =
     return csv_path, md_path
 
 
-def screening_advice(study, inert: Sequence[str]) -> str:
+def screening_advice(study, inert: Sequence[str], conditions: Sequence[str] | None = None) -> str:
     """One sentence on how to keep the *inert* variables of *study* out of its design of experiments.
 
     Parameters
@@ -269,12 +269,24 @@ def screening_advice(study, inert: Sequence[str]) -> str:
     study : chassisopt.study.Study
     inert : sequence of str
         The inert variables (:meth:`VariableSweep.inert`).
+    conditions : sequence of str, optional
+        The conditions swept, if only some of the study's: the advice then says which were left out.
     """
+    if not inert:
+        return ""
+    known = [c.name for c in study.model.conditions]
+    left_out = [c for c in known if conditions is not None and c not in conditions]
+    advice = _removal_advice(study, inert)
+    if left_out:
+        advice = (f"Swept in {', '.join(conditions)} only: a variable inert there may move an index of "
+                  f"{', '.join(left_out)}; screen those too before you remove it. " + advice)
+    return advice
+
+
+def _removal_advice(study, inert: Sequence[str]) -> str:
     from .simulate.base import Restricted
     from .simulate.function import FunctionModel
 
-    if not inert:
-        return ""
     model, file = study.model, study.path
     left = len(model.space) - len(inert)
     tables = ", ".join(f"[variables.{v}]" for v in inert)

@@ -419,7 +419,7 @@ def picked_improvement(state: DashboardState, ex: ExploreData, picked: Mapping |
     table = dq.improvement_of(r, y, label)
     if table is None:
         return "the reference design has no exact values: no improvement table", None
-    title = f"{label}: average improvement {table.attrs['average_improvement']:.2f} %"
+    title = f"{label}: {table.attrs['summary']}"
     return title, table
 
 

@@ -395,5 +395,5 @@ def improvement_of(r: StudyReader, y: Mapping[str, float], label: str) -> pd.Dat
                               r.units(), label=label)
     frame = pd.DataFrame({"objective": list(table.names), "unit": list(table.units), "kind": list(table.kind),
                           "reference": table.reference, "design": table.design, "delta_pct": table.delta})
-    frame.attrs.update(label=label, average_improvement=table.average_improvement)
+    frame.attrs.update(label=label, average_improvement=table.average_improvement, summary=table.summary())
     return frame

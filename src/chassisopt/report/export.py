@@ -106,7 +106,8 @@ def design_file_text(chosen: dict) -> str:
              "# or:  chassisopt init MODEL FOLDER --reference chosen.toml",
              "", "[design]", f"model = {json.dumps(chosen['model'])}", f"study = {json.dumps(chosen['study'])}",
              f"pick = {json.dumps(chosen['pick'])}",
-             f"average_improvement = {float(chosen['average_improvement'])!r}   # % over the reference",
+             f"average_improvement = {float(chosen['average_improvement'])!r}   # % over the reference "
+             "(nan: every objective is a goal-programming target)",
              "varied = [" + ", ".join(json.dumps(n) for n in chosen["varied"]) + "]",
              "", "[design.values]   # every variable of the model, in its unit"]
     for name, value in chosen["values"].items():
