@@ -30,4 +30,4 @@ def test_quarter_car_example_meets_the_targets(tmp_path):
     # on pothole_40, a kink the surrogates miss (29 % on one design with these settings; README)
     assert np.median(ver.max_error) <= 5.0
     decide = report.stages["decide"].value
-    assert decide["balanced"].average_improvement > 0
+    assert decide.balanced_average_improvement > 0

@@ -16,6 +16,7 @@ import numpy as np
 import typer
 
 from .errors import ChassisoptError, ConfigError
+from .records import RECORDS, DecisionRecord, FitRecord, ReductionRecord, RobustRecord, SearchRecord, VerifyRecord
 from .registry import BUILTIN_MODELS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -133,36 +134,6 @@ def _print_summary(study, report) -> None:
 
 def describe_stage(name: str, info: dict) -> str:
     """A stage's stored result as the text the command prints."""
-    if name == "reduce":
-        lines = [f"Spearman reduction: kept {len(info['kept'])} of {len(info['names'])} objectives "
-                 f"(Rs > {info['threshold']:g} is redundant)"]
-        lines += [f"  dropped {d} (represented by {k})" for d, k in info["represented_by"].items()]
-        lines += [f"  conflicting: {a} / {b} (Rs = {r:.2f})" for a, b, r in info["conflicting"][:8]]
-        return "\n".join(lines)
-    if name == "fit":
-        return info["table"]
-    if name == "search":
-        return (f"Search: {info['n_candidates']:,} candidates on the surrogates, {info['n_feasible']:,} feasible, "
-                f"{info['n_front']:,} Pareto-optimal over {len(info['objectives'])} objectives "
-                f"({info['seconds']:.1f} s)")
-    if name == "robust":
-        per_level = ", ".join(f"{n} at {lv}" for lv, n in info.get("front_per_level", {}).items())
-        return (f"Robustness (minimum sensitivity, tolerance {100 * info['tolerance']:g} % of each range): "
-                f"{info['n_robust']} of {info['n_front']} Pareto designs robust at level {info['level']:g}"
-                + (f" (robust front per level: {per_level})" if per_level else "")
-                + (f"; Monte Carlo check on {info['monte_carlo_designs']} designs: sampled worst case / first-order "
-                   f"bound median {info['monte_carlo_ratio_median']:.2f}, max {info['monte_carlo_ratio_max']:.2f}"
-                   if "monte_carlo_designs" in info else ""))
-    if name == "verify":
-        mean = [m for m in info["mean_error"] if m == m]
-        mx = [m for m in info["max_error"] if m == m]
-        lines = [f"Verification: {info['n_ok']} of {info['n_verified']} Pareto designs re-simulated; "
-                 f"predicted vs exact mean |%err| {sum(mean) / max(len(mean), 1):.2f} %, max "
-                 f"{max(mx, default=float('nan')):.2f} %; {100 * info['still_nondominated']:.0f} % stay "
-                 f"non-dominated ({info['n_front']} on the verified front)"]
-        for n, m, x in zip(info["outputs"], info["mean_error"], info["max_error"]):
-            lines.append(f"  {n:<40s} mean {m:6.2f} %  max {x:6.2f} %")
-        return "\n".join(lines)
     if name == "report":
         if "error" in info:
             return f"Report: failed: {info['error']}"
@@ -170,14 +141,42 @@ def describe_stage(name: str, info: dict) -> str:
         return (f"Report: {info['html']} ({info['files']} files, {info['seconds']:.1f} s)"
                 + (f"\n  incomplete: {missing}" if missing else "")
                 + "".join(f"\n  not written: {p}" for p in info.get("problems", [])))
-    if name == "decide":
-        ranking = ""
-        if "k_optimality" in info:  # results stored by older versions have no ranking
-            ranking = (f"\nVerified front: {len(info['k_optimality'])} designs, best k-optimality "
-                       f"{info['max_k_optimality']} (the chosen design: {info['chosen_k_optimality']}); "
-                       f"knee: verified design {info['knee_row']}")
-        return info["table"] + "\n\n" + info["balanced_table"] + ranking
-    return str(info)
+    if name not in RECORDS:
+        return str(info)
+    rec = RECORDS[name].from_record(info)
+    if isinstance(rec, ReductionRecord):
+        lines = [f"Spearman reduction: kept {len(rec.kept)} of {len(rec.names)} objectives "
+                 f"(Rs > {rec.threshold:g} is redundant)"]
+        lines += [f"  dropped {d} (represented by {k})" for d, k in rec.represented_by.items()]
+        lines += [f"  conflicting: {a} / {b} (Rs = {r:.2f})" for a, b, r in rec.conflicting[:8]]
+        return "\n".join(lines)
+    if isinstance(rec, FitRecord):
+        return rec.table
+    if isinstance(rec, SearchRecord):
+        return (f"Search: {rec.n_candidates:,} candidates on the surrogates, {rec.n_feasible:,} feasible, "
+                f"{rec.n_front:,} Pareto-optimal over {len(rec.objectives)} objectives ({rec.seconds:.1f} s)")
+    if isinstance(rec, RobustRecord):
+        per_level = ", ".join(f"{n} at {lv}" for lv, n in rec.front_per_level.items())
+        return (f"Robustness (minimum sensitivity, tolerance {100 * rec.tolerance:g} % of each range): "
+                f"{rec.n_robust} of {rec.n_front} Pareto designs robust at level {rec.level:g}"
+                + (f" (robust front per level: {per_level})" if per_level else "")
+                + f"; Monte Carlo check on {rec.monte_carlo_designs} designs: sampled worst case / first-order "
+                  f"bound median {rec.monte_carlo_ratio_median:.2f}, max {rec.monte_carlo_ratio_max:.2f}")
+    if isinstance(rec, VerifyRecord):
+        mean = [m for m in rec.mean_error if m == m]
+        mx = [m for m in rec.max_error if m == m]
+        lines = [f"Verification: {rec.n_ok} of {rec.n_verified} Pareto designs re-simulated; "
+                 f"predicted vs exact mean |%err| {sum(mean) / max(len(mean), 1):.2f} %, max "
+                 f"{max(mx, default=float('nan')):.2f} %; {100 * rec.still_nondominated:.0f} % stay "
+                 f"non-dominated ({rec.n_front} on the verified front)"]
+        for n, m, x in zip(rec.outputs, rec.mean_error, rec.max_error):
+            lines.append(f"  {n:<40s} mean {m:6.2f} %  max {x:6.2f} %")
+        return "\n".join(lines)
+    assert isinstance(rec, DecisionRecord)
+    ranking = (f"\nVerified front: {len(rec.k_optimality)} designs, best k-optimality "
+               f"{rec.max_k_optimality} (the chosen design: {rec.chosen_k_optimality}); "
+               f"knee: verified design {rec.knee_row}")
+    return rec.table + "\n\n" + rec.balanced_table + ranking
 
 
 def _print_stage(study, name: str) -> None:

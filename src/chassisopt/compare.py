@@ -28,6 +28,8 @@ import numpy as np
 
 from .errors import ConfigError, suggest
 from .objectives import Objective
+from .objectives import feasible as meets_constraints
+from .records import VerifyRecord
 from .pareto import hypervolume, nondominated
 
 __all__ = ["StudyFront", "LayoutComparison", "verified_front", "compare_fronts", "compare_studies",
@@ -114,13 +116,10 @@ def verified_front(study, axes: Sequence[str] = DEFAULT_AXES) -> StudyFront:
         if a not in names:
             raise ConfigError(f"compare: {study.path}: {a!r} is not an index of model {study.model.name}"
                               f"{suggest(a, names)}")
-    verify = study.artifacts / "verify.npz"
-    with study.store(readonly=True) as store:
-        st = store.stage("verify")
-    if st is None or st[0] != "done" or not verify.exists():
+    ver = study.record("verify")
+    if not isinstance(ver, VerifyRecord) or not len(ver.X):
         raise ConfigError(f"compare: {study.path}: no verified designs yet: run `chassisopt run {study.path}`")
-    with np.load(verify) as z:
-        X, ok = z["X"], z["ok"].astype(bool)
+    X, ok = ver.X, ver.ok.astype(bool)
     roles, keys, Xs, Ys, status, _ = study.results("verify")
     # the store holds every index of the verified designs: take their exact values by design
     by_design = {np.asarray(x, dtype=float).tobytes(): (x, y, s) for x, y, s in zip(Xs, Ys, status)}
@@ -128,12 +127,7 @@ def verified_front(study, axes: Sequence[str] = DEFAULT_AXES) -> StudyFront:
     good = np.array([r is not None and r[2] == "ok" for r in rows], dtype=bool) & ok
     Y = np.array([r[1] for r, g in zip(rows, good) if g]).reshape(-1, len(names))
     Xg = X[good]
-    feasible = np.ones(len(Y), dtype=bool)
-    for c in study.constraints():
-        if c.name in names:
-            feasible &= c.satisfied(Y[:, names.index(c.name)])
-        else:
-            feasible &= c.satisfied(Xg[:, study.space.index(c.name)])
+    feasible = meets_constraints(study.constraints(), Xg, Y, names, study.space.names)
     cols = [names.index(a) for a in axes]
     values = Y[feasible][:, cols]
     objectives = [_objective(study, a) for a in axes]

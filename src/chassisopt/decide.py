@@ -15,10 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError, suggest
-from .objectives import Objective
-from .pareto import compromise
+from .objectives import Constraint, Objective, feasible, orient
+from .pareto import compromise, k_optimality, knee_point, nondominated
+from .records import DecisionRecord, decision_labels
 
-__all__ = ["ImprovementTable", "improvement_table", "improvements", "choose_design", "PICKS"]
+__all__ = ["ImprovementTable", "improvement_table", "improvements", "choose_design", "decide", "PICKS"]
 
 PICKS = ("mean", "balanced", "index", "weights", "reference")
 
@@ -182,3 +183,64 @@ def choose_design(Y: np.ndarray, F: np.ndarray, y_ref: np.ndarray, names: Sequen
             r[obj_names.index(n)] = objectives[obj_names.index(n)].oriented(np.array([v]))[0]
         return int(compromise(F, reference=r, metric="chebyshev"))
     raise ConfigError(f"decide.pick: {pick!r} is not one of {', '.join(PICKS)}")
+
+
+def decide(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, y_ref: np.ndarray, names: Sequence[str],
+           variables: Sequence[str], objectives: Sequence[Objective], constraints: Sequence[Constraint] = (),
+           units: Mapping[str, str] | None = None, *, pick: str = "mean", index: str | None = None,
+           weights: Mapping[str, float] | None = None, reference: Mapping[str, float] | None = None,
+           where: str = "decide") -> DecisionRecord:
+    """The ``decide`` stage: the design to pick among the verified ones, and how it compares.
+
+    The pick is made among the verified designs that meet every constraint on their
+    exact values and are non-dominated among themselves (an infeasible design must not
+    hide a feasible one). Besides the pick, the record names the design of the other
+    aggregate pick (``balanced`` when the pick is ``mean`` or any other rule, ``mean``
+    when it is ``balanced``), ranks the candidates by k-optimality (a design stays
+    non-dominated when any k objectives are dropped) and names the knee of their front.
+
+    Parameters
+    ----------
+    X : ndarray of shape (n, n_vars)
+        The verified designs.
+    Y : ndarray of shape (n, len(names))
+        Their exact values.
+    ok : ndarray of shape (n,), bool
+    y_ref : ndarray of shape (len(names),)
+        The reference design's exact values.
+    names, variables : sequence of str
+        Columns of *Y* and of *X*.
+    where : str
+        Prefix of the error messages (the study file).
+
+    Raises
+    ------
+    ConfigError
+        Every verified design failed, or none meets every constraint on its exact values.
+    """
+    if not ok.any():
+        raise ConfigError(f"{where}: every verified design failed in the exact model (see "
+                          f"`chassisopt status {where}`); nothing to decide from")
+    rows = np.flatnonzero(feasible(constraints, X, Y, names, variables, ok))
+    if rows.size == 0:
+        raise ConfigError(f"{where}: no verified design meets every constraint on its exact values; "
+                          "relax the constraints or verify more designs (verify.max_designs)")
+    rows = rows[nondominated(orient(Y[rows], names, objectives), keep_duplicates=True)]
+    F = orient(Y[rows], names, objectives)
+    i = rows[choose_design(Y[rows], F, y_ref, names, objectives, pick=pick, index=index, weights=weights,
+                           reference=reference)]
+    other = "mean" if pick == "balanced" else "balanced"
+    j = rows[choose_design(Y[rows], F, y_ref, names, objectives, pick=other)]
+    kopt = k_optimality(F)
+    knee = int(rows[knee_point(F)]) if len(rows) > 1 else int(rows[0])
+    units = units or {}
+    chosen_label, second_label = decision_labels(pick)
+    chosen = improvement_table(Y[i], y_ref, names, objectives, units, label=chosen_label)
+    second = improvement_table(Y[j], y_ref, names, objectives, units, label=second_label)
+    return DecisionRecord(
+        chosen_row=int(i), balanced_row=int(j), pick=pick,
+        x_chosen=dict(zip(variables, map(float, X[i]))), x_balanced=dict(zip(variables, map(float, X[j]))),
+        average_improvement=chosen.average_improvement, balanced_average_improvement=second.average_improvement,
+        delta=dict(zip(chosen.names, map(float, chosen.delta))), table=chosen.to_text(),
+        balanced_table=second.to_text(), k_optimality={str(int(r)): int(k) for r, k in zip(rows, kopt)},
+        max_k_optimality=int(kopt.max()), knee_row=knee, chosen_k_optimality=int(kopt[list(rows).index(i)]))

@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import ConfigError, suggest
 
-__all__ = ["Objective", "Constraint", "orient", "objectives_from_spec", "constraints_from_spec"]
+__all__ = ["Objective", "Constraint", "orient", "feasible", "objectives_from_spec", "constraints_from_spec"]
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,35 @@ class Constraint:
         if self.min is not None:
             v = np.maximum(v, self.min - values)
         return np.where(np.isfinite(values), v, np.inf)
+
+
+def feasible(constraints: Sequence[Constraint], X: np.ndarray, Y: np.ndarray, names: Sequence[str],
+             variables: Sequence[str], ok: np.ndarray | None = None) -> np.ndarray:
+    """Which designs meet every constraint: the one feasibility test of the study's readers and stages.
+
+    Parameters
+    ----------
+    constraints : sequence of Constraint
+        Each on an index (a column of *Y*, named in *names*) or on a design variable
+        (a column of *X*, named in *variables*).
+    X : ndarray of shape (n_designs, n_vars)
+    Y : ndarray of shape (n_designs, len(names))
+    names, variables : sequence of str
+    ok : ndarray of shape (n_designs,), bool, optional
+        Rows whose values exist (a failed exact run meets nothing).
+
+    Returns
+    -------
+    ndarray of shape (n_designs,), bool
+    """
+    mask = np.ones(len(X), dtype=bool) if ok is None else np.asarray(ok, dtype=bool).copy()
+    names, variables = list(names), list(variables)
+    for c in constraints:
+        if c.name in names:
+            mask &= c.satisfied(Y[:, names.index(c.name)])
+        else:
+            mask &= c.satisfied(X[:, variables.index(c.name)])
+    return mask
 
 
 def orient(Y: np.ndarray, names: Sequence[str], objectives: Sequence[Objective]) -> np.ndarray:

@@ -50,9 +50,11 @@ from typing import Literal
 import numpy as np
 
 from .errors import ConfigError
+from .records import RobustRecord
 from .space import DesignSpace
 
-__all__ = ["MonteCarloCheck", "Robustness", "monte_carlo_check", "robust_levels", "robustness", "sensitivity"]
+__all__ = ["MonteCarloCheck", "Robustness", "monte_carlo_check", "robust_levels", "robustness", "sensitivity",
+           "check_front"]
 
 Predictor = Callable[[np.ndarray], np.ndarray]
 Bounds = DesignSpace | tuple[Sequence[float], Sequence[float]] | None
@@ -467,3 +469,49 @@ def monte_carlo_check(predict: Predictor, X: object, tolerance: object, *, n_sam
     diff = Fs - F0[:, None, :]
     return MonteCarloCheck(std=Fs.std(axis=1, ddof=1), max_deviation=np.abs(diff).max(axis=1),
                            mean_shift=diff.mean(axis=1), n_samples=int(n_samples))
+
+
+def check_front(predict: Predictor, X: np.ndarray, F: np.ndarray, *, tolerance: float, level: float,
+                lower: np.ndarray, upper: np.ndarray, n_check: int = 20, n_samples: int = 200,
+                rng: int | np.random.Generator | None = None) -> RobustRecord:
+    """The ``robust`` stage: minimum sensitivity of every front design, and its Monte Carlo check.
+
+    Parameters
+    ----------
+    predict : callable
+        ``predict(X) -> Y`` of shape (n, n_objectives): the objectives only (a constrained
+        index far inside its limit would set every design's normalised sensitivity
+        through its tiny spread).
+    X : ndarray of shape (n_front, n_vars)
+    F : ndarray of shape (n_front, n_objectives)
+        The front's oriented objectives, to spread the Monte Carlo designs over it.
+    tolerance : float
+        Each variable's tolerance as a share of its range.
+    level : float
+        A design is robust when its normalised sensitivity index is at most *level*.
+    lower, upper : ndarray of shape (n_vars,)
+    n_check, n_samples : int
+        Designs checked by Monte Carlo (spread over the front) and samples per design.
+
+    Returns
+    -------
+    RobustRecord
+        With the front restricted to each robustness level (level/4, level/2, level,
+        2 level) and the sampled worst case over the first-order bound (<= 1 for a
+        linear response).
+    """
+    from .verify import select_for_verification
+
+    tol = tolerance * (upper - lower)
+    rob = robustness(predict, X, tol, lower=lower, upper=upper, level=level)
+    levels = {f"{v:g}": int((rob.index <= v).sum()) for v in (level / 4, level / 2, level, 2 * level)}
+    check = select_for_verification(F, n_check)
+    mc = monte_carlo_check(predict, X[check], tol, n_samples=n_samples, rng=rng, bounds=(lower, upper))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = mc.max_deviation / rob.deviation[check]
+    ratio = ratio[np.isfinite(ratio)]
+    return RobustRecord(n_robust=int(rob.robust.sum()), n_front=int(len(X)), tolerance=tolerance, level=level,
+                        front_per_level=levels, monte_carlo_designs=int(len(check)),
+                        monte_carlo_ratio_median=float(np.median(ratio)) if ratio.size else float("nan"),
+                        monte_carlo_ratio_max=float(ratio.max()) if ratio.size else float("nan"),
+                        index=rob.index, robust=rob.robust, deviation=rob.deviation)

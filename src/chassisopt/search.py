@@ -23,7 +23,10 @@ from .objectives import Constraint, Objective, orient
 from .pareto import nondominated
 from .space import DesignSpace
 
-__all__ = ["SearchResult", "InfeasibleError", "search", "Infeasibility"]
+__all__ = ["SearchResult", "InfeasibleError", "search", "candidates", "Infeasibility", "CLOUD"]
+
+#: candidates kept, evenly spaced in the sequence, as the search's uniform sample ("cloud")
+CLOUD = 20_000
 
 
 @dataclass(frozen=True)
@@ -133,8 +136,13 @@ class SearchResult:
     seconds: float = 0.0
 
 
-def _candidate_chunks(space: DesignSpace, n: int, chunk: int, rng: np.random.Generator):
-    engine = qmc.Sobol(len(space), scramble=True, rng=rng)
+def candidates(space: DesignSpace, n: int, chunk: int, rng: int | np.random.Generator | None):
+    """The search's Sobol candidates, chunk by chunk: yields ``(first id, X of shape (m, n_vars))``.
+
+    :func:`search` draws exactly these for the same *n*, *chunk* and *rng* (the search
+    record keeps its ``candidate_seed`` and ``chunk``), so a reader can draw them again.
+    """
+    engine = qmc.Sobol(len(space), scramble=True, rng=np.random.default_rng(rng))
     done = 0
     while done < n:
         m = min(chunk, n - done)
@@ -154,7 +162,7 @@ def _consolidate(parts):
 
 def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, index_names: Sequence[str],
            objectives: Sequence[Objective], constraints: Sequence[Constraint] = (), *,
-           n: int = 1_000_000, chunk: int = 65_536, cloud: int = 20_000,
+           n: int = 1_000_000, chunk: int = 65_536, cloud: int = CLOUD,
            rng: int | np.random.Generator | None = None, units: dict[str, str] | None = None) -> SearchResult:
     """Search *n* Sobol candidates for the constrained Pareto set on a predictor.
 
@@ -213,7 +221,7 @@ def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
     scale = np.ones(n_con)
     cloud_every = max(1, n // max(cloud, 1))
     cloud_X, cloud_Y = [], []
-    for offset, X in _candidate_chunks(space, n, chunk, rng):
+    for offset, X in candidates(space, n, chunk, rng):
         Y = np.asarray(predict(X), dtype=float)
         if Y.shape != (X.shape[0], len(index_names)):
             raise ConfigError(f"search: predictor returned shape {Y.shape}, expected ({X.shape[0]}, "

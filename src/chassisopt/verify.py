@@ -16,8 +16,10 @@ import numpy as np
 
 from .errors import ConfigError
 from .pareto import nondominated
+from .records import VerifyRecord
+from .surrogates.metrics import choose_measures
 
-__all__ = ["select_for_verification", "Verification", "compare_verified", "percent_error"]
+__all__ = ["select_for_verification", "Verification", "compare_verified", "percent_error", "verify_front"]
 
 
 def select_for_verification(F: np.ndarray, max_designs: int, *, preferred: np.ndarray | None = None,
@@ -149,3 +151,40 @@ def compare_verified(Y_pred: np.ndarray, Y_exact: np.ndarray, ok: np.ndarray, na
         front[np.flatnonzero(ok)] = nondominated(F_exact[ok], keep_duplicates=True)
     frac = float(front.sum() / ok.sum()) if ok.any() else 0.0
     return Verification(tuple(names), mean, mx, ok, frac, front)
+
+
+def verify_front(rows: np.ndarray, X: np.ndarray, Y_pred: np.ndarray, Y_exact: np.ndarray, ok: np.ndarray,
+                 names: Sequence[str], F_exact: np.ndarray, Y_train: np.ndarray,
+                 failures: Sequence[str] = ()) -> VerifyRecord:
+    """The ``verify`` stage: predicted against exact values of the verified front designs.
+
+    Errors are in % of the exact value, except for an index that approaches zero on the
+    verified designs (``min |y| < 1 %`` of its spread over the training runs), whose
+    errors are in % of that spread: the validation's own rule
+    (:func:`chassisopt.surrogates.metrics.choose_measures`).
+
+    Parameters
+    ----------
+    rows : ndarray of shape (n,)
+        Rows of the search front that were verified.
+    X : ndarray of shape (n, n_vars)
+    Y_pred, Y_exact : ndarray of shape (n, len(names))
+    ok : ndarray of shape (n,), bool
+        Exact runs that succeeded.
+    F_exact : ndarray of shape (n, n_objectives)
+        Oriented objectives of the exact values.
+    Y_train : ndarray of shape (n_train, len(names))
+        The training runs, for the spread of each index.
+    failures : sequence of str
+        Messages of the failed exact runs (the first 20 are kept).
+    """
+    spread = Y_train.max(axis=0) - Y_train.min(axis=0) if len(Y_train) else np.ones(len(names))
+    near_zero = np.array([m == "range" for m in choose_measures(Y_exact[ok], spread)]) if ok.any() \
+        else np.zeros(len(names), bool)
+    scale = np.where(near_zero, spread, np.abs(Y_exact))[ok] if near_zero.any() else None
+    ver = compare_verified(Y_pred, Y_exact, ok, names, F_exact, scale=scale)
+    return VerifyRecord(outputs=list(names), n_verified=int(len(rows)), n_ok=int(ok.sum()),
+                        mean_error=ver.mean_error.tolist(), max_error=ver.max_error.tolist(),
+                        still_nondominated=ver.still_nondominated, n_front=int(ver.front.sum()),
+                        failures=list(failures)[:20], rows=rows, X=X, Y_pred=Y_pred, Y_exact=Y_exact, ok=ok,
+                        front=ver.front)

@@ -30,7 +30,6 @@ scaled estimates).
 
 from __future__ import annotations
 
-import inspect
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -39,11 +38,12 @@ import numpy as np
 import pandas as pd
 
 from ..decide import improvement_table
+from ..errors import ConfigError
 from ..report import query as q
 from ..report.query import StudyReader
-from ..search import _candidate_chunks, search
+from ..search import CLOUD
+from ..search import candidates as search_candidates
 
-_CLOUD = int(inspect.signature(search).parameters["cloud"].default)
 
 __all__ = ["monitor", "CandidateSet", "candidates", "default_thresholds", "Feasible", "feasible", "brushed",
            "display_rows", "improvement_of", "search_seed"]
@@ -140,8 +140,12 @@ class CandidateSet:
 
 
 def search_seed(r: StudyReader) -> int:
-    """The seed of the search stage's candidate sequence (the study's seed + 1, as ``Study`` draws it)."""
-    return int(r.study.spec.study.seed) + 1
+    """The seed of the search stage's candidate sequence, as the search record keeps it."""
+    res = r.record("search")
+    if res is None or res.candidate_seed is None:
+        raise ConfigError(f"{r.study.path}: the search record has no candidate seed: rerun `chassisopt search "
+                          f"{r.study.path} --force`")
+    return int(res.candidate_seed)
 
 
 def candidates(r: StudyReader, *, sample_only: bool = False) -> CandidateSet | None:
@@ -159,33 +163,33 @@ def candidates(r: StudyReader, *, sample_only: bool = False) -> CandidateSet | N
     candidates, as in the search stage without its Pareto filter.
     """
     start = time.perf_counter()
-    info, z = r.done("search"), r.artifact("search")
-    if info is None or z is None:
+    res = r.record("search")
+    if res is None:
         return None
-    names = tuple(info["outputs"])
-    n = int(info["n_candidates"])
+    names = tuple(res.outputs)
+    n = int(res.n_candidates)
     var_cols = [r.space.index(c.name) for c in r.study.constraints() if c.name in r.space.names]
     var_names = tuple(r.space.names[j] for j in var_cols)
-    cloud_X, cloud_Y = z["cloud_X"], z["cloud_Y"]
+    cloud_X, cloud_Y = res.cloud_X, res.cloud_Y
     why = "asked for the sample"
     if not sample_only:
-        chunk = int(r.study.spec.search.chunk)
+        chunk = int(res.chunk if res.chunk is not None else r.study.spec.search.chunk)
         sset = r.study.surrogates()
         Y = np.empty((n, len(names)))
         X = np.empty((n, len(var_cols)))
-        ids = z["ids"].astype(np.int64)
+        ids = res.ids.astype(np.int64)
         front_X = np.empty((len(ids), len(r.space)))
-        for offset, Xc in _candidate_chunks(r.space, n, chunk, np.random.default_rng(search_seed(r))):
+        for offset, Xc in search_candidates(r.space, n, chunk, search_seed(r)):
             stop = offset + len(Xc)
             Y[offset:stop] = sset.predict(Xc)
             X[offset:stop] = Xc[:, var_cols]
             inside = (ids >= offset) & (ids < stop)
             front_X[inside] = Xc[ids[inside] - offset]
         # the search keeps every k-th candidate for its cloud, k = n // (its default cloud size)
-        every = max(1, n // _CLOUD)
+        every = max(1, n // CLOUD)
         positions = np.arange(0, n, every)
-        same = (len(positions) == len(cloud_X) and np.array_equal(front_X, z["X"])
-                and np.allclose(Y[ids], z["Y"], rtol=1e-9, atol=0, equal_nan=True)
+        same = (len(positions) == len(cloud_X) and np.array_equal(front_X, res.X)
+                and np.allclose(Y[ids], res.Y, rtol=1e-9, atol=0, equal_nan=True)
                 and np.allclose(Y[positions], cloud_Y, rtol=1e-9, atol=0, equal_nan=True))
         if same:
             return CandidateSet(names, Y, var_names, X, n, True,

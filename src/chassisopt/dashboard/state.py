@@ -127,7 +127,7 @@ class DashboardState:
     def explore(self) -> ExploreData | None:
         """The Explore data, rebuilt when a stage it comes from changed; None before ``search``."""
         r = self.reader()
-        if r is None or r.done("search") is None:
+        if r is None or r.record("search") is None:
             return None
         key = self._key(r)
         with self._lock:
@@ -138,16 +138,16 @@ class DashboardState:
             return None
         cloud = q.cloud(r, DRAW_CLOUD)
         verified = q.verified(r)
-        info = r.done("search")
-        outputs = tuple(info["outputs"])
+        res = r.record("search")
+        outputs = tuple(res.outputs)
         verified_row = np.full(len(front), -1, dtype=np.int64)
         if verified is not None:
             verified_row[verified["front_row"].to_numpy()] = np.arange(len(verified))
         limits = tuple((c.name, c.min, c.max) for c in r.study.constraints() if c.name in r.space.names)
         data = ExploreData(key, front, cloud if cloud is not None else pd.DataFrame(), verified,
                            q.reference_values(r), outputs, tuple(o.name for o in r.kept_objectives()),
-                           tuple(r.space.names), r.units(), q.objective_pairs(r), int(info["n_candidates"]),
-                           int(info["n_feasible"]), limits, verified_row)
+                           tuple(r.space.names), r.units(), q.objective_pairs(r), int(res.n_candidates),
+                           int(res.n_feasible), limits, verified_row)
         with self._lock:
             self._explore = data
         return data
@@ -157,7 +157,7 @@ class DashboardState:
         """The candidate set; while every candidate is predicted again (in the background), the stored
         uniform sample stands in (``exact`` False, see :meth:`candidate_status`); None before ``search``."""
         r = self.reader()
-        if r is None or r.done("search") is None:
+        if r is None or r.record("search") is None:
             return None
         key = self._key(r)[:1]
         with self._lock:

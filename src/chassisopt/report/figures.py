@@ -304,12 +304,12 @@ def robustness_figure(r: q.StudyReader) -> go.Figure | None:
 def verification_figure(r: q.StudyReader) -> go.Figure | None:
     """Predicted against exact values of the verified designs, one panel per output."""
     ver = q.verified(r)
-    info = r.done("verify")
-    if ver is None or info is None:
+    rec = r.record("verify")
+    if ver is None or rec is None:
         return None
     ok = ver["ok"]
     pairs = [(n, ver.loc[ok, f"{n}.exact"].to_numpy(), ver.loc[ok, f"{n}.predicted"].to_numpy(), "")
-             for n in info["outputs"]]
+             for n in rec.outputs]
     if not ok.any():
         return None
     return _parity_panels(f"Verification: predicted against exact on {int(ok.sum())} Pareto designs",

@@ -287,14 +287,13 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
 
     def _front() -> None:
         parts.append(_missing_html(miss, ("search",)))
-        search_info = r.done("search")
+        res = r.record("search")
         fr = q.front(r)
-        if search_info is not None and fr is not None:
-            parts.append(_kv_table({"candidates": search_info["n_candidates"], "feasible": search_info["n_feasible"],
-                                    "Pareto-optimal": search_info["n_front"],
-                                    "objectives": search_info["objectives"], "seconds": search_info["seconds"]},
-                                   "search", "Candidate search on the surrogates"))
-            if r.done("verify") is None:
+        if res is not None and fr is not None:
+            parts.append(_kv_table({"candidates": res.n_candidates, "feasible": res.n_feasible,
+                                    "Pareto-optimal": res.n_front, "objectives": res.objectives,
+                                    "seconds": res.seconds}, "search", "Candidate search on the surrogates"))
+            if r.record("verify") is None:
                 parts.append('<div class="missing">The front below is the surrogates\' prediction only: no design '
                              "has been verified with the exact model yet.</div>")
             pairs = q.objective_pairs(r)
@@ -334,12 +333,12 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         parts.append(_missing_html(miss, ("verify",)))
         verr = q.verification_errors(r)
         if verr is not None:
-            vinfo = r.done("verify")
-            parts.append(f"<p>{vinfo['n_ok']} of {vinfo['n_verified']} verified designs ran; "
-                         f"{100 * vinfo['still_nondominated']:.0f} % stay non-dominated on their exact values "
-                         f"({vinfo['n_front']} on the verified front).</p>")
+            ver = r.record("verify")
+            parts.append(f"<p>{ver.n_ok} of {ver.n_verified} verified designs ran; "
+                         f"{100 * ver.still_nondominated:.0f} % stay non-dominated on their exact values "
+                         f"({ver.n_front} on the verified front).</p>")
             parts.append(table_html(verr, name="verification", caption="Predicted against exact: |%err| per output"))
-            for msg in vinfo.get("failures", []):
+            for msg in ver.failures:
                 parts.append(f'<p class="bad">failed verification run: {_esc(msg)}</p>')
             parts.append(fig("verification", F.verification_figure(r)))
 
@@ -361,9 +360,9 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
                                     "chosen.toml: the reference of a new study)"))
             other = q.improvement(r, "balanced")
             if other is not None:
-                dec = r.done("decide")
+                dec = r.record("decide")
                 parts.append(f"<details><summary>The {_esc(other.attrs['label'])} (verified design "
-                             f"{dec['balanced_row']}; {other.attrs['summary']})"
+                             f"{dec.balanced_row}; {other.attrs['summary']})"
                              "</summary>"
                              + table_html(other.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"}),
                                           name="improvement_other") + "</details>")

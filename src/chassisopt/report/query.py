@@ -31,13 +31,19 @@ import importlib.metadata
 import platform
 import time
 from collections.abc import Sequence
+from typing import Any
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..decide import improvement_table
+from ..objectives import feasible
+from ..study import STAGES, Study
+from ..study.reading import design_frame
 from ..errors import ConfigError
+from ..records import record_class
+from ..store import Store
 
 __all__ = [
     "StudyReader", "open_study", "STAGE_LABELS",
@@ -74,9 +80,7 @@ class StudyReader:
     watching a running study calls it on each poll).
     """
 
-    def __init__(self, study) -> None:
-        from ..store import Store
-
+    def __init__(self, study: Study) -> None:
         self.study = study
         self.store = Store(study.db_path, readonly=True)
         self._cache: dict[str, object] = {}
@@ -116,6 +120,18 @@ class StudyReader:
             self._cache[key] = st[1] if ok else None
         return self._cache[key]  # type: ignore[return-value]
 
+    def record(self, name: str) -> Any:
+        """The typed record (:mod:`chassisopt.records`) of a finished, up-to-date stage, with its arrays;
+        None otherwise (see :func:`missing`)."""
+        key = f"record:{name}"
+        if key not in self._cache:
+            info = self.done(name)
+            cls = record_class(name)
+            arrays = self.artifact(name) if cls.ARRAYS else None
+            self._cache[key] = None if info is None or (cls.ARRAYS and arrays is None) else \
+                cls.from_record(info, arrays)
+        return self._cache[key]
+
     def artifact(self, name: str) -> dict[str, np.ndarray] | None:
         """The arrays of ``artifacts/<name>.npz`` (a dict), or None when absent."""
         key = f"npz:{name}"
@@ -137,9 +153,9 @@ class StudyReader:
 
     def outputs(self) -> tuple[str, ...]:
         """Indexes the surrogates predict (kept objectives and constrained indexes), as the search stored them."""
-        info = self.done("search") or self.done("fit")
-        if info is not None:
-            return tuple(info["outputs"])
+        rec = self.record("search") or self.record("fit")
+        if rec is not None:
+            return tuple(rec.outputs)
         return self.study.surrogate_outputs(self.store)
 
     def kept_objectives(self):
@@ -161,7 +177,6 @@ def open_study(path: str | Path) -> StudyReader:
     StoreError
         The study has no database yet.
     """
-    from ..study import Study
 
     return StudyReader(Study.open(path))
 
@@ -171,7 +186,7 @@ def _current(r: StudyReader, name: str, info: dict) -> bool:
     if name in ("doe", "simulate"):
         return r.store.get_meta("digest") == r.study.digest()
     try:
-        return info.get("digest") == r.study._stage_digest(r.store, name)
+        return info.get("digest") == r.study.stage_digest(r.store, name)
     except (KeyError, TypeError):
         return False
 
@@ -242,7 +257,6 @@ def constraints(r: StudyReader) -> pd.DataFrame:
 # -- stages and what is missing -----------------------------------------------------------
 def stages(r: StudyReader) -> pd.DataFrame:
     """One row per stage: status (done, running, failed, out of date, not run), when, error."""
-    from ..study import STAGES
 
     rows = []
     for name in STAGES:
@@ -269,7 +283,6 @@ def missing(r: StudyReader) -> list[dict]:
         ``{"stage", "what", "status", "why", "fix"}`` per missing stage, in order;
         empty when every stage up to ``decide`` is done and current.
     """
-    from ..study import STAGES
 
     out = []
     path = r.study.path
@@ -298,24 +311,6 @@ def missing(r: StudyReader) -> list[dict]:
 
 
 # -- exact runs ---------------------------------------------------------------------------
-def design_frame(roles: Sequence[str], keys: Sequence[str], X: np.ndarray, Y: np.ndarray,
-                 status: Sequence[str], message: Sequence[str], variable_names: Sequence[str],
-                 index_names: Sequence[str]) -> pd.DataFrame:
-    """Exact runs as one row per design: role, position in its role, key, status, message, variables, indexes."""
-    positions: dict[str, int] = {}
-    pos = []
-    for role in roles:
-        pos.append(positions.get(role, 0))
-        positions[role] = pos[-1] + 1
-    frame = pd.DataFrame({"role": list(roles), "position": pos, "key": list(keys), "status": list(status),
-                          "message": list(message)})
-    if len(keys):
-        values = {name: X[:, j] for j, name in enumerate(variable_names)}
-        values.update({name: Y[:, j] for j, name in enumerate(index_names)})
-        frame = pd.concat([frame, pd.DataFrame(values)], axis=1)
-    return frame
-
-
 def designs(r: StudyReader, role: str | None = None) -> pd.DataFrame:
     """Every stored design (or those of one role) with its status and index values (NaN where not ok)."""
     return design_frame(*r.table(role), r.space.names, r.model.index_names)
@@ -387,25 +382,25 @@ def coverage(r: StudyReader) -> dict:
 # -- reduction ----------------------------------------------------------------------------
 def correlation(r: StudyReader) -> pd.DataFrame | None:
     """Spearman rank correlation of the oriented objectives (square DataFrame), or None before ``reduce``."""
-    info, z = r.done("reduce"), r.artifact("reduce")
-    if info is None or z is None:
+    rec = r.record("reduce")
+    if rec is None:
         return None
-    return pd.DataFrame(z["correlation"], index=info["names"], columns=info["names"])
+    return pd.DataFrame(rec.correlation, index=rec.names, columns=rec.names)
 
 
 def reduction(r: StudyReader) -> dict | None:
     """Kept and dropped objectives: ``kept``, ``dropped`` (name -> the kept one representing it, and Rs),
     ``conflicting`` pairs with their Rs, ``threshold``; None before ``reduce``."""
-    info = r.done("reduce")
+    rec = r.record("reduce")
     corr = correlation(r)
-    if info is None or corr is None:
+    if rec is None or corr is None:
         return None
     dropped = pd.DataFrame([{"dropped": d, "represented_by": k, "rs": float(corr.loc[d, k])}
-                            for d, k in info["represented_by"].items()], columns=["dropped", "represented_by", "rs"])
-    conflicting = pd.DataFrame([{"a": a, "b": b, "rs": rs} for a, b, rs in info["conflicting"]],
+                            for d, k in rec.represented_by.items()], columns=["dropped", "represented_by", "rs"])
+    conflicting = pd.DataFrame([{"a": a, "b": b, "rs": rs} for a, b, rs in rec.conflicting],
                                columns=["a", "b", "rs"])
-    return {"kept": list(info["kept"]), "names": list(info["names"]), "dropped": dropped,
-            "conflicting": conflicting, "threshold": info["threshold"]}
+    return {"kept": list(rec.kept), "names": list(rec.names), "dropped": dropped,
+            "conflicting": conflicting, "threshold": rec.threshold}
 
 
 # -- surrogates ---------------------------------------------------------------------------
@@ -420,17 +415,17 @@ def validation(r: StudyReader) -> dict | None:
         ``choice`` (output -> chosen kind), ``failed`` (kind -> why), ``text`` (the
         seed's layout), ``n_train``, ``n_validation``.
     """
-    info = r.done("fit")
-    if info is None:
+    rec = r.record("fit")
+    if rec is None:
         return None
-    summary = pd.DataFrame([{"kind": k, **v} for k, v in info["summary"].items()])
-    choice = dict(zip(info["outputs"], info["choice"]))
+    summary = pd.DataFrame([{"kind": k, **v} for k, v in rec.summary.items()])
+    choice = dict(zip(rec.outputs, rec.choice))
     rows = []
-    for key, values in info["per_output"].items():
+    for key, values in rec.per_output.items():
         output, _, kind = key.partition("|")
         rows.append({"output": output, "kind": kind, **values, "chosen": choice.get(output) == kind})
-    return {"summary": summary, "per_output": pd.DataFrame(rows), "choice": choice, "failed": dict(info["failed"]),
-            "text": info["table"], "n_train": info["n_train"], "n_validation": info["n_validation"]}
+    return {"summary": summary, "per_output": pd.DataFrame(rows), "choice": choice, "failed": dict(rec.failed),
+            "text": rec.table, "n_train": rec.n_train, "n_validation": rec.n_validation}
 
 
 def parity(r: StudyReader) -> pd.DataFrame | None:
@@ -442,12 +437,12 @@ def parity(r: StudyReader) -> pd.DataFrame | None:
         Columns ``output``, ``kind``, ``exact``, ``predicted``, ``position``
         (the design's position in the validation set); None before ``fit``.
     """
-    info = r.done("fit")
-    if info is None or not (r.study.artifacts / "surrogates").exists():
+    rec = r.record("fit")
+    if rec is None or not (r.study.artifacts / "surrogates").exists():
         return None
     if "parity" in r._cache:
         return r._cache["parity"]  # type: ignore[return-value]
-    outputs = list(info["outputs"])
+    outputs = list(rec.outputs)
     roles, _, X, Y, status, _ = r.table("validation")
     ok = np.array([s == "ok" for s in status], dtype=bool)
     frames = []
@@ -456,7 +451,7 @@ def parity(r: StudyReader) -> pd.DataFrame | None:
         predicted = r.study.surrogates().predict(X[ok])
         positions = np.flatnonzero(ok)
         for j, name in enumerate(outputs):
-            frames.append(pd.DataFrame({"output": name, "kind": info["choice"][j], "exact": Y[ok][:, cols[j]],
+            frames.append(pd.DataFrame({"output": name, "kind": rec.choice[j], "exact": Y[ok][:, cols[j]],
                                         "predicted": predicted[:, j], "position": positions}))
     out = pd.concat(frames, ignore_index=True) if frames else \
         pd.DataFrame(columns=["output", "kind", "exact", "predicted", "position"])
@@ -472,22 +467,21 @@ def front(r: StudyReader) -> pd.DataFrame | None:
     every surrogate output (predicted), ``robust_index`` and ``robust`` when the
     robust stage is done, ``verified`` (re-simulated). None before ``search``.
     """
-    info, z = r.done("search"), r.artifact("search")
-    if info is None or z is None:
+    res = r.record("search")
+    if res is None:
         return None
-    outputs = info["outputs"]
-    frame = pd.DataFrame({"candidate": z["ids"].astype(np.int64)})
-    values = {n: z["X"][:, j] for j, n in enumerate(r.space.names)}
-    values.update({n: z["Y"][:, j] for j, n in enumerate(outputs)})
+    frame = pd.DataFrame({"candidate": res.ids.astype(np.int64)})
+    values = {n: res.X[:, j] for j, n in enumerate(r.space.names)}
+    values.update({n: res.Y[:, j] for j, n in enumerate(res.outputs)})
     frame = pd.concat([frame, pd.DataFrame(values)], axis=1)
-    rob = r.artifact("robust") if r.done("robust") else None
-    if rob is not None and len(rob["index"]) == len(frame):
-        frame["robust_index"] = rob["index"]
-        frame["robust"] = rob["robust"].astype(bool)
-    ver = r.artifact("verify") if r.done("verify") else None
+    rob = r.record("robust")
+    if rob is not None and len(rob.index) == len(frame):
+        frame["robust_index"] = rob.index
+        frame["robust"] = rob.robust.astype(bool)
+    ver = r.record("verify")
     verified = np.zeros(len(frame), dtype=bool)
     if ver is not None:
-        verified[ver["rows"]] = True
+        verified[ver.rows] = True
     frame["verified"] = verified
     return frame
 
@@ -501,15 +495,15 @@ def cloud(r: StudyReader, max_points: int | None = None, *, rng: int = 0) -> pd.
         Decimate to at most this many rows (a seeded uniform subsample) for display;
         the front and the verified designs are never decimated.
     """
-    info, z = r.done("search"), r.artifact("search")
-    if info is None or z is None:
+    res = r.record("search")
+    if res is None:
         return None
-    X, Y = z["cloud_X"], z["cloud_Y"]
+    X, Y = res.cloud_X, res.cloud_Y
     if max_points is not None and len(X) > max_points:
         keep = np.sort(np.random.default_rng(rng).choice(len(X), max_points, replace=False))
         X, Y = X[keep], Y[keep]
     values = {n: X[:, j] for j, n in enumerate(r.space.names)}
-    values.update({n: Y[:, j] for j, n in enumerate(info["outputs"])})
+    values.update({n: Y[:, j] for j, n in enumerate(res.outputs)})
     return pd.DataFrame(values)
 
 
@@ -549,12 +543,10 @@ def objective_pairs(r: StudyReader, n_pairs: int = 4) -> list[tuple[str, str]]:
 
 def robustness(r: StudyReader) -> dict | None:
     """The robust stage's summary (tolerance, level, robust count, front per level, Monte Carlo check)."""
-    info = r.done("robust")
-    if info is None:
+    rec = r.record("robust")
+    if rec is None:
         return None
-    keys = ("n_robust", "n_front", "tolerance", "level", "front_per_level", "monte_carlo_designs",
-            "monte_carlo_ratio_median", "monte_carlo_ratio_max")
-    return {k: info[k] for k in keys if k in info}
+    return {k: v for k, v in rec.to_record()[0].items()}
 
 
 def verified(r: StudyReader) -> pd.DataFrame | None:
@@ -566,47 +558,41 @@ def verified(r: StudyReader) -> pd.DataFrame | None:
     values), ``k_optimality`` (for the designs the decision ranked), ``chosen``,
     ``balanced``, ``knee``. None before ``verify``.
     """
-    if r.done("verify") is None or r.artifact("verify") is None:
+    ver = r.record("verify")
+    if ver is None:
         return None
-    z = r.artifact("verify")
-    outputs = list(r.done("verify")["outputs"])
-    search = r.artifact("search")
-    frame = pd.DataFrame({"front_row": z["rows"].astype(np.int64),
-                          "candidate": search["ids"][z["rows"]].astype(np.int64) if search is not None else -1})
-    values = {n: z["X"][:, j] for j, n in enumerate(r.space.names)}
+    outputs = list(ver.outputs)
+    search = r.record("search")
+    frame = pd.DataFrame({"front_row": ver.rows.astype(np.int64),
+                          "candidate": search.ids[ver.rows].astype(np.int64) if search is not None else -1})
+    values = {n: ver.X[:, j] for j, n in enumerate(r.space.names)}
     for j, n in enumerate(outputs):
-        values[f"{n}.predicted"] = z["Y_pred"][:, j]
-        values[f"{n}.exact"] = z["Y_exact"][:, j]
+        values[f"{n}.predicted"] = ver.Y_pred[:, j]
+        values[f"{n}.exact"] = ver.Y_exact[:, j]
     frame = pd.concat([frame, pd.DataFrame(values)], axis=1)
-    frame["ok"] = z["ok"].astype(bool)
-    frame["on_verified_front"] = z["front"].astype(bool)
-    feasible = frame["ok"].to_numpy().copy()
-    for c in r.study.constraints():
-        col = z["Y_exact"][:, outputs.index(c.name)] if c.name in outputs else z["X"][:, r.space.index(c.name)]
-        feasible &= c.satisfied(col)
-    frame["feasible"] = feasible
-    dec = r.done("decide")
+    frame["ok"] = ver.ok.astype(bool)
+    frame["on_verified_front"] = ver.front.astype(bool)
+    frame["feasible"] = feasible(r.study.constraints(), ver.X, ver.Y_exact, outputs, r.space.names, ver.ok)
+    dec = r.record("decide")
     kopt = np.full(len(frame), -1, dtype=np.int64)
     for flags in ("chosen", "balanced", "knee"):
         frame[flags] = False
     if dec is not None:
-        for row, k in dec.get("k_optimality", {}).items():
+        for row, k in dec.k_optimality.items():
             kopt[int(row)] = k
-        frame.loc[dec["chosen_row"], "chosen"] = True
-        frame.loc[dec["balanced_row"], "balanced"] = True
-        if "knee_row" in dec:
-            frame.loc[dec["knee_row"], "knee"] = True
+        frame.loc[dec.chosen_row, "chosen"] = True
+        frame.loc[dec.balanced_row, "balanced"] = True
+        frame.loc[dec.knee_row, "knee"] = True
     frame["k_optimality"] = kopt
     return frame
 
 
 def verification_errors(r: StudyReader) -> pd.DataFrame | None:
     """Mean and max |%err| of the prediction per output over the verified designs, as ``verify`` stored them."""
-    info = r.done("verify")
-    if info is None:
+    ver = r.record("verify")
+    if ver is None:
         return None
-    return pd.DataFrame({"output": info["outputs"], "mean_abs_err": info["mean_error"],
-                         "max_abs_err": info["max_error"]})
+    return pd.DataFrame({"output": ver.outputs, "mean_abs_err": ver.mean_error, "max_abs_err": ver.max_error})
 
 
 def reference_values(r: StudyReader) -> pd.Series | None:
@@ -630,18 +616,16 @@ def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
     """
     if which not in ("chosen", "balanced"):
         raise ConfigError(f"improvement: which must be 'chosen' or 'balanced', got {which!r}")
-    dec = r.done("decide")
-    if dec is None or r.artifact("verify") is None:
+    dec, ver = r.record("decide"), r.record("verify")
+    if dec is None or ver is None:
         return None
-    outputs = list(r.done("verify")["outputs"])
+    outputs = list(ver.outputs)
     ref = reference_values(r)
     if ref is None:
         return None
-    row = dec["chosen_row"] if which == "chosen" else dec["balanced_row"]
-    y = r.artifact("verify")["Y_exact"][row]
-    # the labels the decide stage gives its two designs
-    label = f"chosen design ({dec['pick']})" if which == "chosen" else (
-        "design with the largest mean improvement" if dec["pick"] == "balanced" else "best-balanced design")
+    row = dec.chosen_row if which == "chosen" else dec.balanced_row
+    y = ver.Y_exact[row]
+    label = dec.chosen_label if which == "chosen" else dec.balanced_label
     table = improvement_table(y, ref[outputs].to_numpy(), outputs, r.kept_objectives(), r.units(), label=label)
     frame = pd.DataFrame({"condition": [n.rpartition(".")[0] for n in table.names],
                           "index": [n.rpartition(".")[2] for n in table.names], "objective": list(table.names),
@@ -655,17 +639,17 @@ def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
 def chosen_design(r: StudyReader) -> dict | None:
     """The chosen design: ``values`` of every model variable (the study's and the fixed ones), ``units``,
     ``verified_row``, ``pick``, and its exact index values; None before ``decide``."""
-    dec = r.done("decide")
+    dec, ver = r.record("decide"), r.record("verify")
     if dec is None:
         return None
-    x = np.array([dec["x_chosen"][n] for n in r.space.names])
+    x = np.array([dec.x_chosen[n] for n in r.space.names])
     full = _full_design(r.model, x)
-    outputs = list(r.done("verify")["outputs"]) if r.done("verify") else []
-    y = r.artifact("verify")["Y_exact"][dec["chosen_row"]] if r.artifact("verify") is not None else []
-    return {"study": r.study.spec.study.name, "model": r.study.spec.study.model, "pick": dec["pick"],
-            "verified_row": dec["chosen_row"], "varied": list(r.space.names), "values": full,
+    outputs = list(ver.outputs) if ver is not None else []
+    y = ver.Y_exact[dec.chosen_row] if ver is not None else []
+    return {"study": r.study.spec.study.name, "model": r.study.spec.study.model, "pick": dec.pick,
+            "verified_row": dec.chosen_row, "varied": list(r.space.names), "values": full,
             "units": _full_units(r.model), "indexes": dict(zip(outputs, map(float, y))),
-            "average_improvement": dec["average_improvement"]}
+            "average_improvement": dec.average_improvement}
 
 
 def _full_design(model, x: np.ndarray) -> dict[str, float]:
@@ -711,8 +695,8 @@ def jsonable(value: object) -> object:
 
 def oriented_front(r: StudyReader) -> np.ndarray | None:
     """Oriented objectives of the surrogate front (smaller is better), columns as :func:`objectives` kept."""
-    z = r.artifact("search")
-    return None if z is None or r.done("search") is None else z["F"]
+    res = r.record("search")
+    return None if res is None else res.F
 
 
 __all__ += ["reference_values", "oriented_front", "jsonable"]

@@ -224,12 +224,12 @@ def robustness_plot(r: q.StudyReader):
 
 def verification_plot(r: q.StudyReader):
     """Predicted against exact on the verified designs, one panel per output."""
-    ver, info = q.verified(r), r.done("verify")
-    if ver is None or info is None or not ver["ok"].any():
+    ver, rec = q.verified(r), r.record("verify")
+    if ver is None or rec is None or not ver["ok"].any():
         return None
     ok = ver["ok"]
     pairs = [(n, ver.loc[ok, f"{n}.exact"].to_numpy(), ver.loc[ok, f"{n}.predicted"].to_numpy(), "")
-             for n in info["outputs"]]
+             for n in rec.outputs]
     cols = min(3, len(pairs))
     fig = _figure(3.3 * cols, 3.0 * math.ceil(len(pairs) / cols) + 0.4, grid=True)
     _parity_axes(fig, pairs, cols)

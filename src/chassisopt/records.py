@@ -1,0 +1,243 @@
+"""Typed stage records: what each stage of the method leaves in a study, and all that readers read.
+
+A record is a frozen dataclass. Its scalar, list and table fields are JSON data kept
+in the study database with the stage's status; its array fields (the names in
+``ARRAYS``) are kept beside it in ``artifacts/<stage>.npz``. ``to_record()`` splits a
+record into those two parts and ``from_record(info, arrays)`` joins them again, so a
+record read back equals the one written (tested for every record kind).
+
+The report, the dashboard, the layout comparison and the command line read these
+records through :meth:`chassisopt.study.Study.record`; none of them parses a stage's
+stored summary by hand.
+
+=====================  =========  =============================================
+record                 stage      arrays
+=====================  =========  =============================================
+:class:`ReductionRecord`  reduce  correlation
+:class:`FitRecord`        fit     (the surrogates live in ``artifacts/surrogates``)
+:class:`SearchRecord`     search  X, Y, F, ids, cloud_X, cloud_Y
+:class:`RobustRecord`     robust  index, robust, deviation
+:class:`VerifyRecord`     verify  rows, X, Y_pred, Y_exact, ok, front
+:class:`DecisionRecord`   decide  --
+=====================  =========  =============================================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+
+from .errors import ConfigError
+
+__all__ = ["StageRecord", "ReductionRecord", "FitRecord", "SearchRecord", "RobustRecord", "VerifyRecord",
+           "DecisionRecord", "RECORDS", "record_class", "decision_labels"]
+
+R = TypeVar("R", bound="StageRecord")
+
+
+@dataclass(frozen=True)
+class StageRecord:
+    """Base of the stage records: JSON fields plus the arrays named in ``ARRAYS``.
+
+    Subclassing
+    -----------
+    Declare every field with a type and (for arrays) list its name in ``ARRAYS``;
+    set ``stage`` to the stage's name. Array fields default to empty arrays so that a
+    record can be read where the arrays are not needed.
+    """
+
+    stage: ClassVar[str] = ""
+    ARRAYS: ClassVar[tuple[str, ...]] = ()
+
+    def to_record(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """``(info, arrays)``: the JSON fields and the arrays, as the study stores them."""
+        info: dict[str, Any] = {}
+        arrays: dict[str, np.ndarray] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name in self.ARRAYS:
+                arrays[f.name] = np.asarray(value)
+            else:
+                info[f.name] = value
+        return info, arrays
+
+    @classmethod
+    def from_record(cls: type[R], info: Mapping[str, Any], arrays: Mapping[str, Any] | None = None) -> R:
+        """The record from a stored summary *info* (extra keys such as digests are ignored) and *arrays*."""
+        values: dict[str, Any] = {}
+        for f in dataclasses.fields(cls):
+            if f.name in cls.ARRAYS:
+                if arrays is not None and f.name in arrays:
+                    values[f.name] = np.asarray(arrays[f.name])
+            elif f.name in info:
+                values[f.name] = info[f.name]
+            elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise ConfigError(f"{cls.stage} record: the stored summary has no {f.name!r}; the study was "
+                                  f"written by another version: rerun the stage (`chassisopt {cls.stage} --force`)")
+        return cls(**values)
+
+
+def _empty() -> np.ndarray:
+    return np.empty(0)
+
+
+@dataclass(frozen=True)
+class ReductionRecord(StageRecord):
+    """Stage ``reduce``: the objectives kept by the Spearman reduction and whom each dropped one follows."""
+
+    stage: ClassVar[str] = "reduce"
+    ARRAYS: ClassVar[tuple[str, ...]] = ("correlation",)
+    kept: list[str]
+    represented_by: dict[str, str]
+    conflicting: list[list[str]]
+    names: list[str]
+    threshold: float
+    correlation: np.ndarray = field(default_factory=_empty)
+
+
+@dataclass(frozen=True)
+class FitRecord(StageRecord):
+    """Stage ``fit``: the validation of every surrogate kind and the kind chosen per output."""
+
+    stage: ClassVar[str] = "fit"
+    outputs: list[str]
+    choice: list[str]
+    summary: dict[str, dict[str, float]]
+    per_output: dict[str, dict[str, Any]]
+    failed: dict[str, str]
+    table: str
+    n_train: int
+    n_validation: int
+
+
+@dataclass(frozen=True)
+class SearchRecord(StageRecord):
+    """Stage ``search``: the candidates' front on the surrogates.
+
+    ``candidate_seed`` is the seed of the Sobol candidate sequence, so that a reader who
+    needs the candidates again (the dashboard's cloud) draws the same ones:
+    ``chassisopt.search.candidates(space, n_candidates, chunk, rng=candidate_seed)``.
+    """
+
+    stage: ClassVar[str] = "search"
+    ARRAYS: ClassVar[tuple[str, ...]] = ("X", "Y", "F", "ids", "cloud_X", "cloud_Y")
+    outputs: list[str]
+    objectives: list[str]
+    n_candidates: int
+    n_feasible: int
+    n_front: int
+    seconds: float
+    candidate_seed: int | None = None
+    chunk: int | None = None
+    X: np.ndarray = field(default_factory=_empty)
+    Y: np.ndarray = field(default_factory=_empty)
+    F: np.ndarray = field(default_factory=_empty)
+    ids: np.ndarray = field(default_factory=_empty)
+    cloud_X: np.ndarray = field(default_factory=_empty)
+    cloud_Y: np.ndarray = field(default_factory=_empty)
+
+
+@dataclass(frozen=True)
+class RobustRecord(StageRecord):
+    """Stage ``robust``: the minimum-sensitivity index of every front design and its Monte Carlo check."""
+
+    stage: ClassVar[str] = "robust"
+    ARRAYS: ClassVar[tuple[str, ...]] = ("index", "robust", "deviation")
+    n_robust: int
+    n_front: int
+    tolerance: float
+    level: float
+    front_per_level: dict[str, int]
+    monte_carlo_designs: int
+    monte_carlo_ratio_median: float
+    monte_carlo_ratio_max: float
+    index: np.ndarray = field(default_factory=_empty)
+    robust: np.ndarray = field(default_factory=_empty)
+    deviation: np.ndarray = field(default_factory=_empty)
+
+
+@dataclass(frozen=True)
+class VerifyRecord(StageRecord):
+    """Stage ``verify``: predicted against exact values of the verified designs (rows of the search front)."""
+
+    stage: ClassVar[str] = "verify"
+    ARRAYS: ClassVar[tuple[str, ...]] = ("rows", "X", "Y_pred", "Y_exact", "ok", "front")
+    outputs: list[str]
+    n_verified: int
+    n_ok: int
+    mean_error: list[float]
+    max_error: list[float]
+    still_nondominated: float
+    n_front: int
+    failures: list[str]
+    rows: np.ndarray = field(default_factory=_empty)
+    X: np.ndarray = field(default_factory=_empty)
+    Y_pred: np.ndarray = field(default_factory=_empty)
+    Y_exact: np.ndarray = field(default_factory=_empty)
+    ok: np.ndarray = field(default_factory=_empty)
+    front: np.ndarray = field(default_factory=_empty)
+
+    @property
+    def overall_mean_error(self) -> float:
+        """Mean over the outputs of the mean |%err| of the prediction."""
+        return float(np.nanmean(self.mean_error))
+
+    @property
+    def overall_max_error(self) -> float:
+        """The largest |%err| of the prediction over outputs and verified designs."""
+        return float(np.nanmax(self.max_error))
+
+
+@dataclass(frozen=True)
+class DecisionRecord(StageRecord):
+    """Stage ``decide``: the chosen design and the second one (rows of the verified designs), their tables."""
+
+    stage: ClassVar[str] = "decide"
+    chosen_row: int
+    balanced_row: int
+    pick: str
+    x_chosen: dict[str, float]
+    x_balanced: dict[str, float]
+    average_improvement: float
+    balanced_average_improvement: float
+    delta: dict[str, float]
+    table: str
+    balanced_table: str
+    k_optimality: dict[str, int]
+    max_k_optimality: int
+    knee_row: int
+    chosen_k_optimality: int
+
+    @property
+    def chosen_label(self) -> str:
+        """How tables name the chosen design."""
+        return decision_labels(self.pick)[0]
+
+    @property
+    def balanced_label(self) -> str:
+        """How tables name the second design: the best-balanced one, or the largest mean improvement."""
+        return decision_labels(self.pick)[1]
+
+
+def decision_labels(pick: str) -> tuple[str, str]:
+    """How tables name the chosen design and the second one for a *pick* rule."""
+    return (f"chosen design ({pick})",
+            "design with the largest mean improvement" if pick == "balanced" else "best-balanced design")
+
+
+#: stage name -> record class
+RECORDS: dict[str, type[StageRecord]] = {c.stage: c for c in (ReductionRecord, FitRecord, SearchRecord,
+                                                                RobustRecord, VerifyRecord, DecisionRecord)}
+
+
+def record_class(stage: str) -> type[StageRecord]:
+    """The record class of *stage*."""
+    try:
+        return RECORDS[stage]
+    except KeyError:
+        raise ConfigError(f"record: stage {stage!r} keeps no record; stages with records are "
+                          f"{', '.join(RECORDS)}") from None

@@ -1,0 +1,305 @@
+"""From a study file to a model: built-in, a Python function or Model, an FMU, a batch solver.
+
+The only place where a study file's ``[study]``, ``[model]``, ``[variables]`` and
+``[indexes]`` become a :class:`~chassisopt.simulate.base.Model`; everything below
+(``simulate/``, ``vehicle/``) takes explicit arguments. Every check that can be made
+before a run is made here, so that ``chassisopt validate`` catches it, and every error
+names the study file, the dotted field and the value.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import ConfigError, StudyFileError, suggest
+from ..registry import builtin_model
+from ..simulate.base import Index, Model, Restricted
+from ..simulate.batch import BatchModel, OutputFile
+from ..simulate.external import ExternalCondition, ExternalModel, VariableLink
+from ..simulate.fmu import FmuModel, read_input_table
+from ..simulate.function import FunctionModel, load_object
+from ..simulate.signals import signal_index_from_spec
+from ..space import DesignSpace, Variable
+from ..studyfile import StudySpec, read_design_file
+
+__all__ = ["build_model", "build_external_model"]
+
+
+def _study_error(path: str, field: str, exc: Exception) -> StudyFileError:
+    return StudyFileError(path, field, str(exc))
+
+
+def _space_for_builtin(spec: StudySpec, model: Model, path: str,
+                       chosen: dict[str, float] | None = None) -> DesignSpace:
+    chosen = chosen or {}
+    if not spec.variables:
+        return DesignSpace(tuple(v.evolve(reference=chosen.get(v.name, v.reference)) for v in model.space))
+    variables = []
+    for name, v in spec.variables.items():
+        where = f"variables.{name}"
+        if name not in model.space:
+            raise StudyFileError(path, where, f"{model.name} has no variable {name!r}"
+                                 f"{suggest(name, model.space.names)}")
+        full = model.space[name]
+        if v.unit is not None and v.unit != full.unit:
+            raise StudyFileError(path, f"{where}.unit", f"{v.unit!r} does not match the model's unit {full.unit!r}")
+        for attr, value in (("lower", v.lower), ("upper", v.upper)):
+            if not full.lower <= value <= full.upper:
+                raise StudyFileError(path, f"{where}.{attr}", f"{value:g} {full.unit} is outside the admissible "
+                                     f"range [{full.lower:g}, {full.upper:g}] of {model.name}")
+        reference = chosen.get(name, full.reference) if v.reference is None else v.reference
+        if not v.lower <= reference <= v.upper:
+            source = f" (from {spec.study.reference_from})" if v.reference is None and name in chosen else ""
+            raise StudyFileError(path, f"{where}.reference", f"{reference:g}{source} must lie in "
+                                 f"[{v.lower:g}, {v.upper:g}] (the model's reference is {full.reference:g})")
+        variables.append(full.evolve(lower=v.lower, upper=v.upper, reference=reference,
+                                     description=v.description or full.description))
+    return DesignSpace(tuple(variables))
+
+
+def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> Model:
+    """The model a study file describes, restricted to its variables and conditions.
+
+    Raises
+    ------
+    StudyFileError
+        Unknown model, variable, condition or parameter; ranges outside what the
+        model admits; a Python model that cannot be imported.
+    """
+    name = spec.study.model
+    chosen = _reference_design(spec, folder, path)
+    if name in ("fmu", "batch"):
+        return _restrict_conditions(build_external_model(spec, folder=folder, path=path), spec, path)
+    if name.startswith("python:"):
+        try:
+            obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve()))
+        except ConfigError as exc:
+            raise _study_error(path, "study.model", exc) from None
+        if isinstance(obj, type) and issubclass(obj, Model):
+            obj = obj()
+        if isinstance(obj, Model):
+            model = obj
+        elif callable(obj):
+            if not spec.variables:
+                raise StudyFileError(path, "variables", "a Python function model needs [variables.NAME] "
+                                     "tables (lower, upper), one per column of X")
+            if not spec.indexes:
+                raise StudyFileError(path, "indexes", "a Python function model needs [indexes.NAME] tables, "
+                                     "one per column of its output, in order")
+            variables = tuple(
+                Variable(n, v.lower, v.upper, chosen.get(n, (v.lower + v.upper) / 2) if v.reference is None
+                         else v.reference,
+                         unit=v.unit or "-", description=v.description)
+                for n, v in spec.variables.items())
+            indexes = tuple(Index(n, i.unit, i.sense, i.description) for n, i in spec.indexes.items())
+            # a function's running conditions are whatever the study file names
+            for var in chosen:
+                if var not in spec.variables:
+                    raise StudyFileError(path, "study.reference_from", f"{spec.study.reference_from}: no "
+                                         f"variable {var!r} in [variables]{suggest(var, list(spec.variables))}")
+            model = FunctionModel(obj, DesignSpace(variables), indexes, name=name,
+                                  conditions=tuple(spec.model.conditions or ("",)))
+            _check_index_names(model, spec, path)
+            return model
+        else:
+            raise StudyFileError(path, "study.model", f"{name!r} is neither a function nor a Model")
+    else:
+        try:
+            entry = builtin_model(name)
+        except ConfigError as exc:
+            raise _study_error(path, "study.model", exc) from None
+        if spec.indexes:
+            raise StudyFileError(path, "indexes", f"built-in model {name!r} defines its own indexes; "
+                                 "remove the [indexes] tables")
+        try:
+            model = entry.build(dict(spec.model.parameters))
+        except ConfigError as exc:
+            msg = str(exc)
+            field, _, rest = msg.partition(": ")
+            raise StudyFileError(path, field if field.startswith("model.") else "model.parameters",
+                                 rest or msg) from None
+    for var in chosen:
+        if var not in model.space:
+            raise StudyFileError(path, "study.reference_from", f"{spec.study.reference_from}: {model.name} has "
+                                 f"no variable {var!r}{suggest(var, model.space.names)}")
+    space = _space_for_builtin(spec, model, path, chosen)
+    fixed = {n: v for n, v in chosen.items() if n not in space.names}
+    try:
+        restricted = Restricted(model, space, fixed=fixed)
+    except ConfigError as exc:
+        raise _study_error(path, "study.reference_from", exc) from None
+    return _restrict_conditions(restricted, spec, path)
+
+
+def _reference_design(spec: StudySpec, folder: Path, path: str) -> dict[str, float]:
+    """Values of ``study.reference_from`` (a design file written by a report), checked against the model name."""
+    if spec.study.reference_from is None:
+        return {}
+    file = Path(spec.study.reference_from)
+    file = file if file.is_absolute() else folder / file
+    model, values = read_design_file(file)
+    if model != spec.study.model:
+        raise StudyFileError(path, "study.reference_from", f"{spec.study.reference_from} is a design of "
+                             f"{model!r}, not of {spec.study.model!r}")
+    return values
+
+
+def _restrict_conditions(model: Model, spec: StudySpec, path: str) -> Model:
+    if spec.model.conditions:
+        names = [c.name for c in model.conditions]
+        for i, c in enumerate(spec.model.conditions):
+            if c not in names:
+                raise StudyFileError(path, f"model.conditions[{i}]", f"{model.name} has no running condition "
+                                     f"{c!r}{suggest(c, names)}; conditions are {', '.join(names)}")
+        if not isinstance(model, Restricted):
+            model = Restricted(model, model.space)
+        model.conditions = tuple(model.model.condition(c) for c in spec.model.conditions)
+    _check_index_names(model, spec, path)
+    return model
+
+
+def _check_index_names(model: Model, spec: StudySpec, path: str) -> None:
+    known = model.index_names
+    for name in spec.objectives:
+        if name not in known:
+            raise StudyFileError(path, f"objectives.{name}", f"no index {name!r}{suggest(name, known)}")
+    for name in spec.constraints:
+        if name not in known and name not in model.space.names:
+            raise StudyFileError(path, f"constraints.{name}", f"no index or design variable {name!r}"
+                                 f"{suggest(name, known + model.space.names)}")
+    objective_names = list(spec.objectives) or list(known)
+    d = spec.decide
+    for key, names in (("weights", d.weights), ("reference", d.reference)):
+        for name in names:
+            if name not in objective_names:
+                raise StudyFileError(path, f"decide.{key}.{name}", f"not an objective"
+                                     f"{suggest(name, objective_names)}")
+    for i, pair in enumerate(spec.report.pairs):
+        for name in pair:
+            if name not in objective_names:
+                raise StudyFileError(path, f"report.pairs[{i}]", f"{name!r} is not an objective"
+                                     f"{suggest(name, objective_names)}")
+    if d.index is not None and d.index not in objective_names:
+        raise StudyFileError(path, "decide.index", f"{d.index!r} is not an objective"
+                             f"{suggest(d.index, objective_names)}")
+
+
+
+def build_external_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> ExternalModel:
+    """The FMU or batch-solver model a study file declares (``study.model = "fmu"`` or ``"batch"``).
+
+    Everything that can be checked before a run is checked here, so that
+    ``chassisopt validate`` catches it: the executable is found, every template
+    placeholder is defined, every FMU name exists in its modelDescription.xml.
+
+    Parameters
+    ----------
+    spec : StudySpec
+    folder : Path
+        The study folder (relative paths are resolved against it).
+    path : str
+        The study file, for messages.
+
+    Raises
+    ------
+    StudyFileError
+        With the dotted field and a one-line reason.
+    """
+    kind = spec.study.model
+    section = getattr(spec.model, kind)
+    where = f"model.{kind}"
+    if section is None:
+        raise StudyFileError(path, where, f"study.model = {kind!r} needs a [{where}] table")
+    other = "batch" if kind == "fmu" else "fmu"
+    if getattr(spec.model, other) is not None:
+        raise StudyFileError(path, f"model.{other}", f"study.model is {kind!r}; remove the [model.{other}] table")
+    if spec.model.parameters:
+        raise StudyFileError(path, "model.parameters", f"an {kind} model takes its fixed values from "
+                             f"[{where}] (parameters of the FMU or of each condition)")
+    if spec.indexes:
+        raise StudyFileError(path, "indexes", f"an {kind} model declares its indexes as [{where}.indexes.NAME]")
+    if not spec.variables:
+        raise StudyFileError(path, "variables", f"an {kind} model needs [variables.NAME] tables (lower, upper)")
+    run_timeout = spec.run.timeout
+    if run_timeout is not None and kind == "batch":
+        # the executor's limit kills a worker process, not the solver's process group it waits on
+        own = section.timeout
+        if own is None or own >= run_timeout:
+            raise StudyFileError(path, "run.timeout", f"{run_timeout:g} s would stop the worker before the solver; "
+                                 f"set {where}.timeout below it (it kills the solver's whole process group)"
+                                 + ("" if own is None else f", now {own:g} s"))
+    variables = tuple(
+        Variable(n, v.lower, v.upper, (v.lower + v.upper) / 2 if v.reference is None else v.reference,
+                 unit=v.unit or "-", description=v.description)
+        for n, v in spec.variables.items())
+    space = DesignSpace(variables)
+    links = {}
+    for var, link in section.variables.items():
+        if var not in space.names:
+            raise StudyFileError(path, f"{where}.variables.{var}", f"not a design variable"
+                                 f"{suggest(var, space.names)}; variables are {', '.join(space.names)}")
+        try:
+            links[var] = VariableLink(link.name or var, link.scale)
+        except ConfigError as exc:
+            raise StudyFileError(path, f"{where}.variables.{var}.scale", str(exc)) from None
+    names = list(section.conditions)
+    for ix_name, ix in section.indexes.items():
+        for i, c in enumerate(ix.conditions or ()):
+            if c not in names:
+                raise StudyFileError(path, f"{where}.indexes.{ix_name}.conditions[{i}]", f"no condition {c!r}"
+                                     f"{suggest(c, names)}; conditions are {', '.join(names)}")
+    conditions = []
+    for cname, c in section.conditions.items():
+        cwhere = f"{where}.conditions.{cname}"
+        try:
+            indexes = tuple(signal_index_from_spec(n, ix, start=c.discard) for n, ix in section.indexes.items()
+                            if ix.conditions is None or cname in ix.conditions)
+        except ConfigError as exc:
+            raise StudyFileError(path, f"{where}.indexes", str(exc)) from None
+        if not indexes:
+            raise StudyFileError(path, cwhere, "no index belongs to this condition")
+        inputs = None
+        if kind == "batch":
+            for key in ("stop_time", "inputs"):
+                if getattr(c, key) is not None:
+                    raise StudyFileError(path, f"{cwhere}.{key}", "only an FMU condition takes it; a batch solver "
+                                         "reads its run length from its input files")
+        else:
+            if c.stop_time is None:
+                raise StudyFileError(path, f"{cwhere}.stop_time", "missing (an FMU condition needs its stop time, s)")
+            if c.inputs is not None:
+                try:
+                    inputs = read_input_table(_inside_folder(folder, c.inputs, f"{cwhere}.inputs", path))
+                except ConfigError as exc:
+                    raise StudyFileError(path, f"{cwhere}.inputs", str(exc)) from None
+        conditions.append(ExternalCondition(cname, indexes, dict(c.parameters), c.description, c.stop_time, inputs))
+    try:
+        if kind == "fmu":
+            fmu_path = _inside_folder(folder, section.path, f"{where}.path", path, escape=True)
+            if not fmu_path.is_file():
+                raise StudyFileError(path, f"{where}.path", f"FMU {section.path!r} not found in {folder}")
+            return FmuModel(fmu_path, space, conditions, links=links, parameters=dict(section.parameters),
+                            interface=section.interface, solver=section.solver,
+                            output_interval=section.output_interval, step_size=section.step_size,
+                            relative_tolerance=section.relative_tolerance, max_step=section.max_step,
+                            timeout=section.timeout,
+                            start_time=section.start_time, name=f"fmu:{Path(section.path).name}")
+        outputs = [OutputFile(o.file, o.format, o.delimiter, o.function) for o in section.outputs.values()]
+        return BatchModel(section.command, space, conditions, outputs, folder=folder,
+                          templates=dict(section.templates), files=list(section.files), links=links,
+                          time=section.time, error_patterns=list(section.error_patterns), logs=list(section.logs),
+                          return_codes=list(section.return_codes), timeout=section.timeout,
+                          work_folder=section.work_folder, keep=section.keep)
+    except StudyFileError:
+        raise
+    except ConfigError as exc:
+        raise StudyFileError(path, where, str(exc)) from None
+
+
+def _inside_folder(folder: Path, relative: str, field_name: str, path: str, *, escape: bool = False) -> Path:
+    """*relative* against the study folder; refused if it leaves it (unless *escape*: read-only files)."""
+    root = Path(folder).resolve()
+    target = (root / relative).resolve()
+    if not escape and target != root and root not in target.parents:
+        raise StudyFileError(path, field_name, f"{relative!r} leaves the study folder")
+    return target

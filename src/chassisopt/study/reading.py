@@ -1,0 +1,88 @@
+"""Reading a study's database: what it holds, and its runs as one table.
+
+Nothing here writes; these are the read-only views behind ``chassisopt status`` and
+``chassisopt export`` and the :meth:`Study.dataframe` of a notebook.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pandas as pd
+
+from ..errors import ConfigError
+
+if TYPE_CHECKING:
+    from .study import Study
+
+__all__ = ["StudyStatus", "study_status", "design_frame", "export_results", "EvaluationTable"]
+
+#: ``(roles, keys, X, Y, status, message)`` as :meth:`chassisopt.store.Store.table` returns it
+EvaluationTable = tuple
+
+
+@dataclass
+class StudyStatus:
+    """What is in a study's database."""
+
+    stages: dict[str, str]
+    designs: dict[str, int]
+    counts: dict[str, int]
+    expected: int
+    last_failure: tuple[str, str, str, str] | None
+
+    @property
+    def finished(self) -> int:
+        return sum(self.counts.values())
+
+    @property
+    def pending(self) -> int:
+        return max(self.expected - self.finished, 0)
+
+
+def study_status(study: "Study") -> StudyStatus:
+    """Stages, designs per role, run counts and the last failure of *study*'s database."""
+    with study.store(readonly=True) as store:
+        roles, keys, _ = store.designs()
+        per_role: dict[str, int] = {}
+        for r in roles:
+            per_role[r] = per_role.get(r, 0) + 1
+        conditions = {c.name for c in study.model.conditions}
+        return StudyStatus(store.stages(), per_role, store.status_counts(), len(set(keys)) * len(conditions),
+                           store.last_failure())
+
+
+def design_frame(roles: Sequence[str], keys: Sequence[str], X: np.ndarray, Y: np.ndarray,
+                 status: Sequence[str], message: Sequence[str], variable_names: Sequence[str],
+                 index_names: Sequence[str]) -> pd.DataFrame:
+    """Exact runs as one row per design: role, position in its role, key, status, message, variables, indexes."""
+    positions: dict[str, int] = {}
+    pos = []
+    for role in roles:
+        pos.append(positions.get(role, 0))
+        positions[role] = pos[-1] + 1
+    frame = pd.DataFrame({"role": list(roles), "position": pos, "key": list(keys), "status": list(status),
+                          "message": list(message)})
+    if len(keys):
+        values = {name: X[:, j] for j, name in enumerate(variable_names)}
+        values.update({name: Y[:, j] for j, name in enumerate(index_names)})
+        frame = pd.concat([frame, pd.DataFrame(values)], axis=1)
+    return frame
+
+
+def export_results(study: "Study", fmt: str, output: str | Path | None = None) -> Path:
+    """Write *study*'s results table as ``results.csv`` or ``results.parquet``; returns the path."""
+    if fmt not in ("csv", "parquet"):
+        raise ConfigError(f"--format: {fmt!r} is not one of csv, parquet")
+    out = Path(output) if output else study.folder / f"results.{fmt}"
+    frame = study.dataframe()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if fmt == "csv":
+        frame.to_csv(out, index=False)
+    else:
+        frame.to_parquet(out, index=False)
+    return out

@@ -1,0 +1,215 @@
+"""The stages of a study: an explicit table, what each depends on, and each stage's body.
+
+Every body gathers its inputs from the study (its model, objectives, constraints and
+study-file sections) and from the store (the exact runs and the records of the stages
+before it), calls the method's plain function for the work itself
+(:func:`chassisopt.reduce.reduce_indexes`, :func:`chassisopt.surrogates.compare_surrogates`,
+:func:`chassisopt.search.search`, :func:`chassisopt.robust.check_front`,
+:func:`chassisopt.verify.verify_front`, :func:`chassisopt.decide.decide`) and returns
+the stage's typed record (:mod:`chassisopt.records`). :class:`~chassisopt.study.Study`
+persists the record and chains the stages in the order of :data:`TABLE`.
+
+A stage's digest chains on the output of the stage before it and on the study-file
+sections the stage reads (:attr:`Stage.sections`), so that a change of ``[search]``
+reruns the search and everything after it, and nothing before.
+
+The last stage, ``report``, only reads: its writer is found through the
+``chassisopt.report`` entry point (the HTML report of :mod:`chassisopt.report`), so
+that the study layer never imports a reader.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib.metadata
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..decide import decide
+from ..errors import ConfigError
+from ..objectives import orient
+from ..records import DecisionRecord, FitRecord, ReductionRecord, RobustRecord, SearchRecord, StageRecord, \
+    VerifyRecord
+from ..reduce import reduce_indexes
+from ..robust import check_front
+from ..search import search
+from ..store import Store, design_key
+from ..surrogates import compare_surrogates
+from ..verify import select_for_verification, verify_front
+
+if TYPE_CHECKING:
+    from .study import Study
+
+__all__ = ["Stage", "TABLE", "STAGES", "COMPUTING", "stage", "stage_digest", "report_writer"]
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage after ``simulate``.
+
+    Attributes
+    ----------
+    name : str
+    sections : tuple of str
+        The study-file sections the stage reads (besides the stages before it).
+    body : callable
+        ``body(study, store, **run_options) -> StageRecord``.
+    """
+
+    name: str
+    sections: tuple[str, ...]
+    body: Callable[..., StageRecord]
+
+
+def _reduce(study: "Study", store: Store, **_: object) -> ReductionRecord:
+    objectives = study.objectives()
+    names = [o.name for o in objectives]
+    _, Y, _ = study.exact(store, "train", names)
+    d = study.spec.decide
+    # goal-programming targets and whatever the decision names are never dropped
+    keep = [o.name for o in objectives if o.sense == "target" or o.name == d.index or o.name in d.weights
+            or o.name in d.reference]
+    red = reduce_indexes(orient(Y, names, objectives), names, threshold=study.spec.reduce.threshold,
+                         threshold_conflict=study.spec.reduce.conflict, keep=keep)
+    return ReductionRecord(kept=list(red.kept), represented_by=red.represented_by,
+                           conflicting=[list(c) for c in red.conflicting], names=list(red.names),
+                           threshold=red.threshold, correlation=red.correlation)
+
+
+def _fit(study: "Study", store: Store, **_: object) -> FitRecord:
+    names = study.surrogate_outputs(store)
+    X_tr, Y_tr, _ = study.exact(store, "train", names)
+    X_va, Y_va, _ = study.exact(store, "validation", names)
+    if len(X_va) == 0:
+        raise ConfigError(f"{study.path}: doe.validation: the fit needs validation designs that succeeded "
+                          f"(got {study.spec.doe.validation} designs, {len(X_va)} ok); set doe.validation = 100")
+    cmp = compare_surrogates(X_tr, Y_tr, X_va, Y_va, kinds=study.spec.fit.kinds,
+                             params={k: dict(v) for k, v in study.spec.fit.params.items()}, names=names,
+                             lower=study.space.lower, upper=study.space.upper, cv_folds=study.spec.fit.folds,
+                             rng=study.spec.study.seed)
+    chosen = cmp.surrogate_set()
+    chosen.save(study.artifacts / "surrogates")
+    summary = {k: {c: float(v) for c, v in cmp.summary.loc[k].items()} for k in cmp.kinds}
+    per_output = {f"{o}|{k}": {c: (v if isinstance(v, str) else float(v)) for c, v in row.items()}
+                  for (o, k), row in cmp.per_output.iterrows()}
+    return FitRecord(outputs=list(names), choice=list(chosen.choice), summary=summary, per_output=per_output,
+                     failed=dict(cmp.failed), table=cmp.to_text(), n_train=cmp.n_train,
+                     n_validation=cmp.n_validation)
+
+
+def _search(study: "Study", store: Store, **_: object) -> SearchRecord:
+    names = study.surrogate_outputs(store)
+    sset = study.surrogates()
+    units = {**{v.name: v.unit for v in study.space}, **{f: i.unit for f, i in study.model.indexes}}
+    # the candidates' own sequence, apart from the design of experiments' (the study's seed)
+    seed = study.spec.study.seed + 1
+    res = search(sset.predict, study.space, names, study.kept_objectives(store), study.constraints(),
+                 n=study.spec.search.n, chunk=study.spec.search.chunk, rng=seed, units=units)
+    return SearchRecord(outputs=list(names), objectives=list(res.objective_names), n_candidates=res.n_candidates,
+                        n_feasible=res.n_feasible, n_front=int(len(res.ids)), seconds=res.seconds,
+                        candidate_seed=seed, chunk=study.spec.search.chunk, X=res.X, Y=res.Y, F=res.F,
+                        ids=res.ids, cloud_X=res.cloud_X, cloud_Y=res.cloud_Y)
+
+
+def _robust(study: "Study", store: Store, **_: object) -> RobustRecord:
+    res = study.read(SearchRecord, store=store)
+    sset = study.surrogates()
+    outputs = study.surrogate_outputs(store)
+    cols = [outputs.index(o.name) for o in study.kept_objectives(store)]
+
+    def predict(X: np.ndarray) -> np.ndarray:
+        return sset.predict(X)[:, cols]
+
+    return check_front(predict, res.X, res.F, tolerance=study.spec.robust.tolerance, level=study.spec.robust.level,
+                       lower=study.space.lower, upper=study.space.upper, rng=study.spec.study.seed)
+
+
+def _verify(study: "Study", store: Store, **options: Any) -> VerifyRecord:
+    res = study.read(SearchRecord, store=store)
+    outputs = study.surrogate_outputs(store)
+    objectives = study.kept_objectives(store)
+    # a share of the budget goes to designs predicted to beat the reference in every objective
+    # (those are the ones an engineer will choose from); the rest covers the whole front
+    F_ref = orient(study.surrogates().predict(study.space.reference), outputs, objectives)
+    better = (res.F <= F_ref).all(axis=1)
+    rows = select_for_verification(res.F, study.spec.verify.max_designs, preferred=better,
+                                   share=study.spec.verify.improving_share)
+    X = res.X[rows]
+    fp = study.model.fingerprint()
+    store.put_designs("verify", X, [design_key(fp, x) for x in X])
+    study.simulate(store, options.get("executor") or study.executor(), options.get("batch_size"),
+                   options.get("timeout"), options.get("on_batch"), role="verify")
+    table = store.table([(c.name, len(c.indexes)) for c in study.model.conditions], "verify")
+    _, _, _, Yv, status, message = table
+    Y_exact = Yv[:, [study.model.index_names.index(n) for n in outputs]]
+    ok = np.array([s == "ok" for s in status], dtype=bool)
+    _, Y_train, _ = study.exact(store, "train", outputs)
+    return verify_front(rows, X, res.Y[rows], Y_exact, ok, outputs, orient(Y_exact, outputs, objectives),
+                        Y_train, failures=[m for m, s in zip(message, status) if s != "ok"])
+
+
+def _decide(study: "Study", store: Store, **_: object) -> DecisionRecord:
+    outputs = study.surrogate_outputs(store)
+    ver = study.read(VerifyRecord, store=store)
+    _, Y_ref, _ = study.exact(store, "reference", outputs)
+    if len(Y_ref) == 0:
+        raise ConfigError(f"{study.path}: the reference design failed in the exact model; no comparison possible")
+    d = study.spec.decide
+    return decide(ver.X, ver.Y_exact, ver.ok, Y_ref[0], outputs, study.space.names, study.kept_objectives(store),
+                  study.constraints(), {f: idx.unit for f, idx in study.model.indexes}, pick=d.pick, index=d.index,
+                  weights=d.weights, reference=d.reference, where=study.path)
+
+
+#: the stages after ``simulate``, in order, with the study-file sections each reads
+TABLE: tuple[Stage, ...] = (
+    Stage("reduce", ("objectives", "reduce"), _reduce),
+    Stage("fit", ("constraints", "fit"), _fit),
+    Stage("search", ("constraints", "search"), _search),
+    Stage("robust", ("robust",), _robust),
+    Stage("verify", ("verify",), _verify),
+    Stage("decide", ("decide",), _decide),
+)
+#: every stage of a study, in order
+STAGES: tuple[str, ...] = ("doe", "simulate", *(s.name for s in TABLE), "report")
+#: the stages that compute; ``report`` only reads what they left
+COMPUTING: tuple[str, ...] = STAGES[:-1]
+_BY_NAME = {s.name: s for s in TABLE}
+
+
+def stage(name: str) -> Stage:
+    """The stage called *name* (one after ``simulate``)."""
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise ConfigError(f"stage: {name!r} is not one of {', '.join(_BY_NAME)}") from None
+
+
+def stage_digest(study: "Study", store: Store, name: str) -> str:
+    """What fixes stage *name*'s result: the output of the stage before it and the sections it reads."""
+    i = STAGES.index(name)
+    previous = store.stage(STAGES[i - 1])
+    # chain on what the previous stage produced (its "output" changes at every run, --force included)
+    before = previous[1].get("output", previous[1].get("digest", "")) \
+        if previous and STAGES[i - 1] not in ("doe", "simulate") else study.digest()
+    sections = {sec: getattr(study.spec, sec) for sec in stage(name).sections}
+    dumped = {k: (v.model_dump() if hasattr(v, "model_dump") else {n: e.model_dump() for n, e in v.items()})
+              for k, v in sections.items()}
+    if name == "reduce":
+        # the objectives actually used (senses may come from the model, not the study file)
+        dumped["used"] = [dataclasses.asdict(o) for o in study.objectives()]
+    payload = json.dumps({"before": before, **dumped}, sort_keys=True)
+    return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+
+def report_writer() -> Callable[..., Any]:
+    """The report writer installed under the ``chassisopt.report`` entry point (``write_report(study, output=)``)."""
+    found = importlib.metadata.entry_points(group="chassisopt.report", name="html")
+    for entry in found:
+        return entry.load()
+    raise ConfigError("report: no report writer is installed (entry point 'chassisopt.report'); "
+                      "reinstall chassisopt (`pip install -e .`)")
