@@ -28,6 +28,8 @@ from chassisopt.templates import study_template
 
 #: fields of a stage summary that change from run to run without changing the result
 VOLATILE = {"seconds", "output", "digest", "html", "files", "problems", "n_timeout"}
+#: the fit's table prints its fit times; its numbers are compared through summary and per_output
+VOLATILE_OF = {"fit": {"table"}}
 STAGES = ("doe", "simulate", "reduce", "fit", "search", "robust", "verify", "decide")
 
 
@@ -40,6 +42,15 @@ def _hash_arrays(h: "hashlib._Hash", path: Path) -> None:
         for name in sorted(z.files):
             a = np.ascontiguousarray(z[name])
             h.update(name.encode() + str(a.dtype).encode() + str(a.shape).encode() + a.tobytes())
+
+
+def _timeless(value: object) -> object:
+    """*value* without its wall times (``fit_time_s`` of the surrogate tables, ``seconds``)."""
+    if isinstance(value, dict):
+        return {k: _timeless(v) for k, v in value.items() if k not in ("fit_time_s", "seconds")}
+    if isinstance(value, list):
+        return [_timeless(v) for v in value]
+    return value
 
 
 def _digest(value: object) -> str:
@@ -60,8 +71,9 @@ def fingerprint(folder: Path) -> dict[str, dict[str, str]]:
                 continue
             fields = {"status": _digest(st[0])}
             # messages name the study's (temporary) folder: compare them without it
-            fields.update({k: _digest(json.loads(json.dumps(v, default=str).replace(str(folder), "<study>")))
-                           for k, v in st[1].items() if k not in VOLATILE})
+            fields.update({k: _digest(_timeless(json.loads(json.dumps(v, default=str).replace(str(folder),
+                                                                                             "<study>"))))
+                           for k, v in st[1].items() if k not in VOLATILE | VOLATILE_OF.get(name, set())})
             h = hashlib.sha256()
             if name == "simulate":
                 res = store.table([(c.name, len(c.indexes)) for c in study.model.conditions])

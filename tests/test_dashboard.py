@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("dash", reason="the dashboard needs the dashboard extra (pip install -e '.[test]')")
+from conftest import require
+require("dash", "dashboard")
 
 from typer.testing import CliRunner  # noqa: E402
 
@@ -27,7 +28,7 @@ from chassisopt.objectives import orient  # noqa: E402
 from chassisopt.report import open_study  # noqa: E402
 from chassisopt.report import query as q  # noqa: E402
 from chassisopt.search import search  # noqa: E402
-from chassisopt.templates import study_template  # noqa: E402
+from conftest import small_quarter_car_text  # noqa: E402
 
 TRAVEL_LIMIT = 0.045  # m, the study's constraint on pothole_40.travel_max
 
@@ -36,13 +37,7 @@ TRAVEL_LIMIT = 0.045  # m, the study's constraint on pothole_40.travel_max
 def small_study() -> Path:
     """A finished quarter-car study (every stage up to decide), built once per session; returns its file."""
     folder = Path(tempfile.mkdtemp(prefix="chassisopt-dashboard-"))
-    text = study_template("quarter_car", name="qc-dashboard", n=32, validation=16, executor="serial",
-                          candidates=20_000, verify=12)
-    text = text.replace('conditions = ["cleat_30", "cleat_50", "pothole_40", "pothole_80", "pothole_120", '
-                        '"rough_60"]', 'conditions = ["cleat_30", "pothole_40"]')
-    text = text.replace('kinds = ["linear", "quadratic", "kriging", "neural"]', 'kinds = ["linear", "quadratic"]')
-    text = text.replace("folds = 5", "folds = 0").replace('[fit.params.kriging]\nhyperparameters = "per_output"', "")
-    text = text.replace('# "rough_60.travel_max" = { max = 0.1 }', f'"pothole_40.travel_max" = {{ max = {TRAVEL_LIMIT} }}')
+    text = small_quarter_car_text("qc-dashboard", f'"pothole_40.travel_max" = {{ max = {TRAVEL_LIMIT} }}')
     file = folder / "study.toml"
     file.write_text(text)
     Study.open(file).run(until="decide")

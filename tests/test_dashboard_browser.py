@@ -17,8 +17,9 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("dash", reason="the dashboard needs the dashboard extra (pip install -e '.[test]')")
-sync_api = pytest.importorskip("playwright.sync_api", reason="the browser tests need playwright (the test extra)")
+from conftest import require
+require("dash", "dashboard")
+sync_api = require("playwright.sync_api", "test")
 
 from chassisopt.dashboard import app as A  # noqa: E402
 from chassisopt.dashboard.server import listen  # noqa: E402

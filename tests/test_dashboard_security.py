@@ -4,7 +4,8 @@ import json
 
 import pytest
 
-pytest.importorskip("dash", reason="the dashboard needs the dashboard extra (pip install -e '.[test]')")
+from conftest import require
+require("dash", "dashboard")
 
 from chassisopt.dashboard import build  # noqa: E402
 from chassisopt.dashboard.security import TokenGuard, allowed_hosts, new_token  # noqa: E402

@@ -29,7 +29,8 @@ from build_fmu import build_quarter_car_fmu  # noqa: E402
 OBSTACLES = ("cleat_30", "cleat_50", "pothole_40", "pothole_80", "pothole_120")
 
 
-pytest.importorskip("fmpy")
+from conftest import require
+require("fmpy", "fmu")
 
 
 @pytest.fixture(scope="session")

@@ -19,7 +19,7 @@ from chassisopt.report import html as report_html_module
 from chassisopt.store import Store
 from chassisopt.templates import study_template
 
-from conftest import write_study
+from conftest import require, small_quarter_car_text, write_study
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
@@ -27,13 +27,7 @@ ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
 
 def _small_quarter_car(folder: Path) -> Path:
     """The quarter-car example at reduced size: 2 conditions, 32 + 16 runs, 20 000 candidates, 12 verified."""
-    text = study_template("quarter_car", name="qc-small", n=32, validation=16, executor="serial",
-                          candidates=20_000, verify=12)
-    text = text.replace('conditions = ["cleat_30", "cleat_50", "pothole_40", "pothole_80", "pothole_120", '
-                        '"rough_60"]', 'conditions = ["cleat_30", "pothole_40"]')
-    text = text.replace('kinds = ["linear", "quadratic", "kriging", "neural"]', 'kinds = ["linear", "quadratic"]')
-    text = text.replace("folds = 5", "folds = 0").replace('[fit.params.kriging]\nhyperparameters = "per_output"', "")
-    return write_study(folder, text)
+    return write_study(folder, small_quarter_car_text("qc-small"))
 
 
 @pytest.fixture(scope="module")
@@ -125,7 +119,7 @@ def test_run_ends_with_the_report_and_every_part_is_written(qc):
 def _open_in_chromium(page_path: Path, tmp_path: Path, name: str) -> dict:
     """Open a report page in Debian's chromium; console errors, page errors, network requests, the figures
     as drawn, a screenshot and a print to PDF (both kept under test-artifacts/)."""
-    sync_api = pytest.importorskip("playwright.sync_api", reason="the browser tests need playwright (the test extra)")
+    sync_api = require("playwright.sync_api", "test")
     if not CHROMIUM.exists():
         pytest.skip("Debian's chromium is not installed (apt-get install chromium; .ci/run does it)")
     ARTIFACTS.mkdir(exist_ok=True)
@@ -456,7 +450,7 @@ def test_the_readme_report_example_runs(qc, tmp_path, monkeypatch, capsys):
 
 
 def test_excel_export_holds_one_sheet_per_table(qc, tmp_path):
-    pytest.importorskip("openpyxl", reason="Excel export needs the excel extra (openpyxl)")
+    require("openpyxl", "excel")
     study, _ = qc
     result = CliRunner().invoke(app, ["export", str(study.folder), "--all", "--format", "xlsx", "-o", str(tmp_path)])
     assert result.exit_code == 0, result.output

@@ -34,7 +34,7 @@ import numpy as np
 from .errors import ConfigError
 
 __all__ = ["StageRecord", "ReductionRecord", "FitRecord", "SearchRecord", "RobustRecord", "VerifyRecord",
-           "DecisionRecord", "RECORDS", "record_class", "decision_labels"]
+           "DecisionRecord", "RECORDS", "record_class", "decision_labels", "VerificationErrors"]
 
 R = TypeVar("R", bound="StageRecord")
 
@@ -160,8 +160,25 @@ class RobustRecord(StageRecord):
     deviation: np.ndarray = field(default_factory=_empty)
 
 
+class VerificationErrors:
+    """The overall errors of a verification, from its per-output ``mean_error`` and ``max_error``."""
+
+    mean_error: Any
+    max_error: Any
+
+    @property
+    def overall_mean_error(self) -> float:
+        """Mean over the outputs of the mean |%err| of the prediction."""
+        return float(np.nanmean(self.mean_error))
+
+    @property
+    def overall_max_error(self) -> float:
+        """The largest |%err| of the prediction over outputs and verified designs."""
+        return float(np.nanmax(self.max_error))
+
+
 @dataclass(frozen=True)
-class VerifyRecord(StageRecord):
+class VerifyRecord(VerificationErrors, StageRecord):
     """Stage ``verify``: predicted against exact values of the verified designs (rows of the search front)."""
 
     stage: ClassVar[str] = "verify"
@@ -180,16 +197,6 @@ class VerifyRecord(StageRecord):
     Y_exact: np.ndarray = field(default_factory=_empty)
     ok: np.ndarray = field(default_factory=_empty)
     front: np.ndarray = field(default_factory=_empty)
-
-    @property
-    def overall_mean_error(self) -> float:
-        """Mean over the outputs of the mean |%err| of the prediction."""
-        return float(np.nanmean(self.mean_error))
-
-    @property
-    def overall_max_error(self) -> float:
-        """The largest |%err| of the prediction over outputs and verified designs."""
-        return float(np.nanmax(self.max_error))
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .pareto import nondominated
-from .records import VerifyRecord
+from .records import VerificationErrors, VerifyRecord
 from .surrogates.metrics import choose_measures
 
 __all__ = ["select_for_verification", "Verification", "compare_verified", "percent_error", "verify_front"]
@@ -87,7 +87,7 @@ def percent_error(predicted: np.ndarray, exact: np.ndarray, *, scale: np.ndarray
 
 
 @dataclass(frozen=True)
-class Verification:
+class Verification(VerificationErrors):
     """Predicted against exact values of the verified designs.
 
     Attributes
@@ -111,14 +111,6 @@ class Verification:
     ok: np.ndarray
     still_nondominated: float
     front: np.ndarray
-
-    @property
-    def overall_mean_error(self) -> float:
-        return float(np.nanmean(self.mean_error))
-
-    @property
-    def overall_max_error(self) -> float:
-        return float(np.nanmax(self.max_error))
 
     def to_text(self) -> str:
         lines = [f"verified {int(self.ok.sum())} designs: mean |%err| {self.overall_mean_error:.2f} %, "

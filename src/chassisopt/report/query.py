@@ -30,7 +30,6 @@ from __future__ import annotations
 import importlib.metadata
 import platform
 import time
-from collections.abc import Sequence
 from typing import Any
 from pathlib import Path
 
@@ -40,7 +39,7 @@ import pandas as pd
 from ..decide import improvement_table
 from ..objectives import feasible
 from ..study import STAGES, Study
-from ..study.reading import design_frame
+from ..study.results import design_frame
 from ..errors import ConfigError
 from ..records import record_class
 from ..store import Store

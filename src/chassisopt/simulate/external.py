@@ -19,17 +19,15 @@ import re
 from abc import abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, suggest
+from ..errors import ConfigError
 from ..space import DesignSpace
 from .base import FAILED, OK, STATUSES, Condition, Evaluation, Model
 from .signals import SignalIndex
 
-__all__ = ["VariableLink", "ExternalCondition", "RunResult", "ExternalModel", "format_number", "SAFE_VALUE",
-           "build_external_model"]
+__all__ = ["VariableLink", "ExternalCondition", "RunResult", "ExternalModel", "format_number", "SAFE_VALUE"]
 
 #: A string value that may reach a simulator's input file or argument list: no shell
 #: metacharacter, no path separator, no leading dot or dash (hidden file, option).

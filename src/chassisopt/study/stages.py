@@ -26,11 +26,13 @@ import importlib.metadata
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..decide import decide
+from ..doe import Design
 from ..errors import ConfigError
 from ..objectives import orient
 from ..records import DecisionRecord, FitRecord, ReductionRecord, RobustRecord, SearchRecord, StageRecord, \
@@ -38,9 +40,13 @@ from ..records import DecisionRecord, FitRecord, ReductionRecord, RobustRecord, 
 from ..reduce import reduce_indexes
 from ..robust import check_front
 from ..search import search
+from ..simulate.engine import BatchRecord, SimulationSummary, simulate
+from ..simulate.executors import Executor
 from ..store import Store, design_key
 from ..surrogates import compare_surrogates
 from ..verify import select_for_verification, verify_front
+
+from .results import StageResult
 
 if TYPE_CHECKING:
     from .study import Study
@@ -64,6 +70,52 @@ class Stage:
     name: str
     sections: tuple[str, ...]
     body: Callable[..., StageRecord]
+
+
+def record_designs(study: "Study", store: Store) -> Design:
+    """Stage 1: draw the designs of experiments and record them in *store* (idempotent)."""
+    design = study.design()
+    fp = study.model.fingerprint()
+    stored = store.stage("doe")
+    if stored is None or stored[0] != "done" or stored[1].get("validation") != len(design.validation):
+        for role, X in design.roles():
+            store.put_designs(role, X, [design_key(fp, x) for x in X])
+        store.set_meta(digest=study.digest(), study=study.spec.study.name, model=study.model.name,
+                       fingerprint=fp, variables=list(study.space.names),
+                       units=[v.unit for v in study.space], index_names=list(study.model.index_names),
+                       conditions=[[c.name, [i.name for i in c.indexes]] for c in study.model.conditions])
+        store.set_stage("doe", "done", train=len(design.train), validation=len(design.validation))
+    return design
+
+
+def simulate_stored(study: "Study", store: Store, executor: Executor, batch_size: int | None, timeout: float | None,
+                    on_batch: Callable[[BatchRecord, int, int], None] | None, role: str | None = None
+                    ) -> tuple[SimulationSummary, int]:
+    """Stage 2 (and the exact runs of ``verify``): every missing evaluation of the stored designs of *role*."""
+    _, keys, X = store.designs(role)
+    done = store.done()
+    conditions = [c.name for c in study.model.conditions]
+    unique = dict.fromkeys(keys)
+    total = len(unique) * len(conditions)
+    skipped = sum((k, c) in done for k in unique for c in conditions)
+    finished = skipped
+    name = "simulate" if role is None else f"simulate_{role}"
+    store.set_stage(name, "running", total=total)
+
+    def record(rec: BatchRecord) -> None:
+        nonlocal finished
+        store.put_evaluations(rec.condition, rec.keys, rec.evaluation.Y, rec.evaluation.status,
+                              rec.evaluation.message, rec.seconds)
+        finished += len(rec.keys)
+        if on_batch is not None:
+            on_batch(rec, finished, total)
+
+    summary = simulate(study.model, X, keys, executor=executor, done=done,
+                       batch_size=batch_size or study.spec.run.batch_size,
+                       timeout=timeout if timeout is not None else study.spec.run.timeout,
+                       on_batch=record)
+    store.set_stage(name, "done", total=total, **{f"n_{k}": v for k, v in store.status_counts().items()})
+    return summary, skipped
 
 
 def _reduce(study: "Study", store: Store, **_: object) -> ReductionRecord:
@@ -204,6 +256,35 @@ def stage_digest(study: "Study", store: Store, name: str) -> str:
         dumped["used"] = [dataclasses.asdict(o) for o in study.objectives()]
     payload = json.dumps({"before": before, **dumped}, sort_keys=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+
+def report(study: "Study", store: Store, output: str | Path | None = None) -> StageResult:
+    """The ``report`` stage: write the report unless one written since the last change is there.
+
+    A report written since the last change of any stage, of the runs and of the
+    ``[report]`` section is kept (``chassisopt report`` always writes it again). Any error
+    is recorded as the stage's failure and returned, never raised.
+    """
+    # what the report shows: every stage's outcome, the runs, the [report] section
+    seen = {n: (st[0], st[1].get("output"), st[1].get("error")) for n in COMPUTING
+            if (st := store.stage(n)) is not None}
+    payload = json.dumps({"stages": seen, "runs": store.status_counts(), "report": study.spec.report.model_dump(),
+                          "digest": study.digest(), "output": str(output)}, sort_keys=True, default=str)
+    digest = hashlib.sha256(payload.encode()).hexdigest()[:16]
+    stored = store.stage("report")
+    if stored is not None and stored[0] == "done" and stored[1].get("digest") == digest \
+            and Path(stored[1].get("html", "")).exists():
+        return StageResult("report", stored[1])
+    try:
+        written = report_writer()(study, output=output)
+        info = {"html": str(written.html), "files": len(written.files), "missing": written.missing,
+                "problems": written.problems, "seconds": written.seconds, "digest": digest}
+        status = "done"
+    except Exception as exc:  # noqa: BLE001 - a report failure must never abort the study
+        info = {"error": f"{type(exc).__name__}: {exc}"}
+        status = "failed"
+    store.set_stage("report", status, **info)
+    return StageResult("report", info, None, computed=status == "done")
 
 
 def report_writer() -> Callable[..., Any]:

@@ -21,7 +21,6 @@ import shutil
 import time
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar
 
@@ -31,15 +30,16 @@ from ..doe import Design, design_of_experiments
 from ..errors import ChassisoptError, ConfigError, StoreError
 from ..objectives import Constraint, Objective, constraints_from_spec, objectives_from_spec
 from ..records import StageRecord, record_class
-from ..simulate.engine import BatchRecord, SimulationSummary, simulate
+from ..simulate.engine import BatchRecord, SimulationSummary
 from ..simulate.executors import Executor, make_executor
 from ..space import DesignSpace
-from ..store import Store, design_key
+from ..store import Store
 from ..studyfile import StudySpec, load_study_file
 from ..surrogates import SurrogateSet
 from .build import build_model
-from .reading import EvaluationTable, StudyStatus, design_frame, export_results, study_status
-from .stages import COMPUTING, STAGES, report_writer, stage, stage_digest
+from .results import EvaluationTable, RunReport, StageResult, StudyStatus, design_frame, export_results, \
+    study_status
+from .stages import COMPUTING, STAGES, record_designs, report, simulate_stored, stage, stage_digest
 
 __all__ = ["Study", "StudyStatus", "StageResult", "RunReport"]
 
@@ -47,42 +47,6 @@ if TYPE_CHECKING:
     import pandas as pd
 
 R = TypeVar("R", bound=StageRecord)
-
-
-@dataclass(frozen=True)
-class StageResult:
-    """What a stage after ``simulate`` left in the store.
-
-    Attributes
-    ----------
-    name : str
-    info : dict
-        The stored summary (JSON data: tables as text, counts, errors, choices).
-    value : object or None
-        The full result object (:class:`~chassisopt.reduce.Reduction`,
-        :class:`~chassisopt.surrogates.SurrogateComparison`,
-        :class:`~chassisopt.search.SearchResult`, :class:`~chassisopt.robust.Robustness`,
-        :class:`~chassisopt.verify.Verification`, the decision tables) when the stage ran in
-        this call; None when its stored result was reused.
-    computed : bool
-    """
-
-    name: str
-    info: dict
-    value: object = None
-    computed: bool = False
-
-
-@dataclass
-class RunReport:
-    """What :meth:`Study.run` did."""
-
-    design: Design
-    summary: SimulationSummary
-    skipped: int
-    seconds: float
-    index_names: tuple[str, ...] = field(default_factory=tuple)
-    stages: dict[str, object] = field(default_factory=dict)
 
 
 class Study:
@@ -154,19 +118,8 @@ class Study:
                 f"{self.path} now has; run with --restart to move the old database aside and start again")
 
     def run_doe(self, store: Store) -> Design:
-        """Stage 1: draw the designs and record them (idempotent)."""
-        design = self.design()
-        fp = self.model.fingerprint()
-        stored = store.stage("doe")
-        if stored is None or stored[0] != "done" or stored[1].get("validation") != len(design.validation):
-            for role, X in design.roles():
-                store.put_designs(role, X, [design_key(fp, x) for x in X])
-            store.set_meta(digest=self.digest(), study=self.spec.study.name, model=self.model.name,
-                           fingerprint=fp, variables=list(self.space.names),
-                           units=[v.unit for v in self.space], index_names=list(self.model.index_names),
-                           conditions=[[c.name, [i.name for i in c.indexes]] for c in self.model.conditions])
-            store.set_stage("doe", "done", train=len(design.train), validation=len(design.validation))
-        return design
+        """Stage 1: draw the designs and record them (idempotent; :func:`chassisopt.study.stages.record_designs`)."""
+        return record_designs(self, store)
 
     def run(self, *, executor: Executor | None = None, batch_size: int | None = None,
             timeout: float | None = None, on_batch: Callable[[BatchRecord, int, int], None] | None = None,
@@ -230,65 +183,21 @@ class Study:
         return report
 
     def run_report(self, *, store: Store | None = None, output: str | Path | None = None) -> StageResult:
-        """The last stage: the HTML report, figures and exports (:func:`chassisopt.report.write_report`).
+        """The last stage: the HTML report, figures and exports (:func:`chassisopt.study.stages.report`).
 
         It only reads the study; any error in it is recorded as the stage's failure and
-        returned, never raised, so it cannot lose what the stages before it computed. A report
-        written since the last change of any stage, of the runs and of the ``[report]`` section
-        is kept (``chassisopt report`` always writes it again).
+        returned, never raised, so it cannot lose what the stages before it computed.
         """
         if store is None:
             with self.store() as own:
-                return self.run_report(store=own, output=output)
-        # what the report shows: every stage's outcome, the runs, the [report] section
-        seen = {n: (st[0], st[1].get("output"), st[1].get("error")) for n in COMPUTING
-                if (st := store.stage(n)) is not None}
-        payload = json.dumps({"stages": seen, "runs": store.status_counts(), "report": self.spec.report.model_dump(),
-                              "digest": self.digest(), "output": str(output)}, sort_keys=True, default=str)
-        digest = hashlib.sha256(payload.encode()).hexdigest()[:16]
-        stored = store.stage("report")
-        if stored is not None and stored[0] == "done" and stored[1].get("digest") == digest \
-                and Path(stored[1].get("html", "")).exists():
-            return StageResult("report", stored[1])
-        try:
-            written = report_writer()(self, output=output)
-            info = {"html": str(written.html), "files": len(written.files), "missing": written.missing,
-                    "problems": written.problems, "seconds": written.seconds, "digest": digest}
-            status = "done"
-        except Exception as exc:  # noqa: BLE001 - a report failure must never abort the study
-            info = {"error": f"{type(exc).__name__}: {exc}"}
-            status = "failed"
-        store.set_stage("report", status, **info)
-        return StageResult("report", info, None, computed=status == "done")
+                return report(self, own, output)
+        return report(self, store, output)
 
     def simulate(self, store: Store, executor: Executor, batch_size: int | None, timeout: float | None,
-                  on_batch: Callable[[BatchRecord, int, int], None] | None, role: str | None = None
-                  ) -> tuple[SimulationSummary, int]:
-        """Stage 2 (and the exact runs of ``verify``): every missing evaluation of the stored designs."""
-        _, keys, X = store.designs(role)
-        done = store.done()
-        conditions = [c.name for c in self.model.conditions]
-        unique = dict.fromkeys(keys)
-        total = len(unique) * len(conditions)
-        skipped = sum((k, c) in done for k in unique for c in conditions)
-        finished = skipped
-        stage = "simulate" if role is None else f"simulate_{role}"
-        store.set_stage(stage, "running", total=total)
-
-        def record(rec: BatchRecord) -> None:
-            nonlocal finished
-            store.put_evaluations(rec.condition, rec.keys, rec.evaluation.Y, rec.evaluation.status,
-                                  rec.evaluation.message, rec.seconds)
-            finished += len(rec.keys)
-            if on_batch is not None:
-                on_batch(rec, finished, total)
-
-        summary = simulate(self.model, X, keys, executor=executor, done=done,
-                           batch_size=batch_size or self.spec.run.batch_size,
-                           timeout=timeout if timeout is not None else self.spec.run.timeout,
-                           on_batch=record)
-        store.set_stage(stage, "done", total=total, **{f"n_{k}": v for k, v in store.status_counts().items()})
-        return summary, skipped
+                 on_batch: Callable[[BatchRecord, int, int], None] | None, role: str | None = None
+                 ) -> tuple[SimulationSummary, int]:
+        """Stage 2 (and the exact runs of ``verify``): :func:`chassisopt.study.stages.simulate_stored`."""
+        return simulate_stored(self, store, executor, batch_size, timeout, on_batch, role=role)
 
     # -- stages after the exact runs ------------------------------------------------
     @property
@@ -412,7 +321,7 @@ class Study:
             return store.table([(c.name, len(c.indexes)) for c in self.model.conditions], role)
 
     def status(self) -> StudyStatus:
-        """What is in the study's database (:func:`chassisopt.study.reading.study_status`)."""
+        """What is in the study's database (:func:`chassisopt.study.results.study_status`)."""
         return study_status(self)
 
     def dataframe(self) -> "pd.DataFrame":

@@ -1,4 +1,4 @@
-"""Reading a study's database: what it holds, and its runs as one table.
+"""What a run did and what a study holds: the run's and the stages' results, the database read as tables.
 
 Nothing here writes; these are the read-only views behind ``chassisopt status`` and
 ``chassisopt export`` and the :meth:`Study.dataframe` of a notebook.
@@ -7,19 +7,22 @@ Nothing here writes; these are the read-only views behind ``chassisopt status`` 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
+from ..doe import Design
 from ..errors import ConfigError
+from ..simulate.engine import SimulationSummary
 
 if TYPE_CHECKING:
     from .study import Study
 
-__all__ = ["StudyStatus", "study_status", "design_frame", "export_results", "EvaluationTable"]
+__all__ = ["StudyStatus", "StageResult", "RunReport", "study_status", "design_frame", "export_results",
+           "EvaluationTable"]
 
 #: ``(roles, keys, X, Y, status, message)`` as :meth:`chassisopt.store.Store.table` returns it
 EvaluationTable = tuple
@@ -42,6 +45,39 @@ class StudyStatus:
     @property
     def pending(self) -> int:
         return max(self.expected - self.finished, 0)
+
+
+@dataclass(frozen=True)
+class StageResult:
+    """What a stage after ``simulate`` left in the store.
+
+    Attributes
+    ----------
+    name : str
+    info : dict
+        The stored summary (JSON data: tables as text, counts, errors, choices).
+    value : StageRecord or None
+        The stage's typed record (:mod:`chassisopt.records`) when the stage ran in this
+        call; None when its stored result was reused (:meth:`Study.record` reads it).
+    computed : bool
+    """
+
+    name: str
+    info: dict
+    value: object = None
+    computed: bool = False
+
+
+@dataclass
+class RunReport:
+    """What :meth:`Study.run` did."""
+
+    design: Design
+    summary: SimulationSummary
+    skipped: int
+    seconds: float
+    index_names: tuple[str, ...] = field(default_factory=tuple)
+    stages: dict[str, object] = field(default_factory=dict)
 
 
 def study_status(study: "Study") -> StudyStatus:
