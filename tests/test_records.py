@@ -1,0 +1,100 @@
+"""Stage records: written and read back equal, every field present, readers get them from the study."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from chassisopt.errors import ConfigError
+from chassisopt.records import (RECORDS, DecisionRecord, FitRecord, ReductionRecord, RobustRecord, SearchRecord,
+                                VerifyRecord, record_class)
+
+RNG = np.random.default_rng(7)
+
+
+def _examples():
+    X = RNG.random((5, 3))
+    return [
+        ReductionRecord(kept=["a", "b"], represented_by={"c": "a"}, conflicting=[["a", "b", -0.4]],
+                        names=["a", "b", "c"], threshold=0.95, correlation=RNG.random((3, 3))),
+        FitRecord(outputs=["a"], choice=["kriging"], summary={"kriging": {"mean_abs_err": 0.4}},
+                  per_output={"a|kriging": {"mean_abs_err": 0.4, "measure": "relative"}}, failed={},
+                  table="...", n_train=32, n_validation=8),
+        SearchRecord(outputs=["a", "b"], objectives=["a"], n_candidates=1000, n_feasible=900, n_front=5,
+                     seconds=0.5, candidate_seed=2, chunk=256, X=X, Y=RNG.random((5, 2)), F=RNG.random((5, 1)),
+                     ids=np.arange(5), cloud_X=RNG.random((10, 3)), cloud_Y=RNG.random((10, 2))),
+        RobustRecord(n_robust=3, n_front=5, tolerance=0.01, level=0.05, front_per_level={"0.05": 3},
+                     monte_carlo_designs=5, monte_carlo_ratio_median=0.9, monte_carlo_ratio_max=1.1,
+                     index=RNG.random(5), robust=RNG.random(5) < 0.5, deviation=RNG.random((5, 1))),
+        VerifyRecord(outputs=["a", "b"], n_verified=5, n_ok=4, mean_error=[0.5, 1.5], max_error=[1.0, 4.0],
+                     still_nondominated=0.75, n_front=3, failures=["row 2: diverged"], rows=np.arange(5), X=X,
+                     Y_pred=RNG.random((5, 2)), Y_exact=RNG.random((5, 2)), ok=np.array([1, 1, 0, 1, 1], bool),
+                     front=np.array([1, 0, 0, 1, 1], bool)),
+        DecisionRecord(chosen_row=1, balanced_row=3, pick="mean", x_chosen={"k": 1.0}, x_balanced={"k": 2.0},
+                       average_improvement=4.2, balanced_average_improvement=3.1, delta={"a": -4.2}, table="t",
+                       balanced_table="b", k_optimality={"1": 2, "3": 1}, max_k_optimality=2, knee_row=3,
+                       chosen_k_optimality=2),
+    ]
+
+
+def _equal(a, b) -> bool:
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            if x.dtype != y.dtype or not np.array_equal(x, y):
+                return False
+        elif json.dumps(x, sort_keys=True) != json.dumps(y, sort_keys=True):  # NaN equals NaN here
+            return False
+    return True
+
+
+@pytest.mark.parametrize("record", _examples(), ids=lambda r: r.stage)
+def test_a_record_read_back_through_json_and_npz_equals_the_one_written(record, tmp_path):
+    info, arrays = record.to_record()
+    assert set(arrays) == set(type(record).ARRAYS)
+    stored = json.loads(json.dumps(info))  # what the database keeps
+    np.savez(tmp_path / "a.npz", **arrays)
+    with np.load(tmp_path / "a.npz") as z:
+        back = type(record).from_record({**stored, "digest": "x", "output": "y"}, {k: z[k] for k in z.files})
+    assert _equal(record, back)
+
+
+def test_every_stage_with_a_result_has_a_record():
+    assert list(RECORDS) == ["reduce", "fit", "search", "robust", "verify", "decide"]
+    with pytest.raises(ConfigError, match="stage 'report' keeps no record"):
+        record_class("report")
+
+
+def test_a_summary_missing_a_field_names_it_and_the_fix():
+    info, _ = _examples()[5].to_record()
+    del info["knee_row"]
+    with pytest.raises(ConfigError, match=r"decide record: the stored summary has no 'knee_row'.*--force"):
+        DecisionRecord.from_record(info)
+
+
+def test_overall_errors_and_labels_are_computed_from_the_fields():
+    ver = _examples()[4]
+    assert ver.overall_mean_error == pytest.approx(1.0) and ver.overall_max_error == 4.0
+    dec = _examples()[5]
+    assert dec.chosen_label == "chosen design (mean)" and dec.balanced_label == "best-balanced design"
+    dec = dataclasses.replace(dec, pick="balanced")
+    assert dec.balanced_label == "design with the largest mean improvement"
+
+
+def test_a_finished_study_gives_its_records_to_readers(study_dir):
+    from conftest import COUNTING_STUDY, write_study
+
+    from chassisopt import Study
+
+    text = COUNTING_STUDY.format(conditions='["a"]', n=32, executor="serial")
+    text += '\n[fit]\nkinds = ["linear", "quadratic"]\nfolds = 0\n[search]\nn = 2000\n[verify]\nmax_designs = 6\n'
+    study = Study.open(write_study(study_dir, text))
+    run = study.run(until="decide")
+    for name, cls in RECORDS.items():
+        rec = study.record(name)
+        assert isinstance(rec, cls), name
+        assert _equal(rec, run.stages[name].value), name
+    ver = study.record("verify")
+    assert ver.X.shape == (ver.n_verified, 2) and ver.ok.dtype == bool
+    assert study.record("search").candidate_seed == study.spec.study.seed + 1
