@@ -181,3 +181,34 @@ def test_an_inverted_import_is_caught():
 def test_an_unplaced_module_is_named():
     with pytest.raises(KeyError, match="'newthing' has no layer"):
         _layer("chassisopt.newthing")
+
+
+READERS = ("report", "dashboard", "compare", "cli")
+
+
+def private_uses(files: list[tuple[Path, str | None]] | None = None) -> list[str]:
+    """Readers' uses of another module's private names: ``from m import _x`` and ``obj._x`` (not self's)."""
+    files = files if files is not None else [
+        (p, None) for p in sorted(PACKAGE.rglob("*.py")) if _layer(_module_name(p))[0] in READERS]
+    out = []
+    for path, source in files:
+        tree = ast.parse(source if source is not None else path.read_text(encoding="utf-8"))
+        where = path.relative_to(PACKAGE.parent)
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module != "__future__":
+                out += [f"{where}:{node.lineno}: imports {a.name}" for a in node.names
+                        if a.name.startswith("_") and not a.name.startswith("__")]
+            elif isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__") \
+                    and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")):
+                out.append(f"{where}:{node.lineno}: uses .{node.attr}")
+    return out
+
+
+def test_readers_use_no_private_name_of_another_module():
+    assert private_uses() == []
+
+
+def test_a_private_use_is_caught():
+    fake = PACKAGE / "report" / "html.py"
+    found = private_uses([(fake, "from ..search import _chunks\n\ndef f(r):\n    return r.store._conn\n")])
+    assert found == ["chassisopt/report/html.py:1: imports _chunks", "chassisopt/report/html.py:4: uses ._conn"]

@@ -16,7 +16,6 @@ Set up      a study from a built-in model or the current study file: conditions,
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -27,10 +26,12 @@ from dash import ALL, Dash, Input, Output, State, ctx, dcc, html, no_update
 
 from ..errors import ChassisoptError
 from ..registry import BUILTIN_MODELS
-from ..report.figures import COLORS, _label
+from ..report.figures import axis_label
 from . import queries as dq
 from . import studyform as sf
-from .state import DRAW_FRONT, DRAW_LINES, DashboardState, ExploreData
+from .explore import (brush_from_restyle, parallel_columns, parallel_figure, pick_from_click, picked_improvement,
+                      polygon_from_selection, scatter_figure, selected_table, selection_mask)
+from .state import DashboardState
 
 __all__ = ["create_app", "monitor_data", "rate_and_end", "threshold_values", "count_thresholds",
            "brush_from_restyle", "polygon_from_selection", "selection_mask", "parallel_figure", "scatter_figure",
@@ -204,7 +205,7 @@ def _threshold_sliders(state: DashboardState) -> list:
         start = [row.lo if row.lower is None else max(row.lower, row.lo),
                  row.hi if row.upper is None else min(row.upper, row.hi)]
         out.append(html.Div([
-            html.Div(f"{_label(row.output, r.units())} ({row.sense})", style={"fontSize": "12px"}),
+            html.Div(f"{axis_label(row.output, r.units())} ({row.sense})", style={"fontSize": "12px"}),
             dcc.RangeSlider(id={"type": "threshold", "index": row.output}, min=row.lo, max=row.hi, step=step,
                             value=start, marks=None, allowCross=False,
                             tooltip={"placement": "bottom", "always_visible": False}),
@@ -214,216 +215,6 @@ def _threshold_sliders(state: DashboardState) -> list:
 
 # ==========================================================================================
 # Explore: brushing, selection, figures
-# ==========================================================================================
-def parallel_columns(ex: ExploreData) -> list[str]:
-    """The axes of the parallel coordinates, in order: design variables, then the surrogate outputs."""
-    return list(ex.variables) + list(ex.outputs)
-
-
-def brush_from_restyle(restyle: Sequence | None, brush: Mapping | None, columns: Sequence[str]) -> dict:
-    """Fold one parallel-coordinates ``restyleData`` event into the brushes (column -> list of [lo, hi])."""
-    brush = dict(brush or {})
-    if not restyle:
-        return brush
-    change = restyle[0] if isinstance(restyle, (list, tuple)) else restyle
-    for key, value in (change or {}).items():
-        if not key.startswith("dimensions[") or not key.endswith("].constraintrange"):
-            continue
-        j = int(key[len("dimensions["):key.index("]")])
-        if j >= len(columns):
-            continue
-        # plotly sends the list of ranges, sometimes wrapped once more per trace
-        if isinstance(value, list) and len(value) == 1 and isinstance(value[0], list) and value[0] \
-                and isinstance(value[0][0], list):
-            value = value[0]
-        if not value:
-            brush.pop(columns[j], None)
-        elif isinstance(value[0], (int, float)):
-            brush[columns[j]] = [[float(value[0]), float(value[1])]]
-        else:
-            brush[columns[j]] = [[float(a), float(b)] for a, b in value]
-    return brush
-
-
-def polygon_from_selection(selected: Mapping | None, x: str, y: str) -> dict | None:
-    """A box or lasso drawn on the scatter as ``{"x", "y", "vertices"}``; None when nothing is drawn."""
-    if not selected:
-        return None
-    if selected.get("range") and "x" in selected["range"] and "y" in selected["range"]:
-        (x0, x1), (y0, y1) = selected["range"]["x"], selected["range"]["y"]
-        vertices = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
-    elif selected.get("lassoPoints") and "x" in selected["lassoPoints"]:
-        vertices = [list(p) for p in zip(selected["lassoPoints"]["x"], selected["lassoPoints"]["y"])]
-    else:
-        return None
-    return {"x": x, "y": y, "vertices": vertices}
-
-
-def selection_mask(ex: ExploreData, brush: Mapping | None, polygon: Mapping | None, filters: Sequence[str],
-                   thresholds: Mapping[str, Sequence[float | None]] | None = None) -> np.ndarray:
-    """Front designs selected by the brushes, the drawn polygon, the filters (robust, verified, thresholds)."""
-    front = ex.front
-    keep = dq.brushed(front, brush or {}, (polygon["x"], polygon["y"], polygon["vertices"]) if polygon else None)
-    if "robust" in filters and "robust" in front:
-        keep &= front["robust"].to_numpy(bool)
-    if "verified" in filters:
-        keep &= front["verified"].to_numpy(bool)
-    if "thresholds" in filters and thresholds:
-        for name, (lo, hi) in thresholds.items():
-            v = front[name].to_numpy(float)
-            if lo is not None:
-                keep &= v >= lo
-            if hi is not None:
-                keep &= v <= hi
-    return keep
-
-
-def _colour(ex: ExploreData, by: str) -> tuple[np.ndarray | None, str]:
-    f = ex.front
-    if by == "robust_index" and "robust_index" in f:
-        return f["robust_index"].to_numpy(float), "robustness index (lower is more robust)"
-    if by == "k_optimality" and ex.verified is not None:
-        k = np.full(len(f), -1.0)
-        rows = ex.verified_row >= 0
-        k[rows] = ex.verified["k_optimality"].to_numpy(float)[ex.verified_row[rows]]
-        return k, "k-optimality (-1: not ranked)"
-    if by == "verified":
-        return f["verified"].to_numpy(float), "verified"
-    return None, ""
-
-
-@functools.lru_cache(maxsize=1)
-def _template() -> dict:
-    """The plotly_white template as plain JSON (a named template in a dict figure is not looked up)."""
-    import plotly.io as pio
-
-    return pio.templates["plotly_white"].to_plotly_json()
-
-
-def _layout(**kw) -> dict:
-    # figures are plain dicts: plotly.py's validation of a figure object costs more than the query behind it
-    return {"template": _template(), "margin": {"l": 60, "r": 20, "t": 40, "b": 50}, "font": {"size": 12}, **kw}
-
-
-def _trace(kind: str, x, y, name: str, marker: dict, **kw) -> dict:
-    return {"type": kind, "x": np.asarray(x, float), "y": np.asarray(y, float), "mode": "markers", "name": name,
-            "marker": marker, **kw}
-
-
-def parallel_figure(ex: ExploreData, colour: str, brush: Mapping | None, filters: Sequence[str]) -> dict:
-    """Parallel coordinates of the Pareto designs (a seeded sample when there are many; verified kept)."""
-    keep = selection_mask(ex, {}, None, [f for f in filters if f != "thresholds"])
-    rows = np.flatnonzero(keep)
-    shown = rows[dq.display_rows(len(rows), DRAW_LINES, ex.front["verified"].to_numpy(bool)[rows])]
-    values, label = _colour(ex, colour)
-    dims = []
-    for col in parallel_columns(ex):
-        v = ex.front[col].to_numpy(float)
-        d = {"label": _label(col, ex.units), "values": v[shown], "range": [float(np.nanmin(v)), float(np.nanmax(v))]}
-        if brush and col in brush:
-            d["constraintrange"] = brush[col] if len(brush[col]) > 1 else brush[col][0]
-        dims.append(d)
-    line = {"color": values[shown], "colorscale": "Viridis", "showscale": True, "colorbar": {"title": {"text": label}}} \
-        if values is not None else {"color": COLORS["front"]}
-    return {"data": [{"type": "parcoords", "dimensions": dims, "line": line, "labelangle": -30,
-                      "labelfont": {"size": 10}}],
-            "layout": _layout(height=430, uirevision="parcoords", margin={"l": 80, "r": 80, "t": 110, "b": 30},
-                              title={"text": f"Pareto designs: {len(shown):,} drawn of {len(rows):,}"})}
-
-
-def scatter_figure(ex: ExploreData, x: str, y: str, selected: np.ndarray, picked: Mapping | None = None, *,
-                   active: bool = True) -> dict:
-    """A projection on two indexes: candidate cloud, surrogate front (selected ones highlighted), verified, reference.
-
-    With *active* False (nothing brushed, drawn or filtered) the front is drawn plain. Every trace is
-    WebGL, so they stack in the order drawn (WebGL traces cover SVG ones).
-    """
-    data = []
-    if len(ex.cloud) and x in ex.cloud and y in ex.cloud:
-        data.append(_trace("scattergl", ex.cloud[x], ex.cloud[y], "candidates (sample)",
-                           {"size": 3, "color": COLORS["cloud"]}, hoverinfo="skip"))
-    verified = ex.front["verified"].to_numpy(bool)
-    rows = dq.display_rows(len(ex.front), DRAW_FRONT, selected | verified)
-    sel = selected[rows] & active
-    fx, fy = ex.front[x].to_numpy(float), ex.front[y].to_numpy(float)
-    for part, name, marker in ((rows[~sel], "surrogate front",
-                                {"size": 5, "color": COLORS["front"], "opacity": 0.35 if sel.any() else 0.8}),
-                               (rows[sel], "selected", {"size": 6, "color": "#ff7f0e"})):
-        data.append(_trace("scattergl", fx[part], fy[part], name, marker,
-                           customdata=np.column_stack([np.zeros(len(part)), part])))
-    if ex.verified is not None and f"{x}.exact" in ex.verified and f"{y}.exact" in ex.verified:
-        v = ex.verified
-        data.append(_trace("scattergl", v[f"{x}.exact"], v[f"{y}.exact"], "verified (exact)",
-                           {"size": 9, "symbol": "diamond", "color": COLORS["verified"],
-                            "line": {"width": 1, "color": "white"}},
-                           customdata=np.column_stack([np.ones(len(v)), v["front_row"]])))
-    if ex.reference is not None and x in ex.reference and y in ex.reference:
-        data.append(_trace("scattergl", [ex.reference[x]], [ex.reference[y]], "reference (exact)",
-                           {"size": 15, "symbol": "star", "color": COLORS["reference"]}))
-    if picked is not None:
-        px, py = _picked_point(ex, picked, x, y)
-        data.append(_trace("scattergl", [px], [py], "picked", {"size": 18, "symbol": "circle-open",
-                                                                "color": COLORS["chosen"], "line": {"width": 3}},
-                           hoverinfo="skip"))
-    title = (f"{int(selected.sum()):,} of {len(selected):,} Pareto designs selected" if active
-             else f"{len(selected):,} Pareto designs (brush an axis or draw a box to select)")
-    return {"data": data, "layout": _layout(height=480, dragmode="select", uirevision=f"{x}|{y}",
-                                            xaxis={"title": {"text": _label(x, ex.units)}},
-                                            yaxis={"title": {"text": _label(y, ex.units)}},
-                                            title={"text": title}, legend={"orientation": "h", "y": -0.2})}
-
-
-def _picked_point(ex: ExploreData, picked: Mapping, x: str, y: str) -> tuple[float, float]:
-    row = int(picked["row"])
-    vrow = ex.verified_row[row]
-    if vrow >= 0 and f"{x}.exact" in ex.verified:
-        return float(ex.verified[f"{x}.exact"].iloc[vrow]), float(ex.verified[f"{y}.exact"].iloc[vrow])
-    return float(ex.front[x].iloc[row]), float(ex.front[y].iloc[row])
-
-
-def selected_table(ex: ExploreData, selected: np.ndarray, *, max_rows: int = 100) -> pd.DataFrame:
-    """The selected Pareto designs: front row, candidate, variables, predicted outputs, robustness, verified."""
-    cols = ["candidate", *ex.variables, *ex.outputs] + [c for c in ("robust_index", "robust", "verified")
-                                                         if c in ex.front]
-    rows = np.flatnonzero(selected)[:max_rows]  # index first: the front may hold 10^5 rows
-    frame = ex.front.iloc[rows][cols].reset_index(drop=True)
-    frame.insert(0, "front_row", rows)
-    return frame
-
-
-def pick_from_click(click: Mapping | None) -> dict | None:
-    """The front row of a clicked front or verified point (``{"row"}``), or None (cloud, reference)."""
-    if not click or not click.get("points"):
-        return None
-    point = click["points"][0]
-    data = point.get("customdata")
-    if data is None or len(data) < 2:
-        return None
-    return {"row": int(data[1])}
-
-
-def picked_improvement(state: DashboardState, ex: ExploreData, picked: Mapping | None) -> tuple[str, pd.DataFrame | None]:
-    """The picked design's improvement table (exact values if verified, else predicted) and its title."""
-    if picked is None:
-        return "pick a design: click a point of the front or a verified design", None
-    row = int(picked["row"])
-    vrow = int(ex.verified_row[row])
-    r = state.reader()
-    if vrow >= 0 and bool(ex.verified["ok"].iloc[vrow]):
-        y = {n: float(ex.verified[f"{n}.exact"].iloc[vrow]) for n in ex.outputs}
-        label = f"verified design {vrow} (front row {row}; exact values)"
-    else:
-        y = {n: float(ex.front[n].iloc[row]) for n in ex.outputs}
-        label = f"front row {row} (predicted by the surrogates; not verified)"
-    table = dq.improvement_of(r, y, label)
-    if table is None:
-        return "the reference design has no exact values: no improvement table", None
-    title = f"{label}: {table.attrs['summary']}"
-    return title, table
-
-
-# ==========================================================================================
-# Set up
 # ==========================================================================================
 def setup_base(state: DashboardState, model: str | None) -> dict:
     """The study file the form starts from: the current one, or the built-in model's template."""
@@ -649,7 +440,7 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
         new_key = [str(k) for k in ex.key] + [exact]
         if key == new_key:
             return (no_update,) * 8 + (exact,)
-        options = [{"label": _label(n, ex.units), "value": n} for n in ex.outputs]
+        options = [{"label": axis_label(n, ex.units), "value": n} for n in ex.outputs]
         x, y = ex.pairs[0] if ex.pairs else (ex.outputs[0], ex.outputs[min(1, len(ex.outputs) - 1)])
         verified = []
         if ex.verified is not None:

@@ -67,7 +67,8 @@ def _density(x: np.ndarray, y: np.ndarray, name: str, bins: int = 160) -> go.Hea
                       name=name, showlegend=True, hovertemplate="%{z:.0f} designs<extra></extra>")
 
 
-def _label(name: str, units: dict[str, str]) -> str:
+def axis_label(name: str, units: dict[str, str]) -> str:
+    """An axis title: the index or variable name and its unit in brackets (none for a ratio, "-")."""
     unit = units.get(name, "")
     return f"{name} [{unit}]" if unit and unit != "-" else name
 
@@ -85,7 +86,7 @@ def coverage_figure(r: q.StudyReader) -> go.Figure | None:
     names = list(r.space.names)
     rows, cols = _grid(len(names), 4)
     units = r.units()
-    fig = make_subplots(rows=rows, cols=cols, subplot_titles=[_label(n, units) for n in names])
+    fig = make_subplots(rows=rows, cols=cols, subplot_titles=[axis_label(n, units) for n in names])
     failed = frame["status"] != "ok"
     for k, name in enumerate(names):
         var = r.space[name]
@@ -202,8 +203,8 @@ def pareto_figure(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000)
                 fig.add_vline(x=bound, line=dict(color="#555", dash="dot"), annotation_text=f"{c.name} limit")
             elif c.name == b:
                 fig.add_hline(y=bound, line=dict(color="#555", dash="dot"), annotation_text=f"{c.name} limit")
-    fig.update_layout(title=f"Pareto projection: {a} against {b}", xaxis_title=_label(a, units),
-                      yaxis_title=_label(b, units), height=480, legend=dict(orientation="h", y=-0.2), **_LAYOUT)
+    fig.update_layout(title=f"Pareto projection: {a} against {b}", xaxis_title=axis_label(a, units),
+                      yaxis_title=axis_label(b, units), height=480, legend=dict(orientation="h", y=-0.2), **_LAYOUT)
     return fig
 
 
@@ -232,7 +233,7 @@ def parallel_figure(r: q.StudyReader) -> go.Figure | None:
         lo, hi = float(np.nanmin(whole[n])), float(np.nanmax(whole[n]))
         if n in r.space.names:  # variables on their whole study range: where the front sits in it
             lo, hi = r.space[n].lower, r.space[n].upper
-        dims.append(dict(label=_label(n, units), values=values, range=[lo, hi] if hi > lo else [lo - 1, lo + 1]))
+        dims.append(dict(label=axis_label(n, units), values=values, range=[lo, hi] if hi > lo else [lo - 1, lo + 1]))
     color = _display(fr["robust_index"] if "robust_index" in fr else fr[names[-1]])
     cbar = "robustness index" if "robust_index" in fr else names[-1]
     # long names: slanted labels, and room above the axes for them

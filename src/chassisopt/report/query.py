@@ -30,19 +30,16 @@ from __future__ import annotations
 import importlib.metadata
 import platform
 import time
-from typing import Any
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..decide import improvement_table
 from ..objectives import feasible
-from ..study import STAGES, Study
+from ..study import STAGES
 from ..study.results import design_frame
 from ..errors import ConfigError
-from ..records import record_class
-from ..store import Store
+from .reader import STAGE_LABELS, StudyReader, is_current, open_study
 
 __all__ = [
     "StudyReader", "open_study", "STAGE_LABELS",
@@ -52,145 +49,6 @@ __all__ = [
     "verification_errors", "improvement", "chosen_design",
 ]
 
-#: what each stage gives, in words, for the "what is missing" notes
-STAGE_LABELS = {
-    "doe": "design of experiments",
-    "simulate": "exact simulations",
-    "reduce": "Spearman reduction",
-    "fit": "surrogate fit and validation",
-    "search": "candidate search (surrogate Pareto front)",
-    "robust": "robustness check",
-    "verify": "verification by the exact model",
-    "decide": "improvement table and chosen design",
-}
-
-
-class StudyReader:
-    """A study opened for reading: its file, its model, and its database read-only.
-
-    Parameters
-    ----------
-    study : Study
-        An opened study (:meth:`chassisopt.Study.open`).
-
-    Notes
-    -----
-    Results are cached per reader; :meth:`refresh` forgets them (a dashboard
-    watching a running study calls it on each poll).
-    """
-
-    def __init__(self, study: Study) -> None:
-        self.study = study
-        self.store = Store(study.db_path, readonly=True)
-        self._cache: dict[str, object] = {}
-
-    # -- plumbing ------------------------------------------------------------------
-    def close(self) -> None:
-        self.store.close()
-
-    def __enter__(self) -> "StudyReader":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def refresh(self) -> None:
-        """Forget cached results (read the store again on the next query)."""
-        self._cache.clear()
-
-    @property
-    def model(self):
-        return self.study.model
-
-    @property
-    def space(self):
-        return self.study.space
-
-    def stage(self, name: str) -> tuple[str, dict] | None:
-        """``(status, info)`` of a stage as stored, or None."""
-        return self.store.stage(name)
-
-    def done(self, name: str) -> dict | None:
-        """The stored info of a finished, up-to-date stage; None otherwise (see :func:`missing`)."""
-        key = f"done:{name}"
-        if key not in self._cache:
-            st = self.store.stage(name)
-            ok = st is not None and st[0] == "done" and _current(self, name, st[1])
-            self._cache[key] = st[1] if ok else None
-        return self._cache[key]  # type: ignore[return-value]
-
-    def record(self, name: str) -> Any:
-        """The typed record (:mod:`chassisopt.records`) of a finished, up-to-date stage, with its arrays;
-        None otherwise (see :func:`missing`)."""
-        key = f"record:{name}"
-        if key not in self._cache:
-            info = self.done(name)
-            cls = record_class(name)
-            arrays = self.artifact(name) if cls.ARRAYS else None
-            self._cache[key] = None if info is None or (cls.ARRAYS and arrays is None) else \
-                cls.from_record(info, arrays)
-        return self._cache[key]
-
-    def artifact(self, name: str) -> dict[str, np.ndarray] | None:
-        """The arrays of ``artifacts/<name>.npz`` (a dict), or None when absent."""
-        key = f"npz:{name}"
-        if key not in self._cache:
-            path = self.study.artifacts / f"{name}.npz"
-            if path.exists():
-                with np.load(path) as z:
-                    self._cache[key] = {k: z[k] for k in z.files}
-            else:
-                self._cache[key] = None
-        return self._cache[key]  # type: ignore[return-value]
-
-    def table(self, role: str | None = None):
-        """``(roles, keys, X, Y, status, message)`` of the exact runs (see :meth:`Store.table`)."""
-        key = f"table:{role}"
-        if key not in self._cache:
-            self._cache[key] = self.store.table([(c.name, len(c.indexes)) for c in self.model.conditions], role)
-        return self._cache[key]
-
-    def outputs(self) -> tuple[str, ...]:
-        """Indexes the surrogates predict (kept objectives and constrained indexes), as the search stored them."""
-        rec = self.record("search") or self.record("fit")
-        if rec is not None:
-            return tuple(rec.outputs)
-        return self.study.surrogate_outputs(self.store)
-
-    def kept_objectives(self):
-        return self.study.kept_objectives(self.store)
-
-    def units(self) -> dict[str, str]:
-        units = {f: i.unit for f, i in self.model.indexes}
-        units.update({v.name: v.unit for v in self.space})
-        return units
-
-
-def open_study(path: str | Path) -> StudyReader:
-    """Open a study file or folder for reading (use as a context manager).
-
-    Raises
-    ------
-    StudyFileError
-        The study file is missing or invalid.
-    StoreError
-        The study has no database yet.
-    """
-
-    return StudyReader(Study.open(path))
-
-
-def _current(r: StudyReader, name: str, info: dict) -> bool:
-    """A finished stage is current when its inputs equal what the study file asks now."""
-    if name in ("doe", "simulate"):
-        return r.store.get_meta("digest") == r.study.digest()
-    try:
-        return info.get("digest") == r.study.stage_digest(r.store, name)
-    except (KeyError, TypeError):
-        return False
-
-
-# -- set-up ---------------------------------------------------------------------------
 def _version(dist: str) -> str:
     try:
         return importlib.metadata.version(dist)
@@ -264,7 +122,7 @@ def stages(r: StudyReader) -> pd.DataFrame:
             status, updated, error = "not run", None, ""
         else:
             status, error = st[0], st[1].get("error", "")
-            if status == "done" and name != "report" and not _current(r, name, st[1]):
+            if status == "done" and name != "report" and not is_current(r, name, st[1]):
                 status = "out of date"
             when = r.store.stage_updated(name)
             updated = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(when)) if when is not None else None
@@ -299,7 +157,7 @@ def missing(r: StudyReader) -> list[dict]:
             status, why = "failed", st[1].get("error", "failed without a message")
         elif st[0] == "running":
             status, why = "unfinished", "started but never finished (interrupted, or running now)"
-        elif not _current(r, name, st[1]):
+        elif not is_current(r, name, st[1]):
             status, why = "out of date", "the study file changed since this stage ran"
         else:
             continue
@@ -439,23 +297,23 @@ def parity(r: StudyReader) -> pd.DataFrame | None:
     rec = r.record("fit")
     if rec is None or not (r.study.artifacts / "surrogates").exists():
         return None
-    if "parity" in r._cache:
-        return r._cache["parity"]  # type: ignore[return-value]
-    outputs = list(rec.outputs)
-    roles, _, X, Y, status, _ = r.table("validation")
-    ok = np.array([s == "ok" for s in status], dtype=bool)
-    frames = []
-    if ok.any():
-        cols = [r.model.index_names.index(n) for n in outputs]
-        predicted = r.study.surrogates().predict(X[ok])
-        positions = np.flatnonzero(ok)
-        for j, name in enumerate(outputs):
-            frames.append(pd.DataFrame({"output": name, "kind": rec.choice[j], "exact": Y[ok][:, cols[j]],
-                                        "predicted": predicted[:, j], "position": positions}))
-    out = pd.concat(frames, ignore_index=True) if frames else \
-        pd.DataFrame(columns=["output", "kind", "exact", "predicted", "position"])
-    r._cache["parity"] = out
-    return out
+
+    def compute() -> pd.DataFrame:
+        outputs = list(rec.outputs)
+        roles, _, X, Y, status, _ = r.table("validation")
+        ok = np.array([s == "ok" for s in status], dtype=bool)
+        frames = []
+        if ok.any():
+            cols = [r.model.index_names.index(n) for n in outputs]
+            predicted = r.study.surrogates().predict(X[ok])
+            positions = np.flatnonzero(ok)
+            for j, name in enumerate(outputs):
+                frames.append(pd.DataFrame({"output": name, "kind": rec.choice[j], "exact": Y[ok][:, cols[j]],
+                                            "predicted": predicted[:, j], "position": positions}))
+        return pd.concat(frames, ignore_index=True) if frames else \
+            pd.DataFrame(columns=["output", "kind", "exact", "predicted", "position"])
+
+    return r.cached("parity", compute)
 
 
 # -- search, robustness, verification -------------------------------------------------------

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import query as q
-from .figures import COLORS, _label
+from .figures import COLORS, axis_label
 
 __all__ = ["coverage_plot", "correlation_plot", "parity_plot", "pareto_plot", "parallel_plot", "robustness_plot",
            "verification_plot", "improvement_plot", "save_static_figures"]
@@ -56,7 +56,7 @@ def coverage_plot(r: q.StudyReader):
         bins = np.linspace(var.lower, var.upper, 17)
         ax.hist([frame.loc[~failed, name], frame.loc[failed, name]], bins=bins, stacked=True,
                 color=[COLORS["ok"], COLORS["failed"]], label=["ok", "failed"])
-        ax.set_title(_label(name, units), fontsize=8)
+        ax.set_title(axis_label(name, units), fontsize=8)
         ax.tick_params(labelsize=7)
     fig.axes[0].legend(fontsize=7)
     fig.suptitle(f"Design of experiments: {len(frame)} training designs ({int(failed.sum())} failed)")
@@ -148,8 +148,8 @@ def pareto_plot(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000):
         for bound in (c.min, c.max):
             if bound is not None and c.name in (a, b):
                 (ax.axvline if c.name == a else ax.axhline)(bound, color="#555", ls=":", lw=1)
-    ax.set_xlabel(_label(a, units), fontsize=8)
-    ax.set_ylabel(_label(b, units), fontsize=8)
+    ax.set_xlabel(axis_label(a, units), fontsize=8)
+    ax.set_ylabel(axis_label(b, units), fontsize=8)
     ax.legend(fontsize=7)
     ax.set_title(f"Pareto projection: {a} against {b}", fontsize=9)
     return fig
