@@ -18,6 +18,7 @@ import typer
 from .errors import ChassisoptError, ConfigError
 from .records import RECORDS, DecisionRecord, FitRecord, ReductionRecord, RobustRecord, SearchRecord, VerifyRecord
 from .registry import BUILTIN_MODELS
+from .verify import constraint_sentence
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Multi-objective design of road-vehicle suspensions by global approximation.")
@@ -171,12 +172,17 @@ def describe_stage(name: str, info: dict) -> str:
                  f"non-dominated ({rec.n_front} on the verified front)"]
         for n, m, x in zip(rec.outputs, rec.mean_error, rec.max_error):
             lines.append(f"  {n:<40s} mean {m:6.2f} %  max {x:6.2f} %")
+        lines.append(f"Constraints on exact values: {constraint_sentence(rec)}")
         return "\n".join(lines)
     assert isinstance(rec, DecisionRecord)
-    ranking = (f"\nVerified front: {len(rec.k_optimality)} designs, best k-optimality "
-               f"{rec.max_k_optimality} (the chosen design: {rec.chosen_k_optimality}); "
-               f"knee: verified design {rec.knee_row}")
-    return rec.table + "\n\n" + rec.balanced_table + ranking
+    ranking = (f"\nVerified designs that meet every constraint and are non-dominated among themselves: "
+               f"{len(rec.k_optimality)}, best k-optimality {rec.max_k_optimality} (the chosen design: "
+               f"{rec.chosen_k_optimality}); knee: verified design {rec.knee_row}")
+    worse = ""
+    if rec.regressions:
+        worse = ("\nThe chosen design is worse than the reference in " + ", ".join(
+            f"{n} ({d:+.2f} %)" for n, d in sorted(rec.regressions.items(), key=lambda kv: -abs(kv[1]))))
+    return rec.table + worse + "\n\n" + rec.balanced_table + ranking
 
 
 def _print_stage(study, name: str) -> None:

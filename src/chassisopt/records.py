@@ -179,7 +179,12 @@ class VerificationErrors:
 
 @dataclass(frozen=True)
 class VerifyRecord(VerificationErrors, StageRecord):
-    """Stage ``verify``: predicted against exact values of the verified designs (rows of the search front)."""
+    """Stage ``verify``: predicted against exact values of the verified designs (rows of the search front).
+
+    ``n_feasible`` counts the verified designs that meet every constraint on their exact
+    values; ``constraint_misses`` names each constraint the others miss, with how many
+    designs and by how much at worst.
+    """
 
     stage: ClassVar[str] = "verify"
     ARRAYS: ClassVar[tuple[str, ...]] = ("rows", "X", "Y_pred", "Y_exact", "ok", "front")
@@ -191,6 +196,8 @@ class VerifyRecord(VerificationErrors, StageRecord):
     still_nondominated: float
     n_front: int
     failures: list[str]
+    n_feasible: int | None = None
+    constraint_misses: dict[str, dict[str, float]] = field(default_factory=dict)
     rows: np.ndarray = field(default_factory=_empty)
     X: np.ndarray = field(default_factory=_empty)
     Y_pred: np.ndarray = field(default_factory=_empty)
@@ -201,7 +208,15 @@ class VerifyRecord(VerificationErrors, StageRecord):
 
 @dataclass(frozen=True)
 class DecisionRecord(StageRecord):
-    """Stage ``decide``: the chosen design and the second one (rows of the verified designs), their tables."""
+    """Stage ``decide``: the chosen design and the second one (rows of the verified designs), their tables.
+
+    ``table`` and ``balanced_table`` show every index of the study from exact values;
+    ``better``, ``worse`` and ``judged`` count the chosen design's objectives and targets
+    against the reference, ``regressions`` holds the Δ% of each one it is worse in, and
+    ``summary`` says it in one line. ``average_improvement`` is the pick's own
+    criterion over the kept objectives (positive is better); ``all_average_improvement``
+    the same over every objective.
+    """
 
     stage: ClassVar[str] = "decide"
     chosen_row: int
@@ -218,6 +233,14 @@ class DecisionRecord(StageRecord):
     max_k_optimality: int
     knee_row: int
     chosen_k_optimality: int
+    better: int | None = None
+    worse: int | None = None
+    judged: int | None = None
+    worst_index: str | None = None
+    worst_delta: float | None = None
+    regressions: dict[str, float] = field(default_factory=dict)
+    summary: str = ""
+    all_average_improvement: float | None = None
 
     @property
     def chosen_label(self) -> str:

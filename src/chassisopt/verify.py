@@ -15,11 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError
+from .objectives import Constraint, feasible
 from .pareto import nondominated
 from .records import VerificationErrors, VerifyRecord
 from .surrogates.metrics import choose_measures
 
-__all__ = ["select_for_verification", "Verification", "compare_verified", "percent_error", "verify_front"]
+__all__ = ["select_for_verification", "Verification", "compare_verified", "percent_error", "verify_front",
+           "constraint_misses", "constraint_sentence"]
 
 
 def select_for_verification(F: np.ndarray, max_designs: int, *, preferred: np.ndarray | None = None,
@@ -145,9 +147,41 @@ def compare_verified(Y_pred: np.ndarray, Y_exact: np.ndarray, ok: np.ndarray, na
     return Verification(tuple(names), mean, mx, ok, frac, front)
 
 
+def constraint_misses(constraints: Sequence[Constraint], X: np.ndarray, Y: np.ndarray, names: Sequence[str],
+                      variables: Sequence[str], ok: np.ndarray) -> dict[str, dict[str, float]]:
+    """The constraints the exact values of the designs that ran miss: per constraint, how many designs
+    miss it and by how much at worst (in the index's unit and in % of its threshold), most missed first."""
+    out = {}
+    for c in constraints:
+        col = Y[:, list(names).index(c.name)] if c.name in names else X[:, list(variables).index(c.name)]
+        v = c.violation(col[ok])
+        missed = v > 0
+        if missed.any():
+            limit = c.max if c.max is not None and (c.min is None or np.nanmax(col[ok]) > c.max) else c.min
+            worst = float(v[missed].max())
+            out[c.name] = {"designs": int(missed.sum()), "worst": worst,
+                           "worst_pct": 100.0 * worst / abs(limit) if limit else float("nan")}
+    return dict(sorted(out.items(), key=lambda kv: -kv[1]["designs"]))
+
+
+def constraint_sentence(record: VerifyRecord) -> str:
+    """The verification's constraint check in one sentence: how many meet every constraint, which miss most."""
+    if record.n_feasible is None:
+        return "the constraints were not checked on the exact values (a study verified by an earlier version)"
+    text = (f"{record.n_feasible} of {record.n_ok} verified designs that ran meet every constraint on their "
+            "exact values")
+    if record.constraint_misses:
+        worst = [f"{name} ({m['designs']} designs, worst by {m['worst']:.3g}"
+                 + (f" = {m['worst_pct']:.1f} % of its threshold)" if m["worst_pct"] == m["worst_pct"] else ")")
+                 for name, m in list(record.constraint_misses.items())[:5]]
+        text += "; missed most: " + ", ".join(worst)
+    return text
+
+
 def verify_front(rows: np.ndarray, X: np.ndarray, Y_pred: np.ndarray, Y_exact: np.ndarray, ok: np.ndarray,
                  names: Sequence[str], F_exact: np.ndarray, Y_train: np.ndarray,
-                 failures: Sequence[str] = ()) -> VerifyRecord:
+                 failures: Sequence[str] = (), constraints: Sequence[Constraint] = (),
+                 variables: Sequence[str] = ()) -> VerifyRecord:
     """The ``verify`` stage: predicted against exact values of the verified front designs.
 
     Errors are in % of the exact value, except for an index that approaches zero on the
@@ -169,6 +203,10 @@ def verify_front(rows: np.ndarray, X: np.ndarray, Y_pred: np.ndarray, Y_exact: n
         The training runs, for the spread of each index.
     failures : sequence of str
         Messages of the failed exact runs (the first 20 are kept).
+    constraints, variables : sequence
+        The study's constraints and the names of the columns of *X*: the record counts
+        the verified designs that meet every constraint on their exact values and names
+        the constraints missed (:func:`constraint_misses`).
     """
     spread = Y_train.max(axis=0) - Y_train.min(axis=0) if len(Y_train) else np.ones(len(names))
     near_zero = np.array([m == "range" for m in choose_measures(Y_exact[ok], spread)]) if ok.any() \
@@ -178,5 +216,7 @@ def verify_front(rows: np.ndarray, X: np.ndarray, Y_pred: np.ndarray, Y_exact: n
     return VerifyRecord(outputs=list(names), n_verified=int(len(rows)), n_ok=int(ok.sum()),
                         mean_error=ver.mean_error.tolist(), max_error=ver.max_error.tolist(),
                         still_nondominated=ver.still_nondominated, n_front=int(ver.front.sum()),
-                        failures=list(failures)[:20], rows=rows, X=X, Y_pred=Y_pred, Y_exact=Y_exact, ok=ok,
-                        front=ver.front)
+                        failures=list(failures)[:20],
+                        n_feasible=int(feasible(constraints, X, Y_exact, names, variables, ok).sum()),
+                        constraint_misses=constraint_misses(constraints, X, Y_exact, names, variables, ok),
+                        rows=rows, X=X, Y_pred=Y_pred, Y_exact=Y_exact, ok=ok, front=ver.front)

@@ -36,6 +36,18 @@ __all__ = ["coverage_figure", "correlation_figure", "parity_figure", "pareto_fig
 COLORS = {"cloud": "#b8b8b8", "front": "#1f77b4", "verified": "#d62728", "predicted": "#ff9896",
           "reference": "#000000", "chosen": "#2ca02c", "failed": "#d62728", "ok": "#1f77b4", "robust": "#2ca02c"}
 
+#: bar colour of an improvement table's row by its verdict against the reference
+VERDICT_COLOURS = {"better": COLORS["chosen"], "meets": COLORS["chosen"], "worse": COLORS["verified"],
+                   "misses": COLORS["verified"]}
+VERDICT_LEGEND = ("Δ% against the reference (negative is better for an index to minimise); green: better than the "
+                  "reference, red: worse, grey: not judged")
+
+
+def verdict_colours(verdicts) -> list[str]:
+    """One colour per row of an improvement table: green better or met, red worse or missed, grey otherwise."""
+    return [VERDICT_COLOURS.get(v, COLORS["cloud"]) for v in verdicts]
+
+
 _LAYOUT = dict(template="plotly_white", margin=dict(l=60, r=20, t=50, b=50), font=dict(size=12))
 
 
@@ -322,11 +334,11 @@ def improvement_figure(r: q.StudyReader) -> go.Figure | None:
     table = q.improvement(r)
     if table is None:
         return None
-    colors = [COLORS["chosen"] if (k == "min" and d < 0) or (k == "max" and d > 0) else COLORS["verified"]
-              for k, d in zip(table["kind"], table["delta_pct"])]
+    colors = verdict_colours(table["verdict"])
     fig = go.Figure(go.Bar(x=table["delta_pct"], y=table["objective"], orientation="h", marker_color=colors,
-                           hovertemplate="%{y}: %{x:+.2f} %<extra></extra>"))
+                           customdata=np.column_stack([table["what"], table["verdict"]]),
+                           hovertemplate="%{y} (%{customdata[0]}): %{x:+.2f} %, %{customdata[1]}<extra></extra>"))
     fig.update_layout(title=f"{table.attrs['label']}: Δ% against the reference ({table.attrs['summary']})",
-                      xaxis_title="Δ% (green: better)",
+                      xaxis_title=VERDICT_LEGEND,
                       height=120 + 28 * len(table), yaxis=dict(autorange="reversed"), **_LAYOUT)
     return fig

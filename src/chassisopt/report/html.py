@@ -26,6 +26,8 @@ import numpy as np
 import pandas as pd
 
 from . import figures as F
+from ..decide import SIGN_CONVENTION
+from ..verify import constraint_sentence
 from . import query as q
 
 __all__ = ["Section", "ReportFiles", "register_section", "report_html", "write_report", "MAX_TABLE_ROWS"]
@@ -337,6 +339,8 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
             parts.append(f"<p>{ver.n_ok} of {ver.n_verified} verified designs ran; "
                          f"{100 * ver.still_nondominated:.0f} % stay non-dominated on their exact values "
                          f"({ver.n_front} on the verified front).</p>")
+            parts.append(f'<p class="{"bad" if ver.constraint_misses else "ok"}" id="constraint-check">'
+                         f"{_esc(constraint_sentence(ver))}</p>")
             parts.append(table_html(verr, name="verification", caption="Predicted against exact: |%err| per output"))
             for msg in ver.failures:
                 parts.append(f'<p class="bad">failed verification run: {_esc(msg)}</p>')
@@ -348,9 +352,8 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         if imp is not None:
             tab10 = imp.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"})
             parts.append(table_html(tab10, name="improvement",
-                                    caption=f"Improvement of the {imp.attrs['label']} with respect to the reference "
-                                            f"(Δ%; negative is better for indexes to minimise); "
-                                            f"{imp.attrs['summary']}"))
+                                    caption=f"The {imp.attrs['label']} against the reference in every index of the "
+                                            f"study, exact values ({SIGN_CONVENTION}); {imp.attrs['summary']}"))
             chosen = q.chosen_design(r)
             vars_frame = pd.DataFrame({"variable": list(r.space.names),
                                        "unit": [v.unit for v in r.space],

@@ -34,9 +34,10 @@ import time
 import numpy as np
 import pandas as pd
 
-from ..decide import improvement_table
+from ..decide import complete_table, improvement_table
 from ..objectives import feasible
 from ..study import STAGES
+from ..store import design_key
 from ..study.results import design_frame
 from ..errors import ConfigError
 from .reader import STAGE_LABELS, StudyReader, is_current, open_study
@@ -46,7 +47,7 @@ __all__ = [
     "setup", "variables", "conditions", "constraints", "objectives", "stages", "missing",
     "design_frame", "designs", "failures", "progress", "coverage", "correlation", "reduction",
     "validation", "parity", "front", "cloud", "objective_pairs", "robustness", "verified",
-    "verification_errors", "improvement", "chosen_design",
+    "verification_errors", "improvement", "exact_values", "chosen_design",
 ]
 
 def _version(dist: str) -> str:
@@ -463,34 +464,52 @@ def reference_values(r: StudyReader) -> pd.Series | None:
 def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
     """The seed's Tab. 10 for the chosen design, or for the decide stage's second design
     (``which="balanced"``: the best-balanced one, or the one with the largest mean improvement when
-    the pick is itself ``balanced``), from the stored exact values.
+    the pick is itself ``balanced``), over every index of the study, from the stored exact values.
 
-    Columns: ``condition``, ``index``, ``objective`` (full name), ``unit``,
-    ``kind`` (min, max, target), ``reference``, ``design``, ``delta_pct``
-    (Δ% against the reference, or against the target for a target objective).
-    The table's ``attrs`` hold ``label``, ``average_improvement`` (%) and ``summary`` (a caption phrase).
-    None before ``decide``.
+    Columns: ``condition``, ``index``, ``objective`` (full name), ``what`` (objective,
+    represented by another, target, constraint, index), ``unit``, ``kind`` (min, max,
+    target, constraint, index), ``reference``, ``design``, ``delta_pct`` (Δ% against the
+    reference, or against the target for a target objective: :data:`chassisopt.decide.SIGN_CONVENTION`),
+    ``verdict`` (better, worse, same; meets, misses for a constraint).
+    The table's ``attrs`` hold ``label``, ``average_improvement`` (%, the pick's criterion over
+    the kept objectives, positive is better), ``better``, ``worse``, ``judged`` and ``summary``
+    (a caption phrase). None before ``decide``.
     """
     if which not in ("chosen", "balanced"):
         raise ConfigError(f"improvement: which must be 'chosen' or 'balanced', got {which!r}")
-    dec, ver = r.record("decide"), r.record("verify")
-    if dec is None or ver is None:
+    dec, ver, red = r.record("decide"), r.record("verify"), r.record("reduce")
+    if dec is None or ver is None or red is None:
         return None
-    outputs = list(ver.outputs)
     ref = reference_values(r)
     if ref is None:
         return None
     row = dec.chosen_row if which == "chosen" else dec.balanced_row
-    y = ver.Y_exact[row]
+    names = list(r.model.index_names)
+    y = exact_values(r, ver.X[row])
     label = dec.chosen_label if which == "chosen" else dec.balanced_label
-    table = improvement_table(y, ref[outputs].to_numpy(), outputs, r.kept_objectives(), r.units(), label=label)
+    table = complete_table(y, ref[names].to_numpy(), names, r.study.objectives(), red.represented_by,
+                           r.study.constraints(), r.units(), label=label)
+    kept = improvement_table(ver.Y_exact[row], ref[list(ver.outputs)].to_numpy(), list(ver.outputs),
+                             r.kept_objectives(), r.units(), label=label)
     frame = pd.DataFrame({"condition": [n.rpartition(".")[0] for n in table.names],
                           "index": [n.rpartition(".")[2] for n in table.names], "objective": list(table.names),
-                          "unit": list(table.units), "kind": list(table.kind), "reference": table.reference,
-                          "design": table.design, "delta_pct": table.delta})
-    frame.attrs.update(label=label, average_improvement=table.average_improvement, text=table.to_text(),
-                       summary=table.summary())
+                          "what": list(table.role), "unit": list(table.units), "kind": list(table.kind),
+                          "reference": table.reference, "design": table.design, "delta_pct": table.delta,
+                          "verdict": list(table.verdict)})
+    better, worse, judged = table.counts()
+    frame.attrs.update(label=label, average_improvement=kept.average_improvement, text=table.to_text(),
+                       summary=table.summary(), better=better, worse=worse, judged=judged)
     return frame
+
+
+def exact_values(r: StudyReader, x: np.ndarray) -> np.ndarray:
+    """The exact values of every index of the model for design *x* (NaN where it has none)."""
+    key = design_key(r.model.fingerprint(), np.asarray(x, dtype=float))
+    _, keys, _, Y, status, _ = r.table()
+    for k, yrow, st in zip(keys, Y, status):
+        if k == key and st == "ok":
+            return yrow
+    return np.full(len(r.model.index_names), np.nan)
 
 
 def chosen_design(r: StudyReader) -> dict | None:

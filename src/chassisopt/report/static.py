@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import query as q
-from .figures import COLORS, axis_label
+from .figures import COLORS, VERDICT_LEGEND, axis_label, verdict_colours
 
 __all__ = ["coverage_plot", "correlation_plot", "parity_plot", "pareto_plot", "parallel_plot", "robustness_plot",
            "verification_plot", "improvement_plot", "save_static_figures"]
@@ -244,13 +244,11 @@ def improvement_plot(r: q.StudyReader):
         return None
     fig = _figure(6.5, 1.0 + 0.3 * len(table))
     ax = fig.subplots()
-    good = [(k == "min" and d < 0) or (k == "max" and d > 0) for k, d in zip(table["kind"], table["delta_pct"])]
-    ax.barh(table["objective"], table["delta_pct"], color=[COLORS["chosen"] if g else COLORS["verified"]
-                                                          for g in good])
+    ax.barh(table["objective"], table["delta_pct"], color=verdict_colours(table["verdict"]))
     ax.invert_yaxis()
     ax.axvline(0, color="black", lw=0.8)
     ax.tick_params(labelsize=7)
-    ax.set_xlabel("Δ% against the reference (green: better)", fontsize=8)
+    ax.set_xlabel(VERDICT_LEGEND, fontsize=7)
     ax.set_title(f"{table.attrs['label']}: {table.attrs['summary']}",
                  fontsize=9)
     return fig

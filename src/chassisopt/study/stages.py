@@ -202,7 +202,8 @@ def _verify(study: "Study", store: Store, **options: Any) -> VerifyRecord:
     ok = np.array([s == "ok" for s in status], dtype=bool)
     _, Y_train, _ = study.exact(store, "train", outputs)
     return verify_front(rows, X, res.Y[rows], Y_exact, ok, outputs, orient(Y_exact, outputs, objectives),
-                        Y_train, failures=[m for m, s in zip(message, status) if s != "ok"])
+                        Y_train, failures=[m for m, s in zip(message, status) if s != "ok"],
+                        constraints=study.constraints(), variables=study.space.names)
 
 
 def _decide(study: "Study", store: Store, **_: object) -> DecisionRecord:
@@ -212,9 +213,20 @@ def _decide(study: "Study", store: Store, **_: object) -> DecisionRecord:
     if len(Y_ref) == 0:
         raise ConfigError(f"{study.path}: the reference design failed in the exact model; no comparison possible")
     d = study.spec.decide
+    # every index of the verified designs and of the reference, for tables that show them all
+    names = list(study.model.index_names)
+    layout = [(c.name, len(c.indexes)) for c in study.model.conditions]
+    _, keys, _, Y_stored, _, _ = store.table(layout, "verify")
+    by_key = dict(zip(keys, Y_stored))
+    fp = study.model.fingerprint()
+    Y_all = np.array([by_key.get(design_key(fp, x), np.full(len(names), np.nan)) for x in ver.X])
+    _, y_ref_all, _ = study.exact(store, "reference", names)
+    reduction = study.read(ReductionRecord, store=store)
+    every = (Y_all.reshape(len(ver.X), len(names)), y_ref_all[0], names, study.objectives(),
+             reduction.represented_by)
     return decide(ver.X, ver.Y_exact, ver.ok, Y_ref[0], outputs, study.space.names, study.kept_objectives(store),
                   study.constraints(), {f: idx.unit for f, idx in study.model.indexes}, pick=d.pick, index=d.index,
-                  weights=d.weights, reference=d.reference, where=study.path)
+                  weights=d.weights, reference=d.reference, every=every, where=study.path)
 
 
 #: the stages after ``simulate``, in order, with the study-file sections each reads
