@@ -230,11 +230,24 @@ def init_cmd(model: str = typer.Argument(..., help="built-in model name (see `ch
              path: Path = typer.Argument(..., help="study folder, or a .toml file path"),
              force: bool = typer.Option(False, "--force", help="overwrite an existing study file"),
              reference: Optional[Path] = typer.Option(None, "--reference", help="a design file (a report's "
-                                                      "chosen.toml): the new study's reference, ranges around it")
+                                                      "chosen.toml): the new study's reference, ranges around it"),
+             reference_from: Optional[list[Path]] = typer.Option(
+                 None, "--reference-from", help="TeimOrbit .spr/.dpr/.bum/.bus (and .tir) files: the reference "
+                 "design and fixed data read from them (repeat the option for each file)"),
              ) -> None:
     """Write a ready, commented study file for a built-in model."""
     from .templates import study_template
 
+    if reference_from:
+        from .interchange import write_reference_study
+
+        if reference is not None:
+            raise ConfigError("--reference and --reference-from: give one of them")
+        file, found = write_reference_study(model, path, reference_from, force=force)
+        for line in found.lines:
+            typer.echo(line)
+        typer.echo(f"wrote {file}; next: chassisopt run {file}")
+        return
     file = path if path.suffix == ".toml" else path / "study.toml"
     if file.exists() and not force:
         raise ConfigError(f"{file}: already exists (use --force to overwrite)")
@@ -322,9 +335,20 @@ def export_cmd(study: Path = typer.Argument(..., help="study file or folder"),
                output: Optional[Path] = typer.Option(None, "--output", "-o",
                                                      help="output file (with --all: a folder)"),
                all_tables: bool = typer.Option(False, "--all", help="every table (designs, indexes, failures, "
-                                               "pareto, verified) and the chosen design as chosen.toml")) -> None:
-    """Export designs, statuses and indexes as CSV or Parquet (--all: every results table)."""
+                                               "pareto, verified) and the chosen design as chosen.toml"),
+               design: str = typer.Option("chosen", "--design", help="with --to: chosen | balanced | a verified "
+                                          "row number"),
+               to: Optional[str] = typer.Option(None, "--to", help="teimorbit | carsim | fmu: the design as "
+                                                "simulator property files in the --output folder")) -> None:
+    """Export designs, statuses and indexes as CSV or Parquet (--all: every results table); --to: one design
+    as simulator property files."""
     s = _open(study)
+    if to is not None:
+        from .interchange import export_design
+
+        for p in export_design(s, design=design, to=to, output=output):
+            typer.echo(f"wrote {p}")
+        return
     if not all_tables:
         out = s.export(format, output)
         typer.echo(f"wrote {out}")
