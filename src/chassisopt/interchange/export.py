@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, StoreError
 from .carsim import write_parsfile
 from .components import design_components
 from .fmu_start import fmu_start_values, write_fmu_start_values
@@ -47,6 +47,8 @@ def study_design(study, design: str = "chosen") -> tuple[dict[str, float], str, 
     ------
     ConfigError
         No finished ``decide`` (or ``verify``) stage, or a row out of range.
+    StoreError
+        The study database belongs to another version of the study file.
     """
     from ..simulate.base import Restricted
     from ..store import design_key
@@ -54,6 +56,10 @@ def study_design(study, design: str = "chosen") -> tuple[dict[str, float], str, 
     if not study.db_path.exists():
         raise ConfigError(f"{study.path}: no results yet (run the study first)")
     with study.store(readonly=True) as store:
+        digest = store.get_meta("digest")
+        if digest is not None and digest != study.digest():
+            raise StoreError(f"{study.db_path}: was made with other variables, DOE settings, seed or model "
+                             f"parameters than {study.path} now has: its designs are not this study's")
         if design in ("chosen", "balanced"):
             st = store.stage("decide")
             if st is None or st[0] != "done":

@@ -299,10 +299,12 @@ def read_property_file(path: str | Path, *, file_type: str | None = None) -> Pro
             continue
         raise StudyFileError(at, block, f"expected 'KEY = value', a '{{ x y }}' header or a curve row, "
                              f"got {raw.strip()!r}")
-    return _assemble(where, values, lines, rows, columns, comments, file_type)
+    last = len(text.splitlines())
+    return _assemble(where, values, lines, rows, columns, comments, file_type, last)
 
 
-def _assemble(where, values, lines, rows, columns, comments, file_type) -> PropertyFile:
+def _assemble(where, values, lines, rows, columns, comments, file_type, last: int) -> PropertyFile:
+    """The file's content checked and in SI; *last* is its last line, where a missing block is reported."""
     for key in ("FILE_TYPE", "FILE_VERSION", "FILE_FORMAT"):
         if f"MDI_HEADER.{key}" not in values:
             line = lines.get("MDI_HEADER.FILE_TYPE") or min(lines.values(), default=1)
@@ -312,7 +314,8 @@ def _assemble(where, values, lines, rows, columns, comments, file_type) -> Prope
         raise StudyFileError(f"{where}:{lines['MDI_HEADER.FILE_TYPE']}", "MDI_HEADER.FILE_TYPE",
                              f"expected '{file_type}', got '{kind}'")
     if not any(k.startswith("UNITS.") for k in lines):
-        raise StudyFileError(where, "UNITS", "missing block: the curves' units are not known")
+        raise StudyFileError(f"{where}:{last}", "UNITS", "missing block: the file ends without [UNITS], so the "
+                             "curves' units are not known")
     units = {}
     for name, table in _UNIT_TABLES.items():
         key = f"UNITS.{name}"
@@ -349,9 +352,10 @@ def _assemble(where, values, lines, rows, columns, comments, file_type) -> Prope
         curves[block] = Curve(block, (cx, cy), x, y, first)
     for block in FILE_TYPES.get(kind, ()):
         if block not in curves:
-            raise StudyFileError(where, block, f"missing block: a '{kind}' file holds its curve in [{block}]")
+            raise StudyFileError(f"{where}:{last}", block, f"missing block: the file ends without [{block}], "
+                                 f"where a '{kind}' file holds its curve")
     if kind == "bus" and not any(b in curves for b in _BUSHING_BLOCKS.values()):
-        raise StudyFileError(where, "FX_CURVE", "missing block: a bushing file holds at least one of "
+        raise StudyFileError(f"{where}:{last}", "FX_CURVE", "missing block: a bushing file holds at least one of "
                              "[FX_CURVE], [FY_CURVE], [FZ_CURVE]")
     return PropertyFile(where, kind, values, lines, curves, comments, units)
 
