@@ -270,6 +270,7 @@ def _tyre(out: ReferenceFromFiles, path: Path, model_name: str) -> None:
         out.lines.append(f"not mapped: {path}: the {model_name} model has no Magic Formula tyre")
         return
     out.parameters["tyre_file"] = str(path.resolve())
+    out._sources["model.parameters.tyre_file"] = str(path)
     out.lines.append(f"mapped: tyre_file = {path} (Magic Formula, read at every run)")
 
 
@@ -324,8 +325,8 @@ def write_reference_study(model_name: str, path: str | Path, files: list[str | P
         dataclasses.replace(QuarterCarParameters(), **{k: v for k, v in entries.items()})  # checks the values
     text = study_template(model_name, name=folder.name if file.name == "study.toml" else file.stem,
                           reference_from=folder / "reference.toml", study_folder=folder)
-    lines = [f"{k} = {json.dumps(v) if isinstance(v, str) else repr(float(v))}   # from {sources}"
-             for k, v in entries.items()]
+    lines = [f"{k} = {json.dumps(v) if isinstance(v, str) else repr(float(v))}   # from "
+             f"{found._sources.get(f'model.parameters.{k}', sources)}" for k, v in entries.items()]
     text = text.replace("[model.parameters]\n", "[model.parameters]\n" + "".join(line + "\n" for line in lines), 1)
     file.write_text(text, encoding="utf-8")
     return file, found

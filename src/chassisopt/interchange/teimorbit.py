@@ -104,7 +104,7 @@ class FileHeader:
 
     def lines(self) -> list[str]:
         """The header as plain text lines (no comment marker)."""
-        return [f"chassisopt study {self.study!r}, model {self.model or '-'}",
+        return [f"chassisopt study {self.study}, model {self.model or '-'}",
                 f"design {self.design}, key {self.design_key}",
                 f"written {self.date}"]
 
@@ -432,7 +432,8 @@ def _preamble(file_type: str, header: FileHeader, title: str, notes: list[str]) 
     out = [f"$ {line}" for line in header.lines()] + [f"$ {n}" for n in notes]
     out += [_rule("MDI_HEADER"), "[MDI_HEADER]", f"FILE_TYPE = '{file_type}'", "FILE_VERSION = 4.0",
             "FILE_FORMAT = 'ASCII'", "(COMMENTS)", "{comment_string}", f"'{title}'"]
-    out += [f"'{line}'" for line in header.lines()]
+    # a quote would end the TeimOrbit string early
+    out += ["'" + line.replace("'", '"') + "'" for line in header.lines()]
     out += [_rule("UNITS"), "[UNITS]", "LENGTH = 'mm'", "ANGLE = 'degrees'", "FORCE = 'newton'", "MASS = 'kg'",
             "TIME = 'second'"]
     return out
