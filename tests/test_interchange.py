@@ -451,3 +451,41 @@ def test_fmu_start_values_use_the_fmus_own_names(tmp_path, fmu_study):
     assert start["spring_stiffness"] == pytest.approx(values["spring_stiffness"] * 1000.0)
     assert start["damper_rebound_low_speed"] == pytest.approx(values["damper_rebound_low_speed_ratio"] * 3000.0)
     assert start["internal_step"] == pytest.approx(2.5e-4)
+
+
+def test_quarter_car_spring_file_is_the_models_own_law(tmp_path):
+    from chassisopt.vehicle.quarter_car import QuarterCarParameters
+
+    qc = QuarterCar(QuarterCarParameters(bump_stop_beyond_max_stiffness=2e6))
+    values = _values(qc, 8)
+    write_components(tmp_path, qc, values, HEADER)
+    table = np.array(_minimal_teimorbit(tmp_path / "front_spring.spr")["CURVE"])
+    x = np.array([[values[v.name] for v in qc.space]])
+    d = qc._designs(x)
+    p = qc.parameter_set
+    d0 = p.spring_preload / d.stiffness[0]
+    top = d.bump_engagement[0] + 1.2 * p.bump_stop_range  # past full compression: the steep term
+    for jounce in (-0.06, d.bump_engagement[0] + 0.5 * p.bump_stop_range, top):
+        model = p.spring_preload + qc._elastic(d, np.array([jounce]))[0][0]
+        assert np.interp(1e3 * (jounce + d0), table[:, 0], table[:, 1]) == pytest.approx(model, rel=5e-3)
+
+
+def test_a_tyre_file_is_the_handling_models_tyre(tmp_path):
+    import chassisopt
+
+    tir = Path(chassisopt.__file__).parent / "data" / "pacejka2006_205_60r15.tir"
+    found = read_reference([tir], "full_car")
+    assert found.parameters == {"tyre_file": str(tir.resolve())}
+    assert read_reference([tir], "quarter_car").lines == [
+        f"not mapped: {tir}: the quarter_car model has no Magic Formula tyre"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--design", "balanced"], "--design balanced: goes with --to"),
+    (["--to", "carsim", "--all"], "--to and --all: give one of them"),
+    (["--to", "adams"], "--to: 'adams' is not one of teimorbit, carsim, fmu"),
+])
+def test_export_options_are_checked(finished_body_study, args, message):
+    folder, _ = finished_body_study
+    result = CliRunner().invoke(app, ["export", str(folder), *args])
+    assert result.exit_code == 2 and message in result.output, result.output

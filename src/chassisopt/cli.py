@@ -342,6 +342,10 @@ def export_cmd(study: Path = typer.Argument(..., help="study file or folder"),
                                                 "simulator property files in the --output folder")) -> None:
     """Export designs, statuses and indexes as CSV or Parquet (--all: every results table); --to: one design
     as simulator property files."""
+    if to is None and design != "chosen":
+        raise ConfigError(f"--design {design}: goes with --to teimorbit|carsim|fmu")
+    if to is not None and all_tables:
+        raise ConfigError("--to and --all: give one of them (--to writes one design's property files)")
     s = _open(study)
     if to is not None:
         from .interchange import export_design

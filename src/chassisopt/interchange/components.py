@@ -72,12 +72,15 @@ class BumpStopLaw:
         ``F_max`` at full compression.
     stop_range : float, m
         ``X_max - X_it``: bumper compression at ``F_max``; beyond it the law goes on along its tangent.
+    beyond_max_stiffness : float, N/m
+        Extra stiffness past full compression (the quarter car's ``bump_stop_beyond_max_stiffness``; 0: none).
     """
 
     engagement: float
     exponent: float
     max_force: float
     stop_range: float
+    beyond_max_stiffness: float = 0.0
 
     def __post_init__(self) -> None:
         _positive("BumpStopLaw", engagement=self.engagement, max_force=self.max_force, stop_range=self.stop_range)
@@ -87,7 +90,8 @@ class BumpStopLaw:
     def force(self, penetration: ArrayLike) -> NDArray[np.float64]:
         """Force (N) at bumper compression ``penetration`` (m, >= 0: past the engagement)."""
         p = np.maximum(np.asarray(penetration, dtype=float), 0.0)
-        return progressive_spring_force(p, 0.0, 0.0, self.exponent, self.max_force, self.stop_range)
+        return progressive_spring_force(p, 0.0, 0.0, self.exponent, self.max_force, self.stop_range,
+                                        beyond_max_stiffness=self.beyond_max_stiffness)
 
     @property
     def curve_range(self) -> tuple[float, float]:
@@ -131,7 +135,7 @@ class SpringLaw:
         jounce = d - self.design_deflection
         b = self.bump_stop
         bump = progressive_spring_force(np.maximum(jounce, 0.0), 0.0, b.engagement, b.exponent, b.max_force,
-                                        b.engagement + b.stop_range)
+                                        b.engagement + b.stop_range, beyond_max_stiffness=b.beyond_max_stiffness)
         return self.stiffness * d + bump
 
     @property
@@ -326,7 +330,7 @@ def design_components(model: object, values: dict[str, float]) -> Components:
 
 def _quarter_components(p, si: dict[str, float]) -> Components:
     stop = BumpStopLaw(si["bump_stop_engagement"], si["bump_stop_exponent"], p.bump_stop_max_force,
-                       p.bump_stop_range)
+                       p.bump_stop_range, p.bump_stop_beyond_max_stiffness)
     spring = SpringLaw(si["spring_stiffness"], p.spring_preload, stop, p.rebound_stop_engagement)
     damper = DamperLaw(si["damper_bump_low_speed_ratio"] * p.damper_bump_low_speed,
                        si["damper_rebound_low_speed_ratio"] * p.damper_rebound_low_speed,

@@ -198,7 +198,11 @@ def read_reference(paths: list[str | Path], model_name: str) -> ReferenceFromFil
 def _design(out: ReferenceFromFiles, space, name: str, si_value: float, source: str) -> None:
     var = space[name]
     value = si_value / var.scale
-    if not var.lower <= value <= var.upper:
+    # a value on a bound may come back a rounding beyond it
+    slack = 1e-6 * (var.upper - var.lower)
+    if var.lower - slack <= value <= var.upper + slack:
+        value = min(max(value, var.lower), var.upper)
+    else:
         out.lines.append(f"not mapped: {name} = {value:.6g} {var.unit} from {source}: outside the admissible "
                          f"range {var.lower:g} to {var.upper:g} {var.unit} (the reference value is kept)")
         return

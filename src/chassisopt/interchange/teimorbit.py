@@ -161,21 +161,6 @@ class PropertyFile:
     comments: list[str] = field(default_factory=list)
     units: dict[str, float] = field(default_factory=dict)
 
-    def number(self, key: str) -> float:
-        """The numeric value of ``"BLOCK.KEY"``, in the file's units.
-
-        Raises
-        ------
-        StudyFileError
-            The key is missing or not a number.
-        """
-        if key not in self.values:
-            raise StudyFileError(self.path, key, "missing")
-        value = self.values[key]
-        if isinstance(value, str):
-            raise StudyFileError(f"{self.path}:{self.lines[key]}", key, f"must be a number, got {value!r}")
-        return float(value)
-
 
 def _strip_comment(text: str) -> str:
     quoted = False
