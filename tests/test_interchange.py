@@ -489,3 +489,15 @@ def test_export_options_are_checked(finished_body_study, args, message):
     folder, _ = finished_body_study
     result = CliRunner().invoke(app, ["export", str(folder), *args])
     assert result.exit_code == 2 and message in result.output, result.output
+
+
+def test_a_bad_parsfile_table_is_one_line_naming_file_line_and_keyword(tmp_path):
+    from chassisopt.errors import StudyFileError
+
+    path = tmp_path / "bad.par"
+    path.write_text("PARSFILE\nSPRING_FORCE_TABLE front\n10, 100\n5, 200\nENDTABLE\nEND\n")
+    with pytest.raises(StudyFileError, match=re.escape(f"{path}:4: SPRING_FORCE_TABLE front: non-monotonic")):
+        read_parsfile_tables(path)
+    path.write_text("PARSFILE\nDAMPER_FORCE_TABLE rear\n10, 100\n20, 200\nEND\n")
+    with pytest.raises(StudyFileError, match=re.escape(f"{path}:5: DAMPER_FORCE_TABLE rear: no ENDTABLE before 'END'")):
+        read_parsfile_tables(path)

@@ -123,6 +123,9 @@ def read_parsfile_tables(path: str | Path) -> dict[tuple[str, ...], tuple[np.nda
             tables[current] = (x, y)
             current = None
             continue
+        if line.upper() == "END" or line.split()[0].upper() in KEYWORDS:
+            raise StudyFileError(at, " ".join(current), f"no ENDTABLE before {line!r} (the table starts on line "
+                                 f"{start})")
         parts = line.replace(",", " ").split()
         try:
             values = [float(p) for p in parts]

@@ -35,9 +35,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..space import DesignSpace
 from .components import BUSHING_PARTS
 from .fit import fit_damper, fit_progressive
-from .teimorbit import read_property_file
+from .teimorbit import Curve, PropertyFile, read_property_file
 
 __all__ = ["ReferenceFromFiles", "read_reference", "write_reference_study"]
 
@@ -195,7 +196,8 @@ def read_reference(paths: list[str | Path], model_name: str) -> ReferenceFromFil
     return out
 
 
-def _design(out: ReferenceFromFiles, space, name: str, si_value: float, source: str) -> None:
+def _design(out: ReferenceFromFiles, space: DesignSpace, name: str, si_value: float, source: str) -> None:
+    """Map design variable *name* (an SI value), if inside its admissible range."""
     var = space[name]
     value = si_value / var.scale
     # a value on a bound may come back a rounding beyond it
@@ -210,11 +212,13 @@ def _design(out: ReferenceFromFiles, space, name: str, si_value: float, source: 
 
 
 def _fixed(out: ReferenceFromFiles, family: str, name: str, value: float, source: str, unit: str) -> None:
+    """Map fixed value *name*: a car field (body family) or a ``[model.parameters]`` entry."""
     table, label = (out.car, f"car.{name}") if family == "body" else (out.parameters, f"model.parameters.{name}")
     out._set(table, name, float(value), source, f"{value:.6g} {unit}", label)  # type: ignore[arg-type]
 
 
-def _damper(out: ReferenceFromFiles, path: Path, curve, family: str, prefix: str, fixed) -> None:
+def _damper(out: ReferenceFromFiles, path: Path, curve: Curve, family: str, prefix: str, fixed: object) -> None:
+    """Fit the three-parameter law at the model's knee (*fixed*: the car or the quarter car's parameters)."""
     fit = fit_damper(curve.x, curve.y, knee_speed=fixed.damper_knee_speed,
                      knee_smoothing=fixed.damper_knee_smoothing, sign_smoothing=fixed.damper_sign_smoothing,
                      where=str(path))
@@ -231,7 +235,9 @@ def _damper(out: ReferenceFromFiles, path: Path, curve, family: str, prefix: str
         out._set(out.values, ratio, 1.0, str(path), "1 (the fitted law is the new reference)")
 
 
-def _bushing(out: ReferenceFromFiles, path: Path, pf, family: str, space, car) -> None:
+def _bushing(out: ReferenceFromFiles, path: Path, pf: PropertyFile, family: str, space: DesignSpace,
+             car: object) -> None:
+    """Fit each modelled direction of a bushing file; the loss factor from its ``[DAMPING]``."""
     if family != "body":
         out.lines.append(f"not mapped: {path}: the {out.model} model has no bushings")
         return
@@ -267,6 +273,7 @@ def _bushing(out: ReferenceFromFiles, path: Path, pf, family: str, space, car) -
 
 
 def _tyre(out: ReferenceFromFiles, path: Path, model_name: str) -> None:
+    """A ``.tir`` file, checked, as the handling model's ``tyre_file``."""
     from ..vehicle.tir import read_tir
 
     read_tir(path)  # one line naming file, line and key if broken
