@@ -174,7 +174,9 @@ def test_files_to_laws_to_files_within_half_a_percent(tmp_path, body):
                          extra="[SPRING_DATA]\nFREE_LENGTH = 0.3")
         v, f = damper_curve(source.dampers[corner])
         _write_teimorbit(src / f"{corner}_damper.dpr", "dpr", {"CURVE": ("vel force", v, f)})
-        names += [f"{corner}_spring.spr", f"{corner}_damper.dpr"]
+        p, f = bump_stop_curve(source.bump_stops[corner])
+        _write_teimorbit(src / f"{corner}_bump_stop.bum", "bum", {"CURVE": ("disp force", p, f)})
+        names += [f"{corner}_spring.spr", f"{corner}_damper.dpr", f"{corner}_bump_stop.bum"]
     for part, law in source.bushings.items():
         blocks = {f"F{a.upper()}_CURVE": (f"{a} f{a}", *bushing_curve(d)) for a, d in law.directions.items()}
         _write_teimorbit(src / f"{part}.bus", "bus", blocks)
