@@ -24,9 +24,9 @@ LAYERS: dict[str, int] = {
     "vehicle": 3, "problems": 3, "registry": 3,
     "records": 4, "reduce": 4, "search": 4, "robust": 4, "verify": 4, "decide": 4, "screening": 4,
     "optimise": 4, "infill": 4,
-    "studyfile": 5, "templates": 5, "interchange": 5,
+    "studyfile": 5, "templates": 5,
     "study": 6,
-    "report": 7, "compare": 7, "dashboard": 7,
+    "report": 7, "compare": 7, "dashboard": 7, "interchange": 7,
     "cli": 8, "__main__": 8, "__init__": 8,
 }
 LAYER_NAMES = ["contracts", "kernels", "simulation", "models", "method", "study file", "study", "readers", "cli"]
@@ -183,7 +183,7 @@ def test_an_unplaced_module_is_named():
         _layer("chassisopt.newthing")
 
 
-READERS = ("report", "dashboard", "compare", "cli")
+READERS = ("report", "dashboard", "compare", "interchange", "cli")
 
 
 def private_uses(files: list[tuple[Path, str | None]] | None = None) -> list[str]:
@@ -194,11 +194,18 @@ def private_uses(files: list[tuple[Path, str | None]] | None = None) -> list[str
     for path, source in files:
         tree = ast.parse(source if source is not None else path.read_text(encoding="utf-8"))
         where = path.relative_to(PACKAGE.parent)
+        # private names this file defines itself (methods, fields set on self) are its own business
+        own = {n.name for n in ast.walk(tree) if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+        own |= {t.attr for n in ast.walk(tree) if isinstance(n, (ast.Assign, ast.AnnAssign))
+                for t in (n.targets if isinstance(n, ast.Assign) else [n.target]) if isinstance(t, ast.Attribute)}
+        own |= {t.id for n in ast.walk(tree) if isinstance(n, ast.AnnAssign) for t in [n.target]
+                if isinstance(t, ast.Name)}
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.module != "__future__":
                 out += [f"{where}:{node.lineno}: imports {a.name}" for a in node.names
                         if a.name.startswith("_") and not a.name.startswith("__")]
             elif isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__") \
+                    and node.attr not in own \
                     and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")):
                 out.append(f"{where}:{node.lineno}: uses .{node.attr}")
     return out

@@ -61,11 +61,11 @@ def study_design(study, design: str = "chosen") -> tuple[dict[str, float], str, 
             raise StoreError(f"{study.db_path}: was made with other variables, DOE settings, seed or model "
                              f"parameters than {study.path} now has: its designs are not this study's")
         if design in ("chosen", "balanced"):
-            st = store.stage("decide")
-            if st is None or st[0] != "done":
+            dec = study.record("decide", store=store)
+            if dec is None:
                 raise ConfigError(f"--design {design}: the decide stage of {study.path} has not finished "
                                   f"(run `chassisopt run {study.path}`)")
-            x_named = st[1][f"x_{design}"]
+            x_named = dec.x_chosen if design == "chosen" else dec.x_balanced
             x = np.array([x_named[n] for n in study.space.names], dtype=float)
             label = design
         else:
