@@ -19,6 +19,7 @@ from chassisopt.errors import ConfigError
 from chassisopt.interchange import (BUSHING_PARTS, FileHeader, design_components, read_parsfile_tables,
                                     read_property_file, read_reference, write_components)
 from chassisopt.interchange.teimorbit import bump_stop_curve, bushing_curve, damper_curve, spring_curve
+from chassisopt.records import DecisionRecord
 from chassisopt.store import design_key
 from chassisopt.study import Study
 from chassisopt.vehicle.components import damper_force
@@ -227,6 +228,16 @@ def _minimal_teimorbit(path: Path) -> dict[str, object]:
     return out
 
 
+def _decision(study, chosen, balanced, chosen_row: int, balanced_row: int) -> dict:
+    """A decide stage's stored summary naming two designs (the export reads nothing else)."""
+    return DecisionRecord(chosen_row=chosen_row, balanced_row=balanced_row, pick="mean",
+                          x_chosen=dict(zip(study.space.names, chosen)),
+                          x_balanced=dict(zip(study.space.names, balanced)), average_improvement=0.0,
+                          balanced_average_improvement=0.0, delta={}, table="", balanced_table="",
+                          k_optimality={}, max_k_optimality=0, knee_row=chosen_row,
+                          chosen_k_optimality=0).to_record()[0]
+
+
 @pytest.fixture(scope="module")
 def finished_body_study(tmp_path_factory):
     """A body-suspension ride study whose decide stage holds a chosen and a balanced design (no simulation).
@@ -243,8 +254,7 @@ def finished_body_study(tmp_path_factory):
     with study.store() as store:
         store.set_meta(digest=study.digest())
         store.put_designs("verify", X, [design_key(fp, x) for x in X])
-        store.set_stage("decide", "done", x_chosen=dict(zip(study.space.names, X[1])),
-                        x_balanced=dict(zip(study.space.names, X[2])), chosen_row=1, balanced_row=2)
+        store.set_stage("decide", "done", **_decision(study, X[1], X[2], 1, 2))
     return folder, X
 
 
@@ -431,8 +441,7 @@ def fmu_study(tmp_path_factory):
     x = np.array([v.lower + 0.25 * (v.upper - v.lower) for v in study.space])
     with study.store() as store:
         store.set_meta(digest=study.digest())
-        store.set_stage("decide", "done", x_chosen=dict(zip(study.space.names, x)),
-                        x_balanced=dict(zip(study.space.names, x)))
+        store.set_stage("decide", "done", **_decision(study, x, x, 0, 0))
     return path, study, x
 
 

@@ -98,3 +98,25 @@ def test_a_finished_study_gives_its_records_to_readers(study_dir):
     ver = study.record("verify")
     assert ver.X.shape == (ver.n_verified, 2) and ver.ok.dtype == bool
     assert study.record("search").candidate_seed == study.spec.study.seed + 1
+
+
+def test_constraint_misses_on_exact_values_are_counted_and_named():
+    from chassisopt.cli import describe_stage
+    from chassisopt.objectives import Constraint
+    from chassisopt.verify import constraint_sentence, verify_front
+
+    X = np.array([[0.1], [0.2], [0.3], [0.4]])
+    Y = np.array([[1.0, 10.0], [2.0, 12.0], [3.0, 9.0], [4.0, 11.5]])  # columns: a (objective), travel
+    ok = np.array([True, True, True, False])
+    constraints = [Constraint("travel", max=11.0), Constraint("x", min=0.15)]
+    rec = verify_front(np.arange(4), X, Y, Y, ok, ["a", "travel"], Y[:, :1], Y, constraints=constraints,
+                       variables=["x"])
+    # design 1 misses travel by 1.0 (9.1 % of 11), design 0 misses x; design 3 did not run
+    assert rec.n_feasible == 1
+    assert rec.constraint_misses == {"travel": {"designs": 1, "worst": 1.0, "worst_pct": pytest.approx(100 / 11)},
+                                     "x": {"designs": 1, "worst": pytest.approx(0.05),
+                                           "worst_pct": pytest.approx(100 * 0.05 / 0.15)}}
+    sentence = constraint_sentence(rec)
+    assert sentence.startswith("1 of 3 verified designs that ran meet every constraint on their exact values")
+    assert "travel (1 designs, worst by 1 = 9.1 % of its threshold)" in sentence
+    assert sentence in describe_stage("verify", rec.to_record()[0])

@@ -178,16 +178,17 @@ def test_every_number_in_the_report_tables_equals_the_store(qc):
         fit, verify, decide, search = (store.stage(n)[1] for n in ("fit", "verify", "decide", "search"))
         conds = [(c.name, len(c.indexes)) for c in study.model.conditions]
         roles, _, _, Y, status, _ = store.table(conds, "reference")
+        _, _, Xv, Yv, _, _ = store.table(conds, "verify")
     names = list(study.model.index_names)
-    with np.load(study.artifacts / "verify.npz") as z:
-        y_chosen = z["Y_exact"][decide["chosen_row"]]
+    x_chosen = np.array([decide["x_chosen"][n] for n in study.space.names])
+    y_chosen = Yv[[np.array_equal(x, x_chosen) for x in Xv].index(True)]
     imp = tables["improvement"]
-    outputs = verify["outputs"]
-    assert len(imp) == len(decide["delta"])
+    # every index of the model, not only the objectives the reduction kept
+    assert len(imp) == len(names) == len(decide["delta"])
     for _, row in imp.iterrows():
         full = f"{row['condition']}.{row['index']}"
         assert row["reference"] == Y[0, names.index(full)]
-        assert row["design"] == y_chosen[outputs.index(full)]
+        assert row["design"] == y_chosen[names.index(full)]
         assert row["Δ%"] == pytest.approx(decide["delta"][full], rel=1e-12)
     val = tables["validation"].set_index("kind")
     for kind, summary in fit["summary"].items():
@@ -205,6 +206,44 @@ def test_every_number_in_the_report_tables_equals_the_store(qc):
     variables = tables["variables"].set_index("variable")
     for v in study.space:
         assert (variables.loc[v.name, "lower"], variables.loc[v.name, "upper"]) == (v.lower, v.upper)
+
+
+def test_the_summary_counts_the_indexes_the_results_table_says_are_better(qc, tmp_path):
+    study, _ = qc
+    dec = study.record("decide")
+    results = pd.read_csv(study.export("csv", tmp_path / "results.csv"))
+    ref = results[results["role"] == "reference"].iloc[0]
+    x = [dec.x_chosen[n] for n in study.space.names]
+    chosen = results[(results["role"] == "verify")
+                     & np.all([results[n] == v for n, v in zip(study.space.names, x)], axis=0)].iloc[0]
+    objectives = {o.name: o for o in study.objectives()}
+    better = sum(float(chosen[n]) < float(ref[n]) if o.sense == "min" else float(chosen[n]) > float(ref[n])
+                 for n, o in objectives.items() if o.sense != "target")
+    worse = sum(float(chosen[n]) > float(ref[n]) if o.sense == "min" else float(chosen[n]) < float(ref[n])
+                for n, o in objectives.items() if o.sense != "target")
+    assert (dec.better, dec.worse, dec.judged) == (better, worse, len(objectives))
+    assert f"better than the reference in {better} of {len(objectives)} indexes" in dec.summary
+    # each regression is named with its Δ% in the CLI's words, and the table marks it
+    for name, delta in dec.regressions.items():
+        assert delta == pytest.approx(100 * (chosen[name] - ref[name]) / abs(ref[name]), rel=1e-9)
+    with query.open_study(study.folder) as r:
+        imp = query.improvement(r)
+    assert set(imp.loc[imp["verdict"] == "worse", "objective"]) == set(dec.regressions)
+    assert "all" not in dec.summary or dec.worse == 0
+
+
+def test_one_sign_convention_and_colours_follow_the_verdict(qc):
+    study, _ = qc
+    with query.open_study(study.folder) as r:
+        imp = query.improvement(r)
+        fig = figures.improvement_figure(r)
+    colours = list(fig.data[0].marker.color)
+    for verdict, delta, kind, colour in zip(imp["verdict"], imp["delta_pct"], imp["kind"], colours):
+        if kind == "min":  # Δ% negative is better, positive is worse: one convention for table and figure
+            assert verdict == ("better" if delta < 0 else "worse" if delta > 0 else "same")
+        assert colour == figures.verdict_colours([verdict])[0]
+    assert colours.count(figures.COLORS["verified"]) == (imp["verdict"].isin(["worse", "misses"])).sum()
+    assert "negative is better" in fig.layout.xaxis.title.text
 
 
 def test_exports_hold_the_whole_front_and_every_verified_design(qc):
