@@ -131,6 +131,16 @@ class ImprovementTable:
             parts.append(f"misses the constraint on {', '.join(self.misses())}")
         return "; ".join(parts)
 
+    def to_rows(self) -> list[dict]:
+        """One dict per row (``objective``, ``what``, ``unit``, ``kind``, ``reference``, ``design``,
+        ``delta_pct``, ``verdict``): JSON data for the study's record."""
+        role = self.role or tuple("target" if k == "target" else "objective" for k in self.kind)
+        verdict = self.verdict or ("",) * len(self.names)
+        return [{"objective": n, "what": w, "unit": u, "kind": k, "reference": float(r), "design": float(d),
+                 "delta_pct": float(dl), "verdict": v}
+                for n, w, u, k, r, d, dl, v in zip(self.names, role, self.units, self.kind, self.reference,
+                                                   self.design, self.delta, verdict)]
+
     def to_text(self) -> str:
         lines = [f"{self.label} against the reference: {SIGN_CONVENTION}",
                  f"{'condition':<16s} {'index':<26s} {'what':<30s} {'unit':<8s} {'reference':>11s} {'design':>11s} "
@@ -370,4 +380,5 @@ def decide(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, y_ref: np.ndarray, name
         better=better, worse=worse, judged=judged, worst_index=worst[0] if worst else None,
         worst_delta=float(worst[1]) if worst else None,
         regressions={n: float(d) for n, d, v in zip(chosen.names, chosen.delta, chosen.verdict) if v == "worse"},
-        summary=chosen.summary(), all_average_improvement=chosen.average_improvement)
+        summary=chosen.summary(), all_average_improvement=chosen.average_improvement,
+        rows=chosen.to_rows(), balanced_rows=second.to_rows(), balanced_summary=second.summary())

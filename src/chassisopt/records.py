@@ -213,7 +213,8 @@ class DecisionRecord(StageRecord):
     ``table`` and ``balanced_table`` show every index of the study from exact values;
     ``better``, ``worse`` and ``judged`` count the chosen design's objectives and targets
     against the reference, ``regressions`` holds the Δ% of each one it is worse in, and
-    ``summary`` says it in one line. ``average_improvement`` is the pick's own
+    ``summary`` says it in one line; ``rows`` and ``balanced_rows`` are the two tables, row by
+    row (:meth:`chassisopt.decide.ImprovementTable.to_rows`). ``average_improvement`` is the pick's own
     criterion over the kept objectives (positive is better); ``all_average_improvement``
     the same over every objective.
     """
@@ -241,6 +242,9 @@ class DecisionRecord(StageRecord):
     regressions: dict[str, float] = field(default_factory=dict)
     summary: str = ""
     all_average_improvement: float | None = None
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    balanced_rows: list[dict[str, Any]] = field(default_factory=list)
+    balanced_summary: str = ""
 
     @property
     def chosen_label(self) -> str:

@@ -34,10 +34,8 @@ import time
 import numpy as np
 import pandas as pd
 
-from ..decide import complete_table, improvement_table
 from ..objectives import feasible
 from ..study import STAGES
-from ..store import design_key
 from ..study.results import design_frame
 from ..errors import ConfigError
 from .reader import STAGE_LABELS, StudyReader, is_current, open_study
@@ -47,7 +45,7 @@ __all__ = [
     "setup", "variables", "conditions", "constraints", "objectives", "stages", "missing",
     "design_frame", "designs", "failures", "progress", "coverage", "correlation", "reduction",
     "validation", "parity", "front", "cloud", "objective_pairs", "robustness", "verified",
-    "verification_errors", "improvement", "exact_values", "chosen_design",
+    "verification_errors", "improvement", "chosen_design",
 ]
 
 def _version(dist: str) -> str:
@@ -477,39 +475,23 @@ def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
     """
     if which not in ("chosen", "balanced"):
         raise ConfigError(f"improvement: which must be 'chosen' or 'balanced', got {which!r}")
-    dec, ver, red = r.record("decide"), r.record("verify"), r.record("reduce")
-    if dec is None or ver is None or red is None:
+    dec = r.record("decide")
+    if dec is None or not dec.rows:
         return None
-    ref = reference_values(r)
-    if ref is None:
-        return None
-    row = dec.chosen_row if which == "chosen" else dec.balanced_row
-    names = list(r.model.index_names)
-    y = exact_values(r, ver.X[row])
-    label = dec.chosen_label if which == "chosen" else dec.balanced_label
-    table = complete_table(y, ref[names].to_numpy(), names, r.study.objectives(), red.represented_by,
-                           r.study.constraints(), r.units(), label=label)
-    kept = improvement_table(ver.Y_exact[row], ref[list(ver.outputs)].to_numpy(), list(ver.outputs),
-                             r.kept_objectives(), r.units(), label=label)
-    frame = pd.DataFrame({"condition": [n.rpartition(".")[0] for n in table.names],
-                          "index": [n.rpartition(".")[2] for n in table.names], "objective": list(table.names),
-                          "what": list(table.role), "unit": list(table.units), "kind": list(table.kind),
-                          "reference": table.reference, "design": table.design, "delta_pct": table.delta,
-                          "verdict": list(table.verdict)})
-    better, worse, judged = table.counts()
-    frame.attrs.update(label=label, average_improvement=kept.average_improvement, text=table.to_text(),
-                       summary=table.summary(), better=better, worse=worse, judged=judged)
+    rows = dec.rows if which == "chosen" else dec.balanced_rows
+    frame = pd.DataFrame(rows, columns=["objective", "what", "unit", "kind", "reference", "design", "delta_pct",
+                                        "verdict"])
+    frame.insert(0, "index", [n.rpartition(".")[2] for n in frame["objective"]])
+    frame.insert(0, "condition", [n.rpartition(".")[0] for n in frame["objective"]])
+    judged = frame[frame["verdict"].isin(["better", "worse", "same"])]
+    frame.attrs.update(label=dec.chosen_label if which == "chosen" else dec.balanced_label,
+                       average_improvement=dec.average_improvement if which == "chosen"
+                       else dec.balanced_average_improvement,
+                       summary=dec.summary if which == "chosen" else dec.balanced_summary,
+                       text=dec.table if which == "chosen" else dec.balanced_table,
+                       better=int((judged["verdict"] == "better").sum()),
+                       worse=int((judged["verdict"] == "worse").sum()), judged=len(judged))
     return frame
-
-
-def exact_values(r: StudyReader, x: np.ndarray) -> np.ndarray:
-    """The exact values of every index of the model for design *x* (NaN where it has none)."""
-    key = design_key(r.model.fingerprint(), np.asarray(x, dtype=float))
-    _, keys, _, Y, status, _ = r.table()
-    for k, yrow, st in zip(keys, Y, status):
-        if k == key and st == "ok":
-            return yrow
-    return np.full(len(r.model.index_names), np.nan)
 
 
 def chosen_design(r: StudyReader) -> dict | None:
