@@ -98,6 +98,13 @@ def test_a_finished_study_gives_its_records_to_readers(study_dir):
     ver = study.record("verify")
     assert ver.X.shape == (ver.n_verified, 2) and ver.ok.dtype == bool
     assert study.record("search").candidate_seed == study.spec.study.seed + 1
+    # the funnel follows the procedure's numbers, each from its record
+    from chassisopt.study.results import funnel
+
+    steps = dict(funnel(study))
+    assert list(steps) == ["exact runs", "reduction", "candidates", "feasible", "Pareto-optimal", "robust",
+                           "verified", "meet every constraint", "chosen"]
+    assert steps["candidates"] == "2,000" and steps["verified"] == f"{ver.n_verified:,} ({ver.n_ok:,} ran)"
 
 
 def test_constraint_misses_on_exact_values_are_counted_and_named():

@@ -18,7 +18,6 @@ import typer
 from .errors import ChassisoptError, ConfigError
 from .records import RECORDS, DecisionRecord, FitRecord, ReductionRecord, RobustRecord, SearchRecord, VerifyRecord
 from .registry import BUILTIN_MODELS
-from .verify import constraint_sentence
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Multi-objective design of road-vehicle suspensions by global approximation.")
@@ -164,6 +163,8 @@ def describe_stage(name: str, info: dict) -> str:
                 + f"; Monte Carlo check on {rec.monte_carlo_designs} designs: sampled worst case / first-order "
                   f"bound median {rec.monte_carlo_ratio_median:.2f}, max {rec.monte_carlo_ratio_max:.2f}")
     if isinstance(rec, VerifyRecord):
+        from .verify import constraint_sentence
+
         mean = [m for m in rec.mean_error if m == m]
         mx = [m for m in rec.max_error if m == m]
         lines = [f"Verification: {rec.n_ok} of {rec.n_verified} Pareto designs re-simulated; "
@@ -316,6 +317,11 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     _print_summary(s, report)
     for name in report.stages:
         _print_stage(s, name)
+    from .study.results import funnel
+
+    steps = funnel(s)
+    if len(steps) > 1:
+        typer.echo("\nThe funnel: " + " -> ".join(f"{step}: {count}" for step, count in steps))
 
 
 @app.command("status")

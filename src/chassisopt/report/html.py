@@ -27,6 +27,7 @@ import pandas as pd
 
 from . import figures as F
 from ..decide import SIGN_CONVENTION
+from ..study.results import funnel
 from ..verify import constraint_sentence
 from . import query as q
 
@@ -348,6 +349,10 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
 
     def _decision() -> None:
         parts.append(_missing_html(miss, ("decide",)))
+        steps = funnel(r.study)
+        if len(steps) > 1:
+            parts.append('<p id="funnel"><b>The funnel</b> (the seed\'s Fig. 7): '
+                         + " &rarr; ".join(f"{_esc(step)}: {_esc(count)}" for step, count in steps) + "</p>")
         imp = q.improvement(r)
         if imp is not None:
             tab10 = imp.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"})

@@ -21,7 +21,7 @@ from ..simulate.engine import SimulationSummary
 if TYPE_CHECKING:
     from .study import Study
 
-__all__ = ["StudyStatus", "StageResult", "RunReport", "study_status", "design_frame", "export_results",
+__all__ = ["StudyStatus", "StageResult", "RunReport", "study_status", "design_frame", "export_results", "funnel",
            "EvaluationTable"]
 
 #: ``(roles, keys, X, Y, status, message)`` as :meth:`chassisopt.store.Store.table` returns it
@@ -108,6 +108,43 @@ def design_frame(roles: Sequence[str], keys: Sequence[str], X: np.ndarray, Y: np
         values.update({name: Y[:, j] for j, name in enumerate(index_names)})
         frame = pd.concat([frame, pd.DataFrame(values)], axis=1)
     return frame
+
+
+def funnel(study: "Study") -> list[tuple[str, str]]:
+    """The procedure's numbers, stage by stage (the seed's Fig. 7), as ``(step, count)`` in words.
+
+    Exact runs (ok / failed) -> indexes kept by the reduction -> candidates -> feasible ->
+    Pareto-optimal -> robust -> verified (ran) -> meeting every constraint on exact values
+    -> chosen; a step whose stage has not finished is left out.
+    """
+    from ..records import DecisionRecord, ReductionRecord, RobustRecord, SearchRecord, VerifyRecord
+
+    out: list[tuple[str, str]] = []
+    with study.store(readonly=True) as store:
+        counts = store.status_counts()
+        if counts:
+            failed = sum(v for k, v in counts.items() if k != "ok")
+            out.append(("exact runs", f"{sum(counts.values()):,} evaluations ({counts.get('ok', 0):,} ok, "
+                                      f"{failed:,} failed)"))
+        red = study.record("reduce", store=store)
+        if isinstance(red, ReductionRecord):
+            out.append(("reduction", f"{len(red.kept)} of {len(red.names)} objectives kept"))
+        res = study.record("search", store=store)
+        if isinstance(res, SearchRecord):
+            out += [("candidates", f"{res.n_candidates:,}"), ("feasible", f"{res.n_feasible:,}"),
+                    ("Pareto-optimal", f"{res.n_front:,}")]
+        rob = study.record("robust", store=store)
+        if isinstance(rob, RobustRecord):
+            out.append(("robust", f"{rob.n_robust:,} at level {rob.level:g}"))
+        ver = study.record("verify", store=store)
+        if isinstance(ver, VerifyRecord):
+            out.append(("verified", f"{ver.n_verified:,} ({ver.n_ok:,} ran)"))
+            if ver.n_feasible is not None:
+                out.append(("meet every constraint", f"{ver.n_feasible:,} on their exact values"))
+        dec = study.record("decide", store=store)
+        if isinstance(dec, DecisionRecord):
+            out.append(("chosen", f"1 ({dec.pick}): {dec.summary}" if dec.summary else f"1 ({dec.pick})"))
+    return out
 
 
 def export_results(study: "Study", fmt: str, output: str | Path | None = None) -> Path:
