@@ -49,10 +49,27 @@ def _guard(fn):
     return wrapper
 
 
-def _open(study: Path):
+def _open(study: Path, *, execute: bool = True):
+    """The study at *study*; with *execute* False its folder's own code is never imported (read-only commands)."""
     from .study import Study
 
-    return Study.open(study)
+    return Study.open(study, execute=execute)
+
+
+def _announce_code(s) -> None:
+    """Before a run: the study folder's code it will execute, and whether it changed since the results were stored."""
+    from .study.build import code_digest
+
+    code = s.code()
+    if code is None:
+        return
+    typer.echo(f"runs code from the study folder: {code}")
+    if s.db_path.exists():
+        with s.store(readonly=True) as store:
+            stored = store.get_meta("code_digest")
+        if stored is not None and stored != code_digest(s.spec, s.folder):
+            typer.echo("the study folder's code changed since its results were stored: finished evaluations are "
+                       "kept (run with --restart to compute them again)", err=True)
 
 
 class _Progress:
@@ -279,7 +296,7 @@ def init_cmd(model: str = typer.Argument(..., help="built-in model name (see `ch
 @_guard
 def validate_cmd(study: Path = typer.Argument(..., help="study file or folder")) -> None:
     """Check a study file without running anything."""
-    s = _open(study)
+    s = _open(study, execute=False)
     typer.echo(f"{s.path}: ok - model {s.model.name}, {len(s.space)} variables, "
                f"{len(s.model.conditions)} running conditions, {len(s.model.index_names)} indexes, "
                f"{s.spec.doe.n} + {s.spec.doe.validation} designs")
@@ -301,6 +318,7 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     s = _open(study)
     if executor is not None and executor not in ("serial", "processes", "dask"):
         raise ConfigError(f"--executor: {executor!r} is not one of serial, processes, dask")
+    _announce_code(s)
     ex = s.executor(kind=executor, workers=workers, scheduler=scheduler)
     with _Progress("simulate") as progress:
         try:
@@ -328,7 +346,7 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
 @_guard
 def status_cmd(study: Path = typer.Argument(..., help="study file or folder")) -> None:
     """Counts of finished, failed and pending evaluations (read-only; safe while a run goes on)."""
-    s = _open(study)
+    s = _open(study, execute=False)
     st = s.status()
     counts = ", ".join(f"{k} {v}" for k, v in sorted(st.counts.items())) or "none"
     typer.echo(f"{s.path}: stages {st.stages or 'none'}")
@@ -357,7 +375,7 @@ def export_cmd(study: Path = typer.Argument(..., help="study file or folder"),
         raise ConfigError(f"--design {design}: goes with --to teimorbit|carsim|fmu")
     if to is not None and all_tables:
         raise ConfigError("--to and --all: give one of them (--to writes one design's property files)")
-    s = _open(study)
+    s = _open(study, execute=False)
     if to is not None:
         from .interchange import export_design
 
@@ -390,7 +408,7 @@ def report_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     """Write the HTML report, the figures, the exported tables and chosen.toml (read-only on the study)."""
     from .report import write_report
 
-    s = _open(study)
+    s = _open(study, execute=False)
     written = write_report(s, output=output, static=static)
     typer.echo(f"wrote {written.html} and {len(written.files) - 1} more files ({written.seconds:.1f} s)")
     for m in written.missing:
@@ -541,7 +559,7 @@ def describe_cmd(target: str = typer.Argument(..., help="built-in model name, or
     if target in BUILTIN_MODELS:
         model = build_builtin(target)
     elif path.exists():
-        model = _open(path).model
+        model = _open(path, execute=False).model
     else:
         from .registry import builtin_model
 

@@ -268,7 +268,7 @@ def compare_studies(paths: Sequence[str | Path], *, axes: Sequence[str] | None =
     """Open verified studies and compare their fronts (see :func:`compare_fronts`)."""
     from .study import Study
 
-    studies = [Study.open(p) for p in paths]
+    studies = [Study.open(p, execute=False) for p in paths]
     if axes is None:
         missing = [a for a in DEFAULT_AXES if a not in studies[0].model.index_names]
         if missing:

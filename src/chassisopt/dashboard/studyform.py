@@ -239,4 +239,4 @@ def check_study_text(text: str, file: Path):
     except tomllib.TOMLDecodeError as exc:
         raise StudyFileError(str(file), "", f"not valid TOML: {exc}") from None
     spec = parse_study(data, path=str(file))
-    return Study(spec, file.parent, path=str(file))
+    return Study(spec, file.parent, path=str(file), execute=False)

@@ -455,7 +455,7 @@ def write_report(study, *, output: str | Path | None = None, static: bool | None
 
     start = time.perf_counter()
     if not isinstance(study, Study):
-        study = Study.open(study)
+        study = Study.open(study, execute=False)
     out = Path(output) if output is not None else study.folder / "report"
     out.mkdir(parents=True, exist_ok=True)
     problems: list[str] = []

@@ -143,7 +143,8 @@ class StudyReader:
 
 
 def open_study(path: str | Path) -> StudyReader:
-    """Open a study file or folder for reading (use as a context manager).
+    """Open a study file or folder for reading (use as a context manager); its folder's own code is
+    never imported (:class:`chassisopt.study.build.DeferredCode`).
 
     Raises
     ------
@@ -153,7 +154,7 @@ def open_study(path: str | Path) -> StudyReader:
         The study has no database yet.
     """
 
-    return StudyReader(Study.open(path))
+    return StudyReader(Study.open(path, execute=False))
 
 
 def is_current(r: StudyReader, name: str, info: dict) -> bool:

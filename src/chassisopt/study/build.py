@@ -22,7 +22,7 @@ from ..simulate.signals import signal_index_from_spec
 from ..space import DesignSpace, Variable
 from ..studyfile import StudySpec, read_design_file
 
-__all__ = ["build_model", "build_external_model"]
+__all__ = ["build_model", "build_external_model", "code_of", "code_digest", "DeferredCode"]
 
 
 def _study_error(path: str, field: str, exc: Exception) -> StudyFileError:
@@ -57,22 +57,91 @@ def _space_for_builtin(spec: StudySpec, model: Model, path: str,
     return DesignSpace(tuple(variables))
 
 
-def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml") -> Model:
+class DeferredCode:
+    """A study folder's own Python function, not imported: the study was opened to read it only.
+
+    Commands that only read a study (``validate``, ``status``, ``export``, ``describe``,
+    ``report``, ``dashboard``) build its model with this in place of the user's function,
+    so that opening a study folder someone sent never runs its code; calling it says so.
+    """
+
+    def __init__(self, spec: str) -> None:
+        self.spec = spec
+        self.__module__ = spec.partition(":")[0]
+        self.__qualname__ = spec.partition(":")[2]
+
+    def __call__(self, X: object, **_: object) -> object:
+        raise ConfigError(f"python:{self.spec}: the study was opened read-only, so its own code is not run; "
+                          "`chassisopt run` runs it")
+
+
+def code_of(spec: StudySpec, folder: Path) -> str | None:
+    """What a run of this study executes from the study folder, in one line; None for a built-in model."""
+    name = spec.study.model
+    if name.startswith("python:"):
+        module = name.removeprefix("python:").partition(":")[0]
+        file = Path(folder) / (module.replace(".", "/") + ".py")
+        return f"the Python model {name} ({file if file.exists() else 'module ' + module})"
+    if name == "batch" and spec.model.batch is not None:
+        parsers = [o.function for o in spec.model.batch.outputs.values() if o.function]
+        return (f"the batch solver command {spec.model.batch.command}"
+                + (f" and the output parsers {', '.join(parsers)}" if parsers else ""))
+    if name == "fmu" and spec.model.fmu is not None:
+        return f"the FMU {spec.model.fmu.path} (its binary, in a worker process)"
+    return None
+
+
+def code_digest(spec: StudySpec, folder: Path) -> str | None:
+    """SHA-256 (16 hex digits) of the study folder's code a run executes: the ``python:`` model's
+    module file, or the batch solver's command and its parsers' modules; None for a built-in model."""
+    import hashlib
+    import json
+
+    name = spec.study.model
+    files: list[Path] = []
+    extra: object = None
+    if name.startswith("python:"):
+        files.append(Path(folder) / (name.removeprefix("python:").partition(":")[0].replace(".", "/") + ".py"))
+    elif name == "batch" and spec.model.batch is not None:
+        extra = spec.model.batch.command
+        files += [Path(folder) / (o.function.partition(":")[0] + ".py")
+                  for o in spec.model.batch.outputs.values() if o.function]
+    else:
+        return None
+    h = hashlib.sha256(json.dumps(extra).encode())
+    for f in files:
+        h.update(f.read_bytes() if f.is_file() else str(f).encode())
+    return h.hexdigest()[:16]
+
+
+def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml", execute: bool = True) -> Model:
     """The model a study file describes, restricted to its variables and conditions.
+
+    Parameters
+    ----------
+    execute : bool
+        False: never import the study folder's own code (a ``python:`` model's module): the
+        function is replaced by :class:`DeferredCode`, for commands that only read a study.
 
     Raises
     ------
     StudyFileError
         Unknown model, variable, condition or parameter; ranges outside what the
-        model admits; a Python model that cannot be imported.
+        model admits; a Python model that cannot be imported; with *execute* False, a
+        ``python:`` Model class (whose indexes only its code knows).
     """
     name = spec.study.model
     chosen = _reference_design(spec, folder, path)
     if name in ("fmu", "batch"):
         return _restrict_conditions(build_external_model(spec, folder=folder, path=path), spec, path)
     if name.startswith("python:"):
+        if not execute and not spec.indexes:
+            raise StudyFileError(path, "study.model", f"{name} is a Model class whose indexes only its code "
+                                 "knows, and this command does not run a study's code; `chassisopt run` does "
+                                 "(or declare its [indexes.NAME] tables)")
         try:
-            obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve()))
+            obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve())) if execute \
+                else DeferredCode(name.removeprefix("python:"))
         except ConfigError as exc:
             raise _study_error(path, "study.model", exc) from None
         if isinstance(obj, type) and issubclass(obj, Model):
@@ -284,6 +353,14 @@ def build_external_model(spec: StudySpec, *, folder: Path, path: str = "study.to
                             relative_tolerance=section.relative_tolerance, max_step=section.max_step,
                             timeout=section.timeout,
                             start_time=section.start_time, name=f"fmu:{Path(section.path).name}")
+        for out_name, o in section.outputs.items():
+            if o.function:
+                module = o.function.partition(":")[0]
+                if not module.isidentifier() or not (Path(folder) / f"{module}.py").is_file():
+                    raise StudyFileError(path, f"{where}.outputs.{out_name}.function", f"{o.function!r}: an "
+                                         "output parser must be a function of a module in the study folder "
+                                         f"(a file {module}.py beside the study file); the shipped parsers are "
+                                         "format = 'table' and 'key_value'")
         outputs = [OutputFile(o.file, o.format, o.delimiter, o.function) for o in section.outputs.values()]
         return BatchModel(section.command, space, conditions, outputs, folder=folder,
                           templates=dict(section.templates), files=list(section.files), links=links,

@@ -45,6 +45,7 @@ from ..simulate.executors import Executor
 from ..store import Store, design_key
 from ..surrogates import compare_surrogates
 from ..verify import select_for_verification, verify_front
+from .build import code_digest
 
 from .results import StageResult
 
@@ -83,7 +84,8 @@ def record_designs(study: "Study", store: Store) -> Design:
         store.set_meta(digest=study.digest(), study=study.spec.study.name, model=study.model.name,
                        fingerprint=fp, variables=list(study.space.names),
                        units=[v.unit for v in study.space], index_names=list(study.model.index_names),
-                       conditions=[[c.name, [i.name for i in c.indexes]] for c in study.model.conditions])
+                       conditions=[[c.name, [i.name for i in c.indexes]] for c in study.model.conditions],
+                       code_digest=code_digest(study.spec, study.folder))
         store.set_stage("doe", "done", train=len(design.train), validation=len(design.validation))
     return design
 

@@ -36,7 +36,7 @@ from ..space import DesignSpace
 from ..store import Store
 from ..studyfile import StudySpec, load_study_file
 from ..surrogates import SurrogateSet
-from .build import build_model
+from .build import build_model, code_of
 from .results import EvaluationTable, RunReport, StageResult, StudyStatus, design_frame, export_results, \
     study_status
 from .stages import COMPUTING, STAGES, record_designs, report, simulate_stored, stage, stage_digest
@@ -61,19 +61,29 @@ class Study:
         The study file's path, for messages.
     """
 
-    def __init__(self, spec: StudySpec, folder: str | Path, *, path: str | None = None) -> None:
+    def __init__(self, spec: StudySpec, folder: str | Path, *, path: str | None = None,
+                 execute: bool = True) -> None:
         self.spec = spec
         self.folder = Path(folder)
         self.path = path or str(self.folder / "study.toml")
-        self.model = build_model(spec, folder=self.folder, path=self.path)
+        self.executes = execute
+        self.model = build_model(spec, folder=self.folder, path=self.path, execute=execute)
 
     @classmethod
-    def open(cls, path: str | Path) -> "Study":
-        """Load and validate a study file (or a folder holding ``study.toml``)."""
+    def open(cls, path: str | Path, *, execute: bool = True) -> "Study":
+        """Load and validate a study file (or a folder holding ``study.toml``).
+
+        With *execute* False the study folder's own code is never imported (a ``python:``
+        model's function stands deferred): what commands that only read a study use.
+        """
         path = Path(path)
         file = path / "study.toml" if path.is_dir() else path
         spec = load_study_file(file)
-        return cls(spec, file.parent, path=str(file))
+        return cls(spec, file.parent, path=str(file), execute=execute)
+
+    def code(self) -> str | None:
+        """What running this study executes from its folder, in one line (None for a built-in model)."""
+        return code_of(self.spec, self.folder)
 
     # -- objects -----------------------------------------------------------------
     @property
