@@ -1,66 +1,104 @@
-"""The whole method at equal exact-run budgets against NSGA-II, on problems with known fronts.
+"""The whole method against its peers at equal budgets of exact runs, on problems with known fronts.
 
-For each budget B (exact model evaluations in all), chassisopt spends
-B/2 on a Sobol design, B/8 on validation designs and the rest on verifying
-Pareto designs found by a 10^5-candidate search on the best surrogates; NSGA-II
-(pymoo) gets the same B evaluations. Both are scored on the non-dominated set of
-everything they evaluated exactly: hypervolume at a common reference point and
-IGD to the exact front, in the same run.
+Every method gets the same number B of exact model evaluations and is scored
+on the non-dominated set of *everything it evaluated exactly*, in objectives
+normalised by the exact front (ideal -> 0, nadir -> 1): the hypervolume at the
+reference point 1.1 divided by the exact front's, and the IGD to the exact front.
 
-    python benchmarks/bench_method.py [--budgets 128 256 512] [--problems zdt1 dtlz2 linear_quarter_car]
+Methods
+-------
+infill
+    The default: a Sobol DOE of ``max(2 (n_vars + 1), B/4)`` runs, then infill
+    rounds of ``max(4, B/16)`` designs (:func:`chassisopt.infill.infill`:
+    kriging warm-started each round, NSGA-III on the means and on an
+    optimistic bound, the balanced pick refined) until B runs are spent.
+one-shot
+    The seed's procedure: B/2 Sobol training runs, B/8 validation runs, the
+    reference design, the best of quadratic and kriging per index, 10^5
+    candidates, the rest of B verifying a spread of the surrogate front.
+NSGA-II
+    pymoo, population ``max(8, B/8)``.
+TPE, Optuna-NSGA-II
+    Optuna's default multi-objective sampler and its NSGAIISampler.
+qLogNEHVI
+    BoTorch, where it is importable (it is never a dependency of the package).
+
+    python benchmarks/bench_method.py [--budgets 64 128 256 512] [--problems zdt1 dtlz2 linear_quarter_car]
+        [--seeds 1 2 3] [--methods infill one-shot nsga2 tpe optuna-nsga2 qlognehvi]
+
+Linear algebra runs on one thread (set below before numpy loads): on a shared
+machine a multi-threaded BLAS slows the kriging fits by an order of magnitude.
 """
 
 from __future__ import annotations
 
-import argparse
-import time
+import os
 
-import numpy as np
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from chassisopt.doe import design_of_experiments
-from chassisopt.objectives import Objective
-from chassisopt.pareto import hypervolume, igd, nondominated
-from chassisopt.problems import problem
-from chassisopt.search import search
-from chassisopt.surrogates import compare_surrogates
-from chassisopt.verify import select_for_verification
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
 
+import numpy as np  # noqa: E402
 
-def _exact(model, X):
-    ev = model.evaluate_all(X)
-    return ev.Y[ev.ok]
+from chassisopt.doe import design_of_experiments  # noqa: E402
+from chassisopt.infill import infill, kriging_fit  # noqa: E402
+from chassisopt.objectives import Objective  # noqa: E402
+from chassisopt.pareto import hypervolume, igd, nondominated  # noqa: E402
+from chassisopt.problems import problem  # noqa: E402
+from chassisopt.search import search  # noqa: E402
+from chassisopt.surrogates import compare_surrogates  # noqa: E402
+from chassisopt.verify import select_for_verification  # noqa: E402
 
-
-def _normaliser(model):
-    _, F = model.exact_front(2000) if model.name != "dtlz2" else model.exact_front(2000)
-    lo, hi = F.min(axis=0), F.max(axis=0)
-    return F, lo, hi
+METHODS = ("infill", "one-shot", "nsga2", "tpe", "optuna-nsga2", "qlognehvi")
 
 
-def chassisopt_method(model, budget, seed):
-    n_train = budget // 2
-    n_val = budget // 8
+def _evaluate(model):
+    def evaluate(X):
+        ev = model.evaluate_all(X)
+        return ev.Y, ev.ok
+
+    return evaluate
+
+
+def ours_infill(model, budget: int, seed: int) -> np.ndarray:
+    d = len(model.space)
+    names = model.index_names
+    n0 = max(2 * (d + 1), budget // 4)
+    X0 = design_of_experiments(model.space, n0, rng=seed).train
+    evaluate = _evaluate(model)
+    Y0, ok0 = evaluate(X0)
+    res = infill(evaluate, X0, Y0, ok0, kriging_fit(model.space), model.space, names,
+                 [Objective(n) for n in names], budget=budget - n0, per_round=max(4, budget // 16), stop=None,
+                 rng=seed)
+    assert res.state.n_runs == budget
+    return res.state.Y[res.state.ok]
+
+
+def ours_one_shot(model, budget: int, seed: int) -> np.ndarray:
+    n_train, n_val = budget // 2, budget // 8
     n_verify = budget - n_train - n_val - 1  # the reference design is an exact run too
     d = design_of_experiments(model.space, n_train, validation=n_val, rng=seed)
-    Xall = np.vstack([d.reference, d.train, d.validation])
-    ev_train = model.evaluate_all(d.train)
-    ev_val = model.evaluate_all(d.validation)
     names = model.index_names
+    ev_train, ev_val = model.evaluate_all(d.train), model.evaluate_all(d.validation)
     cmp = compare_surrogates(d.train, ev_train.Y, d.validation, ev_val.Y, kinds=("quadratic", "kriging"),
                              names=names, lower=model.space.lower, upper=model.space.upper, cv_folds=0, rng=seed)
-    sset = cmp.surrogate_set()
-    res = search(sset.predict, model.space, names, [Objective(n) for n in names], n=100_000, rng=seed)
-    rows = select_for_verification(res.F, n_verify)
-    Xv = res.X[rows]
-    F = np.vstack([_exact(model, d.reference), ev_train.Y, ev_val.Y, _exact(model, Xv)])
-    assert len(Xall) + len(Xv) <= budget
-    return F
+    res = search(cmp.surrogate_set().predict, model.space, names, [Objective(n) for n in names], n=100_000,
+                 rng=seed)
+    Xv = res.X[select_for_verification(res.F, n_verify)]
+    runs = [model.evaluate_all(X) for X in (np.atleast_2d(d.reference), d.train, d.validation, Xv)]
+    assert sum(len(r.Y) for r in runs) <= budget
+    return np.vstack([r.Y[r.ok] for r in runs])
 
 
-def nsga2(model, budget, seed):
+def nsga2(model, budget: int, seed: int) -> np.ndarray:
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize
+
+    seen = []
 
     class P(Problem):
         def __init__(self):
@@ -69,49 +107,110 @@ def nsga2(model, budget, seed):
 
         def _evaluate(self, X, out, *args, **kwargs):
             out["F"] = model.evaluate_all(X).Y
+            seen.append(out["F"].copy())
 
-    pop = max(8, budget // 8)
-    seen = []
-
-    def cb(algorithm):
-        seen.append(algorithm.pop.get("F").copy())
-
-    res = minimize(P(), NSGA2(pop_size=pop), ("n_evals", budget), seed=seed, callback=cb, verbose=False,
-                   save_history=False)
-    # score every evaluated design: the archive of all exact runs
-    F = np.vstack(seen + [res.F])
-    return F
+    minimize(P(), NSGA2(pop_size=max(8, budget // 8)), ("n_evals", budget), seed=seed, verbose=False)
+    return np.vstack(seen)[:budget]
 
 
-def score(F, lo, hi, true_front):
+def _optuna(model, budget: int, seed: int, sampler_name: str) -> np.ndarray:
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    space = model.space
+    sampler = (optuna.samplers.TPESampler(seed=seed) if sampler_name == "tpe"
+               else optuna.samplers.NSGAIISampler(seed=seed))
+    study = optuna.create_study(directions=["minimize"] * len(model.index_names), sampler=sampler)
+
+    def objective(trial):
+        x = np.array([[trial.suggest_float(v.name, v.lower, v.upper) for v in space]])
+        return tuple(float(y) for y in model.evaluate_all(x).Y[0])
+
+    study.optimize(objective, n_trials=budget)
+    return np.array([t.values for t in study.trials if t.values is not None])
+
+
+def qlognehvi(model, budget: int, seed: int) -> np.ndarray:
+    import torch  # noqa: F401  (only where BoTorch is installed)
+    from botorch.acquisition.multi_objective.logei import qLogNoisyExpectedHypervolumeImprovement
+    from botorch.fit import fit_gpytorch_mll
+    from botorch.models import SingleTaskGP
+    from botorch.optim import optimize_acqf
+    from gpytorch.mlls import ExactMarginalLogLikelihood
+
+    torch.manual_seed(seed)
+    d = len(model.space)
+    n0 = max(2 * (d + 1), budget // 4)
+    q = max(4, budget // 16)
+    U = torch.tensor(model.space.to_unit(design_of_experiments(model.space, n0, rng=seed).train))
+    Y = torch.tensor(model.evaluate_all(model.space.from_unit(U.numpy())).Y)
+    bounds = torch.stack([torch.zeros(d), torch.ones(d)]).double()
+    while len(U) < budget:
+        gp = SingleTaskGP(U, -Y)
+        fit_gpytorch_mll(ExactMarginalLogLikelihood(gp.likelihood, gp))
+        ref = (-Y).min(dim=0).values - 0.1 * (Y.max(dim=0).values - Y.min(dim=0).values)
+        acq = qLogNoisyExpectedHypervolumeImprovement(gp, ref_point=ref, X_baseline=U, prune_baseline=True)
+        cand, _ = optimize_acqf(acq, bounds=bounds, q=min(q, budget - len(U)), num_restarts=4, raw_samples=128)
+        U = torch.cat([U, cand])
+        Y = torch.cat([Y, torch.tensor(model.evaluate_all(model.space.from_unit(cand.numpy())).Y)])
+    return Y.numpy()
+
+
+RUNNERS = {"infill": ours_infill, "one-shot": ours_one_shot, "nsga2": nsga2,
+           "tpe": lambda m, b, s: _optuna(m, b, s, "tpe"),
+           "optuna-nsga2": lambda m, b, s: _optuna(m, b, s, "nsga2"), "qlognehvi": qlognehvi}
+LABELS = {"infill": "ours (infill)", "one-shot": "ours (one-shot)", "nsga2": "pymoo NSGA-II",
+          "tpe": "Optuna TPE", "optuna-nsga2": "Optuna NSGA-II", "qlognehvi": "BoTorch qLogNEHVI"}
+
+
+def exact_front(model) -> np.ndarray:
+    return model.exact_front()[1] if model.name == "linear_quarter_car" else model.exact_front(2000)[1]
+
+
+def score(F: np.ndarray, true_front: np.ndarray) -> tuple[float, float]:
+    """(hypervolume / the exact front's, IGD), both on objectives normalised by the exact front."""
+    lo, hi = true_front.min(axis=0), true_front.max(axis=0)
     N = (F - lo) / (hi - lo)
-    front = N[nondominated(N)]
     T = (true_front - lo) / (hi - lo)
-    return hypervolume(front, np.full(N.shape[1], 1.1)), igd(front, T)
+    ref = np.full(N.shape[1], 1.1)
+    front = N[nondominated(N)]
+    return hypervolume(front, ref) / hypervolume(T, ref), igd(front, T)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--budgets", type=int, nargs="+", default=[128, 256, 512])
+    ap.add_argument("--budgets", type=int, nargs="+", default=[64, 128, 256, 512])
     ap.add_argument("--problems", nargs="+", default=["zdt1", "dtlz2", "linear_quarter_car"])
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     args = ap.parse_args()
-    print(f"{'problem':<20s} {'budget':>6s} {'HV ours':>9s} {'HV NSGA-II':>10s} {'HV ratio':>8s} "
-          f"{'IGD ours':>9s} {'IGD NSGA-II':>11s} {'t ours':>7s} {'t NSGA-II':>9s}")
+    methods = list(args.methods)
+    if "qlognehvi" in methods:
+        try:
+            import botorch  # noqa: F401
+        except ImportError:
+            print("BoTorch qLogNEHVI: not run (botorch is not installed; pip install botorch to compare)")
+            methods.remove("qlognehvi")
+    print(f"median over seeds {args.seeds}; HV = hypervolume / the exact front's (reference 1.1 on objectives "
+          f"normalised by the exact front), IGD on the same normalised objectives, t = wall time per run")
+    print(f"{'problem':<20s} {'budget':>6s} {'method':<18s} {'HV':>7s} {'IGD':>8s} {'t':>8s}")
     for name in args.problems:
         model = problem(name)
-        true_front, lo, hi = _normaliser(model)
+        true_front = exact_front(model)
         for budget in args.budgets:
-            t0 = time.perf_counter()
-            ours = chassisopt_method(model, budget, args.seed)
-            t1 = time.perf_counter()
-            theirs = nsga2(model, budget, args.seed)
-            t2 = time.perf_counter()
-            hv_o, igd_o = score(ours, lo, hi, true_front)
-            hv_n, igd_n = score(theirs, lo, hi, true_front)
-            ratio = hv_o / hv_n if hv_n > 0 else float("inf")
-            print(f"{name:<20s} {budget:>6d} {hv_o:>9.4f} {hv_n:>10.4f} {ratio:>8.3f} {igd_o:>9.4f} "
-                  f"{igd_n:>11.4f} {t1 - t0:>6.1f}s {t2 - t1:>8.1f}s", flush=True)
+            for method in methods:
+                hvs, igds, secs = [], [], []
+                for seed in args.seeds:
+                    t0 = time.perf_counter()
+                    F = RUNNERS[method](model, budget, seed)
+                    secs.append(time.perf_counter() - t0)
+                    if len(F) > budget:
+                        raise RuntimeError(f"{method} spent {len(F)} exact runs, more than the budget {budget}")
+                    hv, d = score(F, true_front)
+                    hvs.append(hv)
+                    igds.append(d)
+                print(f"{name:<20s} {budget:>6d} {LABELS[method]:<18s} {statistics.median(hvs):>7.4f} "
+                      f"{statistics.median(igds):>8.5f} {statistics.median(secs):>7.1f}s", flush=True)
 
 
 if __name__ == "__main__":

@@ -40,10 +40,11 @@ import numpy as np
 
 from .errors import ConfigError
 from .objectives import Constraint, Objective, orient
-from .optimise import optimise, refine
+from .optimise import achievement, optimise, reference_directions, refine
 from .pareto import compromise, hypervolume, nondominated
 from .search import InfeasibleError, search
 from .space import DesignSpace
+from .verify import select_for_verification
 
 __all__ = ["StopCriterion", "InfillState", "RoundResult", "InfillResult", "start_infill", "infill_round",
            "infill", "kriging_fit", "verified_front"]
@@ -57,6 +58,7 @@ EvaluateFunction = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 _REFERENCE = 1.1  # hypervolume reference point on objectives normalised to [0, 1] by the initial front
 _EXACT_HV_MAX_OBJECTIVES = 4  # beyond: a seeded Monte Carlo estimate of the hypervolume
 _MC_POINTS = 20_000
+_POOL_PER_DESIGN = 16  # candidates kept per design to choose
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,10 @@ class InfillState:
         Round ``r`` draws from ``default_rng([seed, r])``.
     warm : mapping, optional
         What the last fit returned for the next one to start from.
+    source_gain : (float, float), optional
+        Smoothed mean hypervolume gain per design of the local steps and of
+        the global search in the rounds so far (None before the first round):
+        it splits the next batch between them.
     """
 
     X: np.ndarray
@@ -114,6 +120,7 @@ class InfillState:
     hypervolume: float
     seed: int
     warm: Mapping[str, Any] | None = field(default=None, repr=False)
+    source_gain: tuple[float, float] | None = None
 
     @property
     def n_runs(self) -> int:
@@ -144,6 +151,8 @@ class RoundResult:
         Mean |predicted - exact| of the batch, in % of each index's range over the exact runs.
     stop : bool
         The stop criterion holds.
+    n_local : int
+        Designs of the batch that came from the local steps.
     seconds : float
     fit_seconds, search_seconds : float
         Parts of *seconds*.
@@ -159,6 +168,7 @@ class RoundResult:
     hypervolume_gain: float
     verification_error: float
     stop: bool
+    n_local: int
     seconds: float
     fit_seconds: float = 0.0
     search_seconds: float = 0.0
@@ -393,11 +403,55 @@ def _choose(pool_U: np.ndarray, pool_N: np.ndarray, first: list[int], front_N: n
     return chosen
 
 
+def _local_share(source_gain: tuple[float, float] | None, per_round: int) -> int:
+    """Designs of the batch for the local steps: in proportion to each source's recent gain, a quarter at least."""
+    if per_round < 2:
+        return per_round
+    share = 0.5
+    if source_gain is not None and sum(source_gain) > 0:
+        share = min(max(source_gain[0] / sum(source_gain), 0.25), 0.75)
+    return int(round(share * per_round))
+
+
+def _smoothed(previous: tuple[float, float] | None, own: np.ndarray, is_local: np.ndarray) -> tuple[float, float]:
+    """Mean own gain per design of each source, exponentially smoothed over the rounds (factor 1/2)."""
+    now = [float(own[is_local].mean()) if is_local.any() else None,
+           float(own[~is_local].mean()) if (~is_local).any() else None]
+    if previous is None:
+        return tuple(v if v is not None else 0.0 for v in now)  # type: ignore[return-value]
+    return tuple(p if v is None else 0.5 * p + 0.5 * v for p, v in zip(previous, now))  # type: ignore[return-value]
+
+
+def _local_steps(mean: Callable[[np.ndarray], np.ndarray], space: DesignSpace, index_names: Sequence[str],
+                 objectives: Sequence[Objective], constraints: Sequence[Constraint], state: InfillState,
+                 rows: np.ndarray, n: int, radius: float, seed: int) -> np.ndarray:
+    """One refinement per direction: from the verified design best toward it, within *radius* of it."""
+    if n == 0 or rows.size == 0:
+        return np.empty((0, len(space)))
+    F = orient(state.Y[rows], index_names, objectives)
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    scale = np.where(hi > lo, hi - lo, 1.0)
+    M = F.shape[1]
+    gen = np.random.default_rng(seed)
+    W = reference_directions(M, max(M, 8 * n), rng=gen)
+    picked = gen.choice(len(W), size=min(n, len(W)), replace=False)
+    out = []
+    for k in picked:
+        # Chebyshev weights 1/w reach the front where it meets the direction w from the ideal point
+        w = 1.0 / np.maximum(W[k], 1e-3)
+        start = rows[int(np.argmin(achievement(F, lo, scale, w)))]
+        r = refine(mean, space, index_names, objectives, constraints, X0=state.X[start][None], reference=lo,
+                   scale=scale, weights=w, radius=radius)
+        out.append(r.X[0])
+    return np.array(out)
+
+
 def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunction, space: DesignSpace,
                  index_names: Sequence[str], objectives: Sequence[Objective],
                  constraints: Sequence[Constraint] = (), *, per_round: int,
                  stop: StopCriterion = StopCriterion(), kappa: float = 1.0, n_candidates: int = 2**16,
                  n_generations: int = 100, pop_size: int | None = None, min_spacing: float = 1e-3,
+                 local_radius: float = 0.1,
                  weights: np.ndarray | None = None) -> tuple[RoundResult, InfillState]:
     """One infill round: fit, search, pick *per_round* designs, run them, measure.
 
@@ -424,6 +478,9 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         Of :func:`~chassisopt.optimise.optimise`.
     min_spacing : float, keyword-only
         Least distance on the unit cube between a new design and any design run.
+    local_radius : float, keyword-only
+        How far (unit cube, in every variable) a local step may move from
+        the verified design it starts at.
     weights : ndarray of shape (n_objectives,), optional, keyword-only
         Of the balanced pick (:func:`chassisopt.pareto.compromise`).
 
@@ -437,10 +494,15 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         raise ConfigError(f"{where}: per_round must be a positive integer, got {per_round!r}")
     if not (np.isfinite(kappa) and kappa >= 0):
         raise ConfigError(f"{where}: kappa must be a non-negative number, got {kappa!r}")
+    if not (np.isfinite(local_radius) and 0 < local_radius <= 1):
+        raise ConfigError(f"{where}: local_radius must be in (0, 1] (unit cube), got {local_radius!r}")
     start = time.perf_counter()
     index_names = tuple(index_names)
+    objectives = tuple(objectives)
+    per_round = int(per_round)
     gen = np.random.default_rng([state.seed, state.rounds_done])
-    search_seed, mean_seed, optimistic_seed = (int(s) for s in gen.integers(0, 2**31 - 1, size=3))
+    search_seed, mean_seed, optimistic_seed, direction_seed = (int(s) for s in gen.integers(0, 2**31 - 1, size=4))
+    to_norm = state.upper - state.lower
 
     Xok, Yok = state.X[state.ok], state.Y[state.ok]
     predictor, warm = fit(Xok, Yok, state.warm)
@@ -450,44 +512,59 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         return np.asarray(predictor.predict(X), dtype=float)
 
     t_search = time.perf_counter()
+    rows = verified_front(state.X, state.Y, state.ok, space, index_names, objectives, constraints)
+    n_local = _local_share(state.source_gain, per_round)
+    local_X = _local_steps(mean, space, index_names, objectives, constraints, state, rows, n_local,
+                           local_radius, direction_seed)
     try:
         seeds = search(mean, space, index_names, objectives, constraints, n=int(n_candidates), rng=search_seed).X
     except InfeasibleError:
         seeds = None
     predicted = optimise(mean, space, index_names, objectives, constraints, seeds=seeds, pop_size=pop_size,
                          n_generations=n_generations, rng=mean_seed)
-    pools_X = [predicted.X]
-    pools_F = [predicted.F]
-    first: list[int] = []
-    if predicted.n_feasible and len(predicted.X):
+    pools_X = [local_X]
+    first = list(range(len(local_X)))
+    if predicted.n_feasible and len(predicted.X) and n_local < per_round:
         # where the decision would land: the balanced pick refined toward the front's ideal point
         lo, hi = predicted.F.min(axis=0), predicted.F.max(axis=0)
         pick = compromise(predicted.F, weights=weights)
         r = refine(mean, space, index_names, objectives, constraints, X0=predicted.X[pick][None],
                    reference=lo, scale=np.where(hi > lo, hi - lo, 1.0), weights=weights)
-        pools_X.insert(0, r.X)
-        pools_F.insert(0, r.F)
-        first = [0]
+        pools_X.append(r.X)
+        first.append(len(local_X))
+    pools_X.append(predicted.X)
     if kappa > 0 and _has_std(predictor, Xok):
         bound = _Optimistic(predictor, index_names, objectives, kappa)
         hopeful = optimise(bound, space, index_names, objectives, constraints, seeds=predicted.X,
                            pop_size=pop_size, n_generations=n_generations, rng=optimistic_seed)
         pools_X.append(hopeful.X)
-        pools_F.append(hopeful.F)
+        pools_F_hopeful = hopeful.F
+    else:
+        pools_F_hopeful = np.empty((0, len(objectives)))
     search_seconds = time.perf_counter() - t_search
 
+    # the local steps and the pick are scored on the means, the optimistic front on its bound
     pool_X = np.vstack(pools_X)
-    pool_N = (np.vstack(pools_F) - state.lower) / (state.upper - state.lower)
-    rows = verified_front(state.X, state.Y, state.ok, space, index_names, objectives, constraints)
-    front_N = (orient(state.Y[rows], index_names, objectives) - state.lower) / (state.upper - state.lower)
-    chosen = _choose(space.to_unit(pool_X), pool_N, first, front_N, space.to_unit(state.X), int(per_round),
+    n_mean = len(pool_X) - len(pools_F_hopeful)
+    pool_F = np.vstack([orient(mean(pool_X[:n_mean]), index_names, objectives), pools_F_hopeful])
+    pool_N = (pool_F - state.lower) / to_norm
+    n_first = len(first)
+    if len(pool_X) - n_first > _POOL_PER_DESIGN * per_round:
+        # a spread subset keeps the greedy choice cheap (each step scores every candidate)
+        keep = select_for_verification(pool_N[n_first:], _POOL_PER_DESIGN * per_round) + n_first
+        keep = np.concatenate([np.arange(n_first), keep])
+        pool_X, pool_N = pool_X[keep], pool_N[keep]
+    front_N = (orient(state.Y[rows], index_names, objectives) - state.lower) / to_norm
+    chosen = _choose(space.to_unit(pool_X), pool_N, first, front_N, space.to_unit(state.X), per_round,
                      float(min_spacing))
+    is_local = np.array([i < len(local_X) for i in chosen], dtype=bool)
     X_new = pool_X[chosen]
     if len(X_new) < per_round:  # the pool ran out of spaced designs: fill with Sobol designs
         from scipy.stats import qmc
 
         U = qmc.Sobol(len(space), scramble=True, rng=gen).random(4 * per_round)
         X_new = np.vstack([X_new, space.from_unit(U)[: per_round - len(X_new)]])
+        is_local = np.concatenate([is_local, np.zeros(per_round - len(is_local), bool)])
     Y_pred = mean(X_new)
     Y_new, ok_new = evaluate(X_new)
     Y_new = np.asarray(Y_new, dtype=float).reshape(len(X_new), len(index_names))
@@ -503,12 +580,21 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                             state.upper)
     gain = (hv - state.hypervolume) / state.hypervolume if state.hypervolume > 0 else (np.inf if hv > 0 else 0.0)
     halt = bool(gain < stop.hypervolume_gain and error < stop.verification_error)
+    # each design's own gain over the front before the round, for the next round's split of the batch
+    feasible_new = ok_new & _feasible(X_new, np.where(ok_new[:, None], Y_new, np.nan), index_names, space,
+                                      constraints)
+    own = np.zeros(len(X_new))
+    base = _normalised_hypervolume(front_N)
+    F_new = orient(np.where(ok_new[:, None], Y_new, 0.0), index_names, objectives)
+    for i in np.flatnonzero(feasible_new):
+        own[i] = _normalised_hypervolume(np.vstack([front_N, ((F_new[i] - state.lower) / to_norm)[None]])) - base
+    source_gain = _smoothed(state.source_gain, own, is_local)
     result = RoundResult(round=state.rounds_done, X_added=X_new, Y_added=Y_new, ok_added=ok_new,
                          Y_predicted=Y_pred, n_runs=X_all.shape[0], hypervolume=hv, hypervolume_gain=float(gain),
-                         verification_error=error, stop=halt, seconds=time.perf_counter() - start,
-                         fit_seconds=fit_seconds, search_seconds=search_seconds)
+                         verification_error=error, stop=halt, n_local=int(is_local.sum()),
+                         seconds=time.perf_counter() - start, fit_seconds=fit_seconds, search_seconds=search_seconds)
     new_state = replace(state, X=X_all, Y=Y_all, ok=ok_all, rounds_done=state.rounds_done + 1, hypervolume=hv,
-                        warm=warm)
+                        warm=warm, source_gain=source_gain)
     return result, new_state
 
 

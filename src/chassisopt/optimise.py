@@ -33,7 +33,7 @@ from scipy.stats import qmc
 
 from .errors import ConfigError, suggest
 from .objectives import Constraint, Objective, orient
-from .pareto import compromise, nondominated
+from .pareto import nondominated
 from .search import SearchResult
 from .space import DesignSpace
 from .verify import select_for_verification
@@ -229,8 +229,8 @@ def _check_vector(where: str, name: str, value: object, k: int, *, positive: boo
 
 
 def _refine_one(prob: _Problem, u0: np.ndarray, z: np.ndarray, scale: np.ndarray, w: np.ndarray,
-                max_iter: int, step: float) -> np.ndarray:
-    """SLSQP on ``min t  s.t.  w_j (f_j(u) - z_j)/s_j <= t,  g(u) <= 0,  0 <= u <= 1``."""
+                max_iter: int, step: float, radius: float | None) -> np.ndarray:
+    """SLSQP on ``min t  s.t.  w_j (f_j(u) - z_j)/s_j <= t,  g(u) <= 0,  0 <= u <= 1`` (``|u - u0| <= radius``)."""
     d = u0.size
     m = z.size
     cache: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -268,7 +268,9 @@ def _refine_one(prob: _Problem, u0: np.ndarray, z: np.ndarray, scale: np.ndarray
 
     D0, _, _, _ = values(u0)
     v0 = np.append(u0, float(D0.max() + _AUGMENT * D0.sum()))
-    bounds = [(0.0, 1.0)] * d + [(None, None)]
+    lo, hi = (np.zeros(d), np.ones(d)) if radius is None else \
+        (np.maximum(u0 - radius, 0.0), np.minimum(u0 + radius, 1.0))
+    bounds = list(zip(lo.tolist(), hi.tolist())) + [(None, None)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         res = sp_optimize.minimize(fun, v0, jac=fun_jac, method="SLSQP", bounds=bounds,
@@ -280,7 +282,7 @@ def _refine_one(prob: _Problem, u0: np.ndarray, z: np.ndarray, scale: np.ndarray
 def refine(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, index_names: Sequence[str],
            objectives: Sequence[Objective], constraints: Sequence[Constraint] = (), *, X0: np.ndarray,
            reference: np.ndarray, scale: np.ndarray, weights: np.ndarray | None = None,
-           max_iter: int = 100, step: float = 1e-6) -> Refinement:
+           radius: float | None = None, max_iter: int = 100, step: float = 1e-6) -> Refinement:
     """Move designs toward an aspiration point on a predictor, within the bounds and constraints.
 
     Each start minimises :func:`achievement` by SLSQP; the result replaces the
@@ -303,6 +305,9 @@ def refine(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
     scale : ndarray of shape (n_objectives,), keyword-only
         Positive per-objective scale (e.g. the front's nadir minus its ideal).
     weights : ndarray of shape (n_objectives,), optional, keyword-only
+    radius : float, optional, keyword-only
+        A trust region: each design moves at most this far in every variable
+        on the unit cube (None: the whole box).
     max_iter : int, keyword-only
         SLSQP iterations per start.
     step : float, keyword-only
@@ -323,7 +328,9 @@ def refine(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
     U0 = space.to_unit(X0)
     _, _, F0, G0 = prob.evaluate(U0)
     before = achievement(F0, z, s, w)
-    U1 = np.array([_refine_one(prob, u, z, s, w, max_iter, step) for u in U0]) if len(U0) else U0
+    if radius is not None and not (np.isfinite(radius) and radius > 0):
+        raise ConfigError(f"{where}: radius must be a positive number (unit cube) or None, got {radius!r}")
+    U1 = np.array([_refine_one(prob, u, z, s, w, max_iter, step, radius) for u in U0]) if len(U0) else U0
     X1, Y1, F1, G1 = prob.evaluate(U1)
     after = achievement(F1, z, s, w)
     feasible1 = (G1 <= 0).all(axis=1) & np.isfinite(F1).all(axis=1)
@@ -500,8 +507,3 @@ def optimise(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, in
         objective_names=tuple(o.name for o in prob.objectives), cloud_X=X_last, cloud_Y=Y_last,
         seconds=time.perf_counter() - start)
 
-
-def decision_point(F: np.ndarray, *, weights: np.ndarray | None = None,
-                   reference: np.ndarray | None = None) -> np.ndarray:
-    """Oriented objectives of the balanced pick of a front (:func:`chassisopt.pareto.compromise`)."""
-    return np.asarray(F, dtype=float)[compromise(F, weights=weights, reference=reference)]
