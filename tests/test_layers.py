@@ -23,7 +23,7 @@ LAYERS: dict[str, int] = {
     "simulate": 2,
     "vehicle": 3, "problems": 3, "registry": 3,
     "records": 4, "reduce": 4, "search": 4, "robust": 4, "verify": 4, "decide": 4, "screening": 4,
-    "optimise": 4, "infill": 4,
+    "optimise": 4, "infill": 4, "front": 4,
     "studyfile": 5, "templates": 5,
     "study": 6,
     "report": 7, "compare": 7, "dashboard": 7, "interchange": 7,

@@ -16,7 +16,8 @@ import numpy as np
 import typer
 
 from .errors import ChassisoptError, ConfigError
-from .records import RECORDS, DecisionRecord, FitRecord, ReductionRecord, RobustRecord, SearchRecord, VerifyRecord
+from .records import (RECORDS, DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
+                      VerifyRecord)
 from .registry import BUILTIN_MODELS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -169,9 +170,19 @@ def describe_stage(name: str, info: dict) -> str:
         return "\n".join(lines)
     if isinstance(rec, FitRecord):
         return rec.table
+    if isinstance(rec, InfillRecord):
+        if rec.stopped == "off":
+            return "Infill: no rounds ([infill] budget = 0: the seed's one-shot use of the exact runs)"
+        why = "stopped: the predicted and verified fronts agree" if rec.stopped == "criterion" else "budget spent"
+        head = (f"Infill: {rec.n_rounds} rounds, {rec.n_added} exact runs added of a budget of {rec.budget} "
+                f"({why}; {rec.seconds:.1f} s)")
+        return "\n".join([head, *("  " + round_line(r) for r in rec.rounds)])
     if isinstance(rec, SearchRecord):
+        optimised = (f"; NSGA-III and the refinement toward the ideal point found {rec.n_optimised:,} of the front's "
+                     "designs" if rec.method == "optimise" else "")
         return (f"Search: {rec.n_candidates:,} candidates on the surrogates, {rec.n_feasible:,} feasible, "
-                f"{rec.n_front:,} Pareto-optimal over {len(rec.objectives)} objectives ({rec.seconds:.1f} s)")
+                f"{rec.n_front:,} Pareto-optimal over {len(rec.objectives)} objectives{optimised} "
+                f"({rec.seconds:.1f} s)")
     if isinstance(rec, RobustRecord):
         per_level = ", ".join(f"{n} at {lv}" for lv, n in rec.front_per_level.items())
         return (f"Robustness (minimum sensitivity, tolerance {100 * rec.tolerance:g} % of each range): "
@@ -211,11 +222,24 @@ def _print_stage(study, name: str) -> None:
         typer.echo(describe_stage(name, st[1]))
 
 
+def _print_round(summary: dict) -> None:
+    typer.echo(round_line(summary))
+
+
+def round_line(summary: dict) -> str:
+    """One infill round in one line, as ``run`` prints it."""
+    return (f"infill round {summary['round']}: {summary['n_added']} designs run ({summary['n_ok']} ok, "
+            f"{summary['n_runs']} exact runs in all); verified-front hypervolume {summary['hypervolume']:.4f} "
+            f"({100 * summary['hypervolume_gain']:+.2f} %), verification error {summary['verification_error']:.2f} %"
+            f"{'; the fronts agree: stop' if summary['stop'] else ''} ({summary['seconds']:.1f} s)")
+
+
 def _run_one(study: Path, name: str, **options) -> None:
     s = _open(study)
     ex = s.executor(kind=options.get("executor"))
     with _Progress(name) as progress:
-        s.run_stage(name, executor=ex, on_batch=progress, force=options.get("force", False))
+        s.run_stage(name, executor=ex, on_batch=progress, force=options.get("force", False),
+                    on_round=_print_round)
     _print_stage(s, name)
 
 
@@ -232,7 +256,8 @@ def _stage_command(name: str, doc: str):
 for _name, _doc in (
     ("reduce", "Drop redundant objectives by Spearman rank correlation (needs the exact runs)."),
     ("fit", "Fit and validate the surrogates; choose the best kind per index."),
-    ("search", "Search the Sobol candidates on the surrogates for the constrained Pareto set."),
+    ("infill", "Infill rounds: exact runs where the surrogates' front is wrong or uncertain, refit, search again."),
+    ("search", "Search the surrogates for the constrained Pareto set (Sobol candidates, then NSGA-III)."),
     ("robust", "Minimum-sensitivity robustness of the Pareto designs."),
     ("verify", "Re-simulate the Pareto designs with the exact model and compare."),
     ("decide", "Improvement table against the reference; the chosen and the best-balanced design."),
@@ -323,7 +348,7 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     with _Progress("simulate") as progress:
         try:
             report = s.run(executor=ex, batch_size=batch_size, timeout=timeout, on_batch=progress,
-                           restart=restart, until=until)
+                           restart=restart, until=until, on_round=_print_round)
         except ChassisoptError:
             # a failed stage still leaves a report that says what is missing and why
             if s.db_path.exists():

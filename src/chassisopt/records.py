@@ -15,6 +15,7 @@ record                 stage      arrays
 =====================  =========  =============================================
 :class:`ReductionRecord`  reduce  correlation
 :class:`FitRecord`        fit     (the surrogates live in ``artifacts/surrogates``)
+:class:`InfillRecord`     infill  (each round's state in ``artifacts/infill/``)
 :class:`SearchRecord`     search  X, Y, F, ids, cloud_X, cloud_Y
 :class:`RobustRecord`     robust  index, robust, deviation
 :class:`VerifyRecord`     verify  rows, X, Y_pred, Y_exact, ok, front
@@ -33,8 +34,8 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["StageRecord", "ReductionRecord", "FitRecord", "SearchRecord", "RobustRecord", "VerifyRecord",
-           "DecisionRecord", "RECORDS", "record_class", "decision_labels", "VerificationErrors"]
+__all__ = ["StageRecord", "ReductionRecord", "FitRecord", "InfillRecord", "SearchRecord", "RobustRecord",
+           "VerifyRecord", "DecisionRecord", "RECORDS", "record_class", "decision_labels", "VerificationErrors"]
 
 R = TypeVar("R", bound="StageRecord")
 
@@ -115,12 +116,37 @@ class FitRecord(StageRecord):
 
 
 @dataclass(frozen=True)
+class InfillRecord(StageRecord):
+    """Stage ``infill``: the rounds of exact runs added after the first fit.
+
+    ``rounds`` holds one dict per round (``round``, ``n_added``, ``n_runs``, ``hypervolume``
+    of the verified front on the objectives normalised by the initial front, reference
+    1.1, ``hypervolume_gain``, ``verification_error`` in % of each index's range,
+    ``stop``, ``seconds``); ``stopped`` is ``"budget"``, ``"criterion"`` or ``"off"`` (no
+    rounds: ``[infill] budget = 0``). With rounds, the search and everything after it use
+    the surrogates refitted on every exact run (``artifacts/infill/surrogates``).
+    """
+
+    stage: ClassVar[str] = "infill"
+    budget: int
+    per_round: int
+    stopped: str
+    n_rounds: int
+    n_added: int
+    rounds: list[dict[str, Any]] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
 class SearchRecord(StageRecord):
     """Stage ``search``: the candidates' front on the surrogates.
 
     ``candidate_seed`` is the seed of the Sobol candidate sequence, so that a reader who
     needs the candidates again (the dashboard's cloud) draws the same ones:
     ``chassisopt.search.candidates(space, n_candidates, chunk, rng=candidate_seed)``.
+    With ``method = "optimise"`` the front also holds designs the optimiser found
+    (``n_optimised`` of them, ``ids`` from ``n_candidates`` on, beyond the sequence) and
+    ``refined`` lists the rows refined toward the front's ideal point.
     """
 
     stage: ClassVar[str] = "search"
@@ -133,6 +159,9 @@ class SearchRecord(StageRecord):
     seconds: float
     candidate_seed: int | None = None
     chunk: int | None = None
+    method: str = "sample"
+    n_optimised: int = 0
+    refined: list[int] = field(default_factory=list)
     X: np.ndarray = field(default_factory=_empty)
     Y: np.ndarray = field(default_factory=_empty)
     F: np.ndarray = field(default_factory=_empty)
@@ -264,8 +293,9 @@ def decision_labels(pick: str) -> tuple[str, str]:
 
 
 #: stage name -> record class
-RECORDS: dict[str, type[StageRecord]] = {c.stage: c for c in (ReductionRecord, FitRecord, SearchRecord,
-                                                                RobustRecord, VerifyRecord, DecisionRecord)}
+RECORDS: dict[str, type[StageRecord]] = {c.stage: c for c in (ReductionRecord, FitRecord, InfillRecord,
+                                                                SearchRecord, RobustRecord, VerifyRecord,
+                                                                DecisionRecord)}
 
 
 def record_class(stage: str) -> type[StageRecord]:

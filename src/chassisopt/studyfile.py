@@ -14,7 +14,7 @@ import re
 import tomllib
 import typing
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -289,10 +289,52 @@ class FitSpec(_Strict):
 
 
 class SearchSpec(_Strict):
-    """``[search]``: the candidate search on the surrogates."""
+    """``[search]``: the search on the surrogates.
 
+    ``method = "sample"`` is the seed's procedure: *n* Sobol candidates, their constrained
+    Pareto set. ``"optimise"`` then runs NSGA-III on the surrogates from that front
+    (reference directions, constraints as constraints, targets as objectives) for
+    *generations* generations and refines the designs nearest the front's ideal point by
+    an achievement function within the variables' bounds, so that the front reaches the
+    box's boundary and the optima between the candidates. A study file without the key
+    keeps the seed's procedure; ``chassisopt init`` writes ``"optimise"``.
+    """
+
+    method: Literal["sample", "optimise"] = "sample"
     n: int = Field(1_000_000, ge=1, le=100_000_000)
     chunk: int = Field(65_536, ge=1_024, le=4_194_304)
+    generations: int = Field(200, ge=1, le=100_000, description="NSGA-III generations (method optimise)")
+    population: Optional[int] = Field(None, ge=8, le=100_000, description="NSGA-III population (default: "
+                                      "the number of reference directions, at least 100)")
+    refine: int = Field(8, ge=0, le=1_000, description="front designs refined toward the ideal point")
+
+
+class InfillStopSpec(_Strict):
+    """``[infill.stop]``: when the predicted and verified fronts agree."""
+
+    hypervolume_gain: float = Field(0.005, ge=0.0, le=1.0, description="the verified front's hypervolume "
+                                    "grows by less than this share over a round ...")
+    verification_error: float = Field(1.0, ge=0.0, description="... and the round's designs were predicted "
+                                      "within this mean |error| (% of each index's range over the exact runs)")
+
+
+class InfillSpec(_Strict):
+    """``[infill]``: infill rounds after the first fit (:mod:`chassisopt.infill`).
+
+    Each round refits the surrogates on every exact run so far, searches them, runs
+    *per_round* designs exactly (on the predicted front, where the surrogates are
+    uncertain, where the decision would land) and adds them. Rounds stop when *budget*
+    exact runs are spent or when ``[infill.stop]`` holds. ``budget = 0`` (the default of
+    a study file without the table) keeps the seed's one-shot use of the exact runs.
+    """
+
+    budget: int = Field(0, ge=0, le=1_000_000, description="exact runs the rounds may spend (0: no rounds)")
+    per_round: int = Field(32, ge=1, le=100_000)
+    kappa: float = Field(1.0, ge=0.0, le=10.0, description="standard deviations of the optimistic bound "
+                         "where the surrogates give one (0: predicted means only)")
+    candidates: int = Field(65_536, ge=1_024, le=10_000_000, description="Sobol candidates seeding each round")
+    generations: int = Field(100, ge=1, le=100_000, description="NSGA-III generations per round")
+    stop: InfillStopSpec = Field(default_factory=InfillStopSpec)
 
 
 class RobustSpec(_Strict):
@@ -353,6 +395,7 @@ class StudySpec(_Strict):
     run: RunSpec = Field(default_factory=RunSpec)
     reduce: ReduceSpec = Field(default_factory=ReduceSpec)
     fit: FitSpec = Field(default_factory=FitSpec)
+    infill: InfillSpec = Field(default_factory=InfillSpec)
     search: SearchSpec = Field(default_factory=SearchSpec)
     robust: RobustSpec = Field(default_factory=RobustSpec)
     verify: VerifySpec = Field(default_factory=VerifySpec)

@@ -188,8 +188,10 @@ def candidates(r: StudyReader, *, sample_only: bool = False) -> CandidateSet | N
         # the search keeps every k-th candidate for its cloud, k = n // (its default cloud size)
         every = max(1, n // CLOUD)
         positions = np.arange(0, n, every)
-        same = (len(positions) == len(cloud_X) and np.array_equal(front_X, res.X)
-                and np.allclose(Y[ids], res.Y, rtol=1e-9, atol=0, equal_nan=True)
+        # front designs the optimiser found lie beyond the sequence (ids from n on): compare the others
+        seq = ids < n
+        same = (len(positions) == len(cloud_X) and np.array_equal(front_X[seq], res.X[seq])
+                and np.allclose(Y[ids[seq]], res.Y[seq], rtol=1e-9, atol=0, equal_nan=True)
                 and np.allclose(Y[positions], cloud_Y, rtol=1e-9, atol=0, equal_nan=True))
         if same:
             return CandidateSet(names, Y, var_names, X, n, True,

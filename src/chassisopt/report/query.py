@@ -304,7 +304,7 @@ def parity(r: StudyReader) -> pd.DataFrame | None:
         frames = []
         if ok.any():
             cols = [r.model.index_names.index(n) for n in outputs]
-            predicted = r.study.surrogates().predict(X[ok])
+            predicted = r.study.surrogates(stage="fit").predict(X[ok])
             positions = np.flatnonzero(ok)
             for j, name in enumerate(outputs):
                 frames.append(pd.DataFrame({"output": name, "kind": rec.choice[j], "exact": Y[ok][:, cols[j]],

@@ -35,8 +35,8 @@ from ..decide import decide
 from ..doe import Design
 from ..errors import ConfigError
 from ..objectives import orient
-from ..records import DecisionRecord, FitRecord, ReductionRecord, RobustRecord, SearchRecord, StageRecord, \
-    VerifyRecord
+from ..records import (DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
+                       StageRecord, VerifyRecord)
 from ..reduce import reduce_indexes
 from ..robust import check_front
 from ..search import search
@@ -45,7 +45,9 @@ from ..simulate.executors import Executor
 from ..store import Store, design_key
 from ..surrogates import compare_surrogates
 from ..verify import select_for_verification, verify_front
+from ..front import optimise_front
 from .build import code_digest
+from .rounds import run_infill
 
 from .results import StageResult
 
@@ -156,18 +158,36 @@ def _fit(study: "Study", store: Store, **_: object) -> FitRecord:
                      n_validation=cmp.n_validation)
 
 
+def _infill(study: "Study", store: Store, **options: Any) -> InfillRecord:
+    def simulate(role: str) -> None:
+        study.simulate(store, options.get("executor") or study.executor(), options.get("batch_size"),
+                       options.get("timeout"), options.get("on_batch"), role=role)
+
+    return run_infill(study, store, simulate=simulate, on_round=options.get("on_round"))
+
+
 def _search(study: "Study", store: Store, **_: object) -> SearchRecord:
     names = study.surrogate_outputs(store)
     sset = study.surrogates()
     units = {**{v.name: v.unit for v in study.space}, **{f: i.unit for f, i in study.model.indexes}}
     # the candidates' own sequence, apart from the design of experiments' (the study's seed)
     seed = study.spec.study.seed + 1
-    res = search(sset.predict, study.space, names, study.kept_objectives(store), study.constraints(),
-                 n=study.spec.search.n, chunk=study.spec.search.chunk, rng=seed, units=units)
+    spec = study.spec.search
+    objectives, constraints = study.kept_objectives(store), study.constraints()
+    res = search(sset.predict, study.space, names, objectives, constraints, n=spec.n, chunk=spec.chunk, rng=seed,
+                 units=units)
+    if spec.method == "sample":
+        return SearchRecord(outputs=list(names), objectives=list(res.objective_names),
+                            n_candidates=res.n_candidates, n_feasible=res.n_feasible, n_front=int(len(res.ids)),
+                            seconds=res.seconds, candidate_seed=seed, chunk=spec.chunk, X=res.X, Y=res.Y, F=res.F,
+                            ids=res.ids, cloud_X=res.cloud_X, cloud_Y=res.cloud_Y)
+    found = optimise_front(sset.predict, study.space, names, objectives, constraints, res,
+                           n_generations=spec.generations, pop_size=spec.population, n_refine=spec.refine, rng=seed)
     return SearchRecord(outputs=list(names), objectives=list(res.objective_names), n_candidates=res.n_candidates,
-                        n_feasible=res.n_feasible, n_front=int(len(res.ids)), seconds=res.seconds,
-                        candidate_seed=seed, chunk=study.spec.search.chunk, X=res.X, Y=res.Y, F=res.F,
-                        ids=res.ids, cloud_X=res.cloud_X, cloud_Y=res.cloud_Y)
+                        n_feasible=res.n_feasible, n_front=int(len(found.ids)), seconds=res.seconds + found.seconds,
+                        candidate_seed=seed, chunk=spec.chunk, method="optimise", n_optimised=found.n_optimised,
+                        refined=found.refined, X=found.X, Y=found.Y, F=found.F, ids=found.ids, cloud_X=res.cloud_X,
+                        cloud_Y=res.cloud_Y)
 
 
 def _robust(study: "Study", store: Store, **_: object) -> RobustRecord:
@@ -193,6 +213,10 @@ def _verify(study: "Study", store: Store, **options: Any) -> VerifyRecord:
     better = (res.F <= F_ref).all(axis=1)
     rows = select_for_verification(res.F, study.spec.verify.max_designs, preferred=better,
                                    share=study.spec.verify.improving_share)
+    if res.refined:
+        # the designs refined toward the ideal point are where an aggregate pick lands: always verified
+        rows = np.array(list(dict.fromkeys([*res.refined, *rows.tolist()]))[:study.spec.verify.max_designs],
+                        dtype=rows.dtype)
     X = res.X[rows]
     fp = study.model.fingerprint()
     store.put_designs("verify", X, [design_key(fp, x) for x in X])
@@ -235,6 +259,7 @@ def _decide(study: "Study", store: Store, **_: object) -> DecisionRecord:
 TABLE: tuple[Stage, ...] = (
     Stage("reduce", ("objectives", "reduce"), _reduce),
     Stage("fit", ("constraints", "fit"), _fit),
+    Stage("infill", ("constraints", "infill", "decide"), _infill),
     Stage("search", ("constraints", "search"), _search),
     Stage("robust", ("robust",), _robust),
     Stage("verify", ("verify",), _verify),

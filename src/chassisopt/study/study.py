@@ -134,7 +134,8 @@ class Study:
     def run(self, *, executor: Executor | None = None, batch_size: int | None = None,
             timeout: float | None = None, on_batch: Callable[[BatchRecord, int, int], None] | None = None,
             restart: bool = False, until: str | None = None,
-            on_stage: Callable[[str, object], None] | None = None) -> RunReport:
+            on_stage: Callable[[str, object], None] | None = None,
+            on_round: Callable[[dict], None] | None = None) -> RunReport:
         """Run every stage that is not finished yet, in order.
 
         Parameters
@@ -151,6 +152,8 @@ class Study:
             is missing and why) before the error is raised.
         on_stage : callable, optional
             Called with ``(stage name, result)`` as each later stage finishes.
+        on_round : callable, optional
+            Called with each infill round's summary (:class:`~chassisopt.records.InfillRecord`).
         """
         if until is not None and until not in STAGES:
             raise ConfigError(f"until: {until!r} is not a stage; stages are {', '.join(STAGES)}")
@@ -175,7 +178,7 @@ class Study:
             try:
                 for name in COMPUTING[2:last + 1]:
                     result = self.run_stage(name, store=store, executor=executor, batch_size=batch_size,
-                                            timeout=timeout, on_batch=on_batch)
+                                            timeout=timeout, on_batch=on_batch, on_round=on_round)
                     report.stages[name] = result
                     if on_stage is not None:
                         on_stage(name, result)
@@ -230,7 +233,7 @@ class Study:
     def run_stage(self, name: str, *, store: Store | None = None, executor: Executor | None = None,
                   batch_size: int | None = None, timeout: float | None = None,
                   on_batch: Callable[[BatchRecord, int, int], None] | None = None,
-                  force: bool = False) -> StageResult:
+                  force: bool = False, on_round: Callable[[dict], None] | None = None) -> StageResult:
         """Run one stage after ``simulate`` (``reduce``, ``fit``, ``search``, ``robust``, ``verify``,
         ``decide``), or load its stored result when it is finished and its inputs are unchanged.
 
@@ -244,7 +247,7 @@ class Study:
             with self.store() as own:
                 self._check_store(own)
                 return self.run_stage(name, store=own, executor=executor, batch_size=batch_size,
-                                      timeout=timeout, on_batch=on_batch, force=force)
+                                      timeout=timeout, on_batch=on_batch, force=force, on_round=on_round)
         i = STAGES.index(name)
         for prev in STAGES[:i]:
             st = store.stage(prev)
@@ -261,7 +264,7 @@ class Study:
         self.artifacts.mkdir(parents=True, exist_ok=True)
         try:
             result = body(self, store, executor=executor, batch_size=batch_size, timeout=timeout,
-                          on_batch=on_batch)
+                          on_batch=on_batch, on_round=on_round)
             info, arrays = result.to_record()
             if arrays:
                 np.savez(self.artifacts / f"{name}.npz", **arrays)
@@ -292,9 +295,19 @@ class Study:
         names += [c.name for c in self.constraints() if c.name in self.model.index_names and c.name not in names]
         return tuple(names)
 
-    def surrogates(self):
-        """The chosen surrogates (stage ``fit``), loaded from the study folder."""
+    def surrogates(self, *, stage: str = "latest") -> SurrogateSet:
+        """The chosen surrogates, loaded from the study folder.
+
+        ``stage="fit"``: those the ``fit`` stage fitted and validated on the design of
+        experiments; ``"latest"``: those the search and the stages after it use, refitted
+        on every exact run after infill rounds (``artifacts/infill/surrogates``), else the fit's.
+        """
         path = self.artifacts / "surrogates"
+        if stage == "latest" and (self.artifacts / "infill" / "surrogates").exists() and self.db_path.exists():
+            with self.store(readonly=True) as store:
+                st = store.stage("infill")
+            if st is not None and st[0] == "done" and st[1].get("n_rounds", 0) > 0:
+                path = self.artifacts / "infill" / "surrogates"
         if not path.exists():
             raise ConfigError(f"{self.path}: no fitted surrogates yet: run `chassisopt fit {self.path}`")
         return SurrogateSet.load(path)

@@ -1,0 +1,183 @@
+"""The ``infill`` stage of a study: rounds of exact runs through the study's engine and store.
+
+Each round is :func:`chassisopt.infill.infill_round`; this module gives it what a study
+has: the exact model through :func:`chassisopt.study.stages.simulate_stored` (so the
+round's runs are batched, parallel, failure-tolerant and stored like every other run,
+under the role ``infill_NNN`` of round NNN), the surrogates the ``fit`` stage chose refitted on every
+exact run (kriging warm-started from its last length scales), and persistence: after each
+round its state is written to ``artifacts/infill/round_NNN.npz`` and ``.json``, so a
+killed study starts again at the next round, and a round killed halfway runs again
+choosing the same designs (its seed depends only on the state before it), whose finished
+evaluations the store already holds.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..infill import InfillState, RoundResult, StopCriterion, infill_round, start_infill
+from ..records import FitRecord, InfillRecord
+from ..store import Store, design_key
+from ..surrogates import SurrogateSet, make_surrogate
+
+if TYPE_CHECKING:
+    from .study import Study
+
+__all__ = ["run_infill", "refit_chosen", "infill_folder"]
+
+_FORMAT = 1
+
+
+def infill_folder(study: "Study") -> Path:
+    """Where the rounds' states and the refitted surrogates live."""
+    return study.artifacts / "infill"
+
+
+def refit_chosen(choice: tuple[str, ...], params: Mapping[str, Mapping[str, Any]], names: tuple[str, ...],
+                 lower: np.ndarray, upper: np.ndarray
+                 ) -> Callable[[np.ndarray, np.ndarray, Mapping[str, Any] | None], tuple[SurrogateSet, dict]]:
+    """A fit function for the rounds: each output's chosen kind fitted again on the exact runs so far.
+
+    Each kind is fitted once on the outputs that chose it, with the study's ``[fit.params]``;
+    a kriging fit starts from the last round's length scales without restarts (the
+    ``warm`` it returns).
+    """
+
+    def fit(X: np.ndarray, Y: np.ndarray, warm: Mapping[str, Any] | None) -> tuple[SurrogateSet, dict]:
+        members, columns, new_warm = {}, [None] * len(choice), {}
+        for kind in dict.fromkeys(choice):
+            cols = [j for j, c in enumerate(choice) if c == kind]
+            kw = dict(params.get(kind, {}))
+            if kind == "kriging" and warm is not None and "kriging" in warm:
+                kw.update(length_scale=np.asarray(warm["kriging"]), n_restarts=0)
+            sur = make_surrogate(kind, **kw).fit(X, Y[:, cols], lower=lower, upper=upper)
+            members[kind] = sur
+            for k, j in enumerate(cols):
+                columns[j] = (kind, k)
+            if kind == "kriging":
+                new_warm["kriging"] = np.asarray(sur.length_scales_).copy()
+        return SurrogateSet(members, columns, names=names), new_warm  # type: ignore[arg-type]
+
+    return fit
+
+
+def _save_state(folder: Path, state: InfillState, result: RoundResult, digest: str) -> None:
+    arrays = {"X": state.X, "Y": state.Y, "ok": state.ok, "lower": state.lower, "upper": state.upper}
+    arrays.update({f"warm.{k}": np.asarray(v) for k, v in (state.warm or {}).items()})
+    info = {"format": _FORMAT, "digest": digest, "rounds_done": state.rounds_done, "n_initial": state.n_initial,
+            "hypervolume": state.hypervolume, "seed": state.seed,
+            "source_gain": list(state.source_gain) if state.source_gain is not None else None,
+            "round": _round_info(result)}
+    stem = folder / f"round_{result.round:03d}"
+    np.savez(str(stem) + ".tmp.npz", **arrays)
+    Path(str(stem) + ".tmp.npz").replace(str(stem) + ".npz")
+    # the JSON last: a round counts as finished only when both files are there
+    Path(str(stem) + ".tmp.json").write_text(json.dumps(info), encoding="utf-8")
+    Path(str(stem) + ".tmp.json").replace(str(stem) + ".json")
+
+
+def _load_states(folder: Path, digest: str) -> tuple[InfillState | None, list[dict]]:
+    """The state after the last finished round and every finished round's summary (rounds of this
+    stage's *digest* only: those of other inputs are not resumed)."""
+    rounds, state = [], None
+    for r in range(100_000):
+        stem = folder / f"round_{r:03d}"
+        if not (Path(str(stem) + ".json").exists() and Path(str(stem) + ".npz").exists()):
+            break
+        info = json.loads(Path(str(stem) + ".json").read_text(encoding="utf-8"))
+        if info.get("format") != _FORMAT or info.get("digest") != digest:
+            break
+        with np.load(str(stem) + ".npz") as z:
+            warm = {k.removeprefix("warm."): z[k] for k in z.files if k.startswith("warm.")}
+            state = InfillState(X=z["X"], Y=z["Y"], ok=z["ok"].astype(bool), rounds_done=info["rounds_done"],
+                                n_initial=info["n_initial"], lower=z["lower"], upper=z["upper"],
+                                hypervolume=info["hypervolume"], seed=info["seed"], warm=warm or None,
+                                source_gain=tuple(info["source_gain"]) if info["source_gain"] else None)
+        rounds.append(info["round"])
+    return state, rounds
+
+
+def _round_info(result: RoundResult) -> dict:
+    return {"round": result.round, "n_added": result.n_added, "n_ok": int(result.ok_added.sum()),
+            "n_runs": result.n_runs, "hypervolume": float(result.hypervolume),
+            "hypervolume_gain": float(result.hypervolume_gain), "verification_error": float(result.verification_error),
+            "stop": bool(result.stop), "seconds": float(result.seconds), "fit_seconds": float(result.fit_seconds),
+            "search_seconds": float(result.search_seconds)}
+
+
+def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
+               on_round: Callable[[dict], None] | None = None) -> InfillRecord:
+    """The ``infill`` stage: rounds until ``[infill] budget`` exact runs are spent or ``[infill.stop]`` holds.
+
+    Parameters
+    ----------
+    simulate : callable
+        ``simulate(role)``: runs every missing evaluation of the stored designs of *role*
+        (the study's engine and executor).
+    on_round : callable, optional
+        Called with each round's summary (a dict, see :class:`~chassisopt.records.InfillRecord`).
+    """
+    spec = study.spec.infill
+    start = time.perf_counter()
+    folder = infill_folder(study)
+    if spec.budget == 0:
+        return InfillRecord(budget=0, per_round=spec.per_round, stopped="off", n_rounds=0, n_added=0)
+    folder.mkdir(parents=True, exist_ok=True)
+    names = study.surrogate_outputs(store)
+    objectives = study.kept_objectives(store)
+    constraints = study.constraints()
+    space = study.space
+    fitted = study.read(FitRecord, store=store)
+    params = {k: dict(v) for k, v in study.spec.fit.params.items()}
+    fit = refit_chosen(tuple(fitted.choice), params, tuple(names), space.lower, space.upper)
+    fp = study.model.fingerprint()
+    layout = [(c.name, len(c.indexes)) for c in study.model.conditions]
+    cols = [study.model.index_names.index(n) for n in names]
+
+    def evaluate(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # each round's designs are a role of their own: infill_000, infill_001, ...
+        role = f"infill_{len(rounds):03d}"
+        keys = [design_key(fp, x) for x in X]
+        store.put_designs(role, X, keys)
+        simulate(role)
+        _, stored_keys, _, Y, status, _ = store.table(layout, role)
+        by_key = {k: (y, s == "ok") for k, y, s in zip(stored_keys, Y, status)}
+        rows = [by_key.get(k, (np.full(len(study.model.index_names), np.nan), False)) for k in keys]
+        return np.array([y[cols] for y, _ in rows]), np.array([o for _, o in rows], dtype=bool)
+
+    digest = study.stage_digest(store, "infill")
+    state, rounds = _load_states(folder, digest)
+    if state is None:
+        X0, Y0 = [], []
+        for role in ("train", "validation", "reference"):
+            X, Y, _ = study.exact(store, role, names)
+            X0.append(X)
+            Y0.append(Y)
+        X0a, Y0a = np.vstack(X0), np.vstack(Y0)
+        state = start_infill(X0a, Y0a, np.ones(len(X0a), bool), space, names, objectives, constraints,
+                             rng=study.spec.study.seed)
+    stop = StopCriterion(spec.stop.hypervolume_gain, spec.stop.verification_error)
+    stopped = "criterion" if rounds and rounds[-1]["stop"] else "budget"
+    while stopped != "criterion" and state.n_runs - state.n_initial < spec.budget:
+        n = min(spec.per_round, spec.budget - (state.n_runs - state.n_initial))
+        result, state = infill_round(state, evaluate, fit, space, names, objectives, constraints, per_round=n,
+                                     stop=stop, kappa=spec.kappa, n_candidates=spec.candidates,
+                                     n_generations=spec.generations)
+        _save_state(folder, state, result, digest)
+        rounds.append(_round_info(result))
+        if on_round is not None:
+            on_round(rounds[-1])
+        if result.stop:
+            stopped = "criterion"
+    # the surrogates the search and the stages after it use: refitted on every exact run
+    final, _ = fit(state.X[state.ok], state.Y[state.ok], state.warm)
+    final.save(folder / "surrogates")
+    return InfillRecord(budget=spec.budget, per_round=spec.per_round, stopped=stopped, n_rounds=len(rounds),
+                        n_added=state.n_runs - state.n_initial, rounds=rounds,
+                        seconds=time.perf_counter() - start)

@@ -1,0 +1,170 @@
+"""Infill rounds and the optimising search inside a study: stored, resumed, printed, and off by default."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from chassisopt.cli import app
+from chassisopt.study import Study
+from conftest import write_study
+
+#: two objectives of four variables with a known front on the box's boundary (ZDT1: x2..x4 = 0)
+MODEL = '''
+import os
+import time
+
+import numpy as np
+
+
+def evaluate(X):
+    time.sleep(0.01 * len(X))
+    log = os.environ.get("CHASSISOPT_TEST_LOG")
+    if log:
+        with open(log, "a") as f:
+            f.writelines(" ".join(repr(float(v)) for v in row) + "\\n" for row in X)
+    g = 1.0 + 9.0 * X[:, 1:].mean(axis=1)
+    return np.column_stack([X[:, 0], g * (1.0 - np.sqrt(X[:, 0] / g))])
+'''
+
+STUDY = """
+[study]
+name = "zdt"
+model = "python:zdt_model:evaluate"
+seed = 4
+{variables}
+[indexes.f1]
+[indexes.f2]
+
+[doe]
+n = 16
+validation = 8
+
+[fit]
+kinds = ["kriging"]
+folds = 0
+
+[infill]
+budget = {budget}
+per_round = 8
+candidates = 4096
+generations = 20
+
+[search]
+method = "{method}"
+n = 4096
+generations = 30
+
+[robust]
+level = 0.1
+
+[verify]
+max_designs = 8
+
+[run]
+executor = "serial"
+batch_size = 4
+"""
+
+VARIABLES = "".join(f"\n[variables.x{i}]\nlower = 0.0\nupper = 1.0\n" for i in range(4))
+
+
+def _study(folder: Path, *, budget: int = 16, method: str = "optimise") -> Path:
+    (folder / "zdt_model.py").write_text(MODEL)
+    return write_study(folder, STUDY.format(variables=VARIABLES, budget=budget, method=method))
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("zdt")
+    result = CliRunner().invoke(app, ["run", str(_study(folder)), "--until", "decide"])
+    assert result.exit_code == 0, result.output
+    return Study.open(folder), result.output
+
+
+def test_rounds_are_run_stored_and_printed(finished):
+    study, output = finished
+    rec = study.record("infill")
+    assert rec.n_added == 16 and rec.n_rounds == 2 and rec.stopped == "budget"
+    assert [r["n_added"] for r in rec.rounds] == [8, 8] and rec.rounds[-1]["n_runs"] == 16 + 8 + 1 + 16
+    for r in rec.rounds:
+        assert f"infill round {r['round']}: 8 designs run" in output
+    roles, _, X, _, status, _ = study.results()
+    infill = [r.startswith("infill_") for r in roles]
+    assert sorted(set(r for r in roles if r.startswith("infill_"))) == ["infill_000", "infill_001"]
+    assert sum(infill) == 16 and all(s == "ok" for s, i in zip(status, infill) if i)
+    # the rounds' designs feed the surrogates the search uses
+    assert (study.artifacts / "infill" / "surrogates").exists()
+
+
+def test_the_optimising_search_reaches_the_boundary_front(finished):
+    study, _ = finished
+    res = study.record("search")
+    assert res.method == "optimise" and res.n_optimised > 0
+    # ZDT1's front: x2..x4 at their lower bound; NSGA-III and the refinement get there, candidates do not
+    optimised = res.ids >= res.n_candidates
+    assert np.median(res.X[optimised][:, 1:].max(axis=1)) < 0.02
+    ver = study.record("verify")
+    assert set(res.refined) <= set(ver.rows.tolist())
+
+
+def test_a_study_file_without_infill_keeps_the_one_shot_path(tmp_path):
+    study = Study.open(_study(tmp_path, budget=0, method="sample"))
+    study.run(until="search")
+    assert study.record("infill").stopped == "off"
+    assert study.record("search").method == "sample" and study.record("search").n_optimised == 0
+    assert not (study.artifacts / "infill").exists()
+    # no [infill] and no method at all: the same
+    text = (tmp_path / "study.toml").read_text()
+    assert Study.open(tmp_path).spec.infill.budget == 0
+    assert "[infill]" in text
+
+
+def test_bad_infill_keys_are_one_line_errors(tmp_path):
+    for good, bad, field in (("budget = 16", "budget = -1", "infill.budget"),
+                             ("per_round = 8", "per_round = 0", "infill.per_round"),
+                             ("budget = 16", "budgte = 3", "infill.budgte")):
+        text = STUDY.format(variables=VARIABLES, budget=16, method="optimise").replace(good, bad)
+        write_study(tmp_path, text)
+        (tmp_path / "zdt_model.py").write_text(MODEL)
+        result = CliRunner().invoke(app, ["validate", str(tmp_path)])
+        assert result.exit_code == 2 and field in result.output, result.output
+    text = STUDY.format(variables=VARIABLES, budget=16, method="anneal")
+    write_study(tmp_path, text)
+    result = CliRunner().invoke(app, ["validate", str(tmp_path)])
+    assert result.exit_code == 2 and "search.method" in result.output
+
+
+def test_kill_9_in_an_infill_round_then_run_recomputes_nothing_finished(tmp_path, finished):
+    reference, _ = finished
+    path = _study(tmp_path)
+    log = tmp_path / "computed.log"
+    env = dict(os.environ, CHASSISOPT_TEST_LOG=str(log))
+    proc = subprocess.Popen([sys.executable, "-m", "chassisopt.cli", "run", str(path), "--until", "decide"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # wait until the first round's runs are stored (16 + 8 + 1 before it, 8 in it), then kill in the second
+    deadline = time.time() + 300
+    while time.time() < deadline and not (tmp_path / "artifacts" / "infill" / "round_000.json").exists():
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(20)
+    first = log.read_text().splitlines()
+    result = subprocess.run([sys.executable, "-m", "chassisopt.cli", "run", str(path), "--until", "decide"],
+                            env=env, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    rows = log.read_text().splitlines()
+    # at most the batch in flight at the kill (4 designs) runs twice; nothing stored is computed again
+    assert len(rows) - len(set(rows)) <= 4, "a finished evaluation was computed again"
+    assert len(first) >= 16 + 8 + 1 + 8
+    # and the study equals the uninterrupted one
+    study = Study.open(tmp_path)
+    for role in ("infill_000", "infill_001", "verify"):
+        a, b = study.results(role), reference.results(role)
+        assert np.array_equal(a[2], b[2]) and np.array_equal(a[3], b[3]), role
+    assert study.record("decide").x_chosen == reference.record("decide").x_chosen
