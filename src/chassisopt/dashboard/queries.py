@@ -87,8 +87,7 @@ def monitor(r: StudyReader, *, failures: int = 20) -> dict:
 
 
 def _updated(r: StudyReader, name: str) -> float | None:
-    row = r.store._conn.execute("SELECT updated FROM stages WHERE name = ?", (name,)).fetchone()
-    return float(row[0]) if row else None
+    return r.store.stage_updated(name)
 
 
 # -- the candidate set --------------------------------------------------------------------
