@@ -1,7 +1,9 @@
 """The ``chassisopt`` command.
 
 Exit codes: 0 success; 1 a run failure (the store is kept, run again to
-resume); 2 bad input (one line naming the file, the field and the value).
+resume) or a study database that cannot be used (damaged, locked by another
+run, unreadable: one line naming the file and what to do); 2 bad input (one
+line naming the file, the field and the value).
 """
 
 from __future__ import annotations
@@ -39,8 +41,10 @@ def _guard(fn):
             _fail(exc, 2)
         except ChassisoptError as exc:
             _fail(exc, 1)
-        except sqlite3.OperationalError as exc:
-            _fail(f"study database: {exc} (is another `chassisopt run` writing this study?)", 1)
+        except sqlite3.DatabaseError as exc:
+            from .store import translate_sqlite_error
+
+            _fail(translate_sqlite_error(exc, "study database"), 1)
         except KeyboardInterrupt:
             typer.echo("interrupted: every finished batch is stored; run the same command again to resume",
                        err=True)
@@ -304,15 +308,36 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
 @_guard
 def status_cmd(study: Path = typer.Argument(..., help="study file or folder")) -> None:
     """Counts of finished, failed and pending evaluations (read-only; safe while a run goes on)."""
+    from .store import lock_holder
+
     s = _open(study)
     st = s.status()
     counts = ", ".join(f"{k} {v}" for k, v in sorted(st.counts.items())) or "none"
-    typer.echo(f"{s.path}: stages {st.stages or 'none'}")
+    holder = lock_holder(s.folder)
+    # a stage left "running" by a run that no longer holds the lock was interrupted
+    running = f"running (pid {holder.pid})" if holder is not None else "interrupted"
+    stages = {n: running if v == "running" else v for n, v in st.stages.items()}
+    typer.echo(f"{s.path}: stages {stages or 'none'}")
     typer.echo(f"designs: {st.designs}")
     typer.echo(f"evaluations: {counts}; pending {st.pending} of {st.expected}")
     if st.last_failure:
         d, c, status, msg = st.last_failure
         typer.echo(f"last failure: design {d} in {c}: {status}: {msg}")
+
+
+@app.command("backup")
+@_guard
+def backup_cmd(study: Path = typer.Argument(..., help="study folder, study file or study.db"),
+               dest: Path = typer.Argument(..., help="the new file (or an existing folder to put study.db in)")
+               ) -> None:
+    """Copy the study database consistently, also while a run writes it (SQLite online backup)."""
+    from .store import Store
+
+    db = study / "study.db" if study.is_dir() else (study if study.suffix == ".db" else study.parent / "study.db")
+    target = dest / "study.db" if dest.is_dir() else dest
+    with Store(db, readonly=True) as store:
+        out = store.backup(target)
+    typer.echo(f"wrote {out}")
 
 
 @app.command("export")

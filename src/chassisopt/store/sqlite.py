@@ -48,6 +48,7 @@ from .base import (
     StoreOpenError,
     Table,
 )
+from .lock import lock_holder
 
 __all__ = ["SQLiteStore", "SCHEMA_VERSION", "check_database_file", "translate_sqlite_error"]
 
@@ -64,7 +65,7 @@ CREATE INDEX IF NOT EXISTS designs_key ON designs (key);
 CREATE TABLE IF NOT EXISTS evaluations (
     design TEXT NOT NULL, condition TEXT NOT NULL, status TEXT NOT NULL, message TEXT NOT NULL,
     y TEXT NOT NULL, seconds REAL NOT NULL, PRIMARY KEY (design, condition));
-CREATE INDEX IF NOT EXISTS evaluations_failed ON evaluations (status) WHERE status != 'ok';
+CREATE INDEX IF NOT EXISTS evaluations_status ON evaluations (status);
 CREATE TABLE IF NOT EXISTS stages (
     name TEXT PRIMARY KEY, status TEXT NOT NULL, info TEXT NOT NULL, updated REAL NOT NULL);
 """
@@ -164,7 +165,7 @@ def translate_sqlite_error(exc: sqlite3.Error, path: str | Path) -> StoreError:
         Locked by another process; damaged; cannot be opened, read or written; other.
     """
     name = getattr(exc, "sqlite_errorname", "") or ""
-    text = str(exc)
+    text = " ".join(str(exc).split())
     lower = text.lower()
     if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")) or "locked" in lower:
         return StoreBusyError(f"{path}: is locked by another process ({text}); wait until the other "
@@ -226,7 +227,14 @@ class SQLiteStore(BaseStore):
         if readonly and not self.path.exists():
             raise StoreOpenError(f"{self.path}: no study database here yet (run the study first)")
         if self.path.exists():
-            check_database_file(self.path)
+            try:
+                check_database_file(self.path)
+            except StoreDamagedError:
+                holder = lock_holder(self.path.parent) if readonly else None
+                if holder is not None and self.path.stat().st_size == 0:
+                    raise StoreBusyError(f"{self.path}: is being created by the run of {holder.describe()}; "
+                                         "try again in a moment") from None
+                raise
         try:
             self._connect()
         except sqlite3.Error as exc:
@@ -245,7 +253,14 @@ class SQLiteStore(BaseStore):
             self.path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise StoreOpenError(f"{self.path}: cannot create its folder ({exc.strerror})") from None
+        existed = self.path.exists() and self.path.stat().st_size > 0
         self._conn = sqlite3.connect(self.path, timeout=self.timeout)
+        if existed:
+            # a run must not add to a damaged file; 50 ms for a 14 MB store (10^5 evaluations)
+            problems = [r[0] for r in self._conn.execute("PRAGMA quick_check(2)")]
+            if problems != ["ok"]:
+                found = " ".join("; ".join(problems).split())  # one line
+                raise StoreDamagedError(f"{self.path}: is damaged ({found}); {_RESTORE}")
         mode = self._conn.execute("PRAGMA journal_mode=WAL").fetchone()[0]
         self._wal = str(mode).lower() == "wal"  # a file system without shared memory keeps a rollback journal
         self._conn.execute("PRAGMA synchronous=NORMAL")
@@ -374,15 +389,29 @@ class SQLiteStore(BaseStore):
     def _status_counts(self) -> dict[str, int]:
         return dict(self.conn.execute("SELECT status, COUNT(*) FROM evaluations GROUP BY status"))
 
+    def _failed(self, where: str = "", args: tuple = ()) -> list[FailureRow]:
+        """Evaluations not ok, in stored order.
+
+        Two range lookups on the status index (below and above ``'ok'``) merged by rowid: the
+        planner scans the whole table for ``status != 'ok' ORDER BY rowid`` instead.
+        """
+        rows: list[tuple] = []
+        for op in ("<", ">"):
+            rows += self.conn.execute(f"SELECT rowid, design, condition, status, message FROM evaluations "
+                                      f"WHERE status {op} 'ok'{where}", args).fetchall()
+        rows.sort(key=lambda r: r[0])
+        return [FailureRow(*r[1:]) for r in rows]
+
     @_translated
     def _failures(self) -> list[FailureRow]:
-        return [FailureRow(*r) for r in self.conn.execute(
-            "SELECT design, condition, status, message FROM evaluations WHERE status != 'ok' ORDER BY rowid")]
+        return self._failed()
 
     @_translated
     def _last_failure(self) -> FailureRow | None:
-        row = self.conn.execute("SELECT design, condition, status, message FROM evaluations WHERE status != 'ok' "
-                                "ORDER BY rowid DESC LIMIT 1").fetchone()
+        row = self.conn.execute(
+            "SELECT design, condition, status, message FROM evaluations WHERE rowid = (SELECT max(r) FROM ("
+            "SELECT max(rowid) AS r FROM evaluations WHERE status < 'ok' UNION ALL "
+            "SELECT max(rowid) FROM evaluations WHERE status > 'ok'))").fetchone()
         return None if row is None else FailureRow(*row)
 
     @_translated
@@ -413,9 +442,7 @@ class SQLiteStore(BaseStore):
             names = [name for name, _ in layout]
             marks = ",".join("?" * len(names))
             sub = "SELECT key FROM designs" + where
-            failed = self.conn.execute(
-                f"SELECT design, condition, status, message FROM evaluations WHERE status != 'ok' AND "
-                f"condition IN ({marks}) AND design IN ({sub}) ORDER BY rowid", (*names, *args)) if names else []
+            failed = self._failed(f" AND condition IN ({marks}) AND design IN ({sub})", (*names, *args)) if names else []
             first: set[int] = set()
             for d, c, s, m in failed:
                 for i in positions.get(d, ()):
