@@ -100,3 +100,18 @@ def test_a_foreign_sqlite_database_is_refused(tmp_path):
     for readonly in (False, True):
         with pytest.raises(StoreError, match="not a study database"):
             Store(path, readonly=readonly)
+
+
+def test_a_store_without_the_status_index_reads_the_same(tmp_path):
+    """A store written before the status index existed, opened read-only, answers every query."""
+    path = tmp_path / "study.db"
+    with Store(path) as store:
+        store.put_designs("train", np.eye(3), ["a", "b", "c"])
+        store.put_evaluations("c1", ["a", "b", "c"], np.ones((3, 1)), ["timeout", "ok", "failed"], ["t", "", "f"], 1.0)
+        want = (store.failures(), store.last_failure(), store.status_counts(), store.table([("c1", 1)]).status)
+    conn = sqlite3.connect(path)
+    conn.execute("DROP INDEX evaluations_status")
+    conn.close()
+    with Store(path, readonly=True) as old:
+        assert (old.failures(), old.last_failure(), old.status_counts(), old.table([("c1", 1)]).status) == want
+    assert want[1] == ("c", "c1", "failed", "f") and [f.design for f in want[0]] == ["a", "c"]

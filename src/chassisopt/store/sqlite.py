@@ -224,6 +224,7 @@ class SQLiteStore(BaseStore):
         self.timeout = float(timeout)
         self._conn: sqlite3.Connection | None = None
         self._wal = False
+        self._by_status = "evaluations"
         if readonly and not self.path.exists():
             raise StoreOpenError(f"{self.path}: no study database here yet (run the study first)")
         if self.path.exists():
@@ -279,7 +280,11 @@ class SQLiteStore(BaseStore):
             with self._conn:
                 self._conn.executescript(_SCHEMA)
                 self._conn.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)", (SCHEMA_VERSION,))
-        elif not tables:
+        indexes = {r[0] for r in self._conn.execute("SELECT name FROM sqlite_master WHERE type = 'index'")}
+        # a store written by an earlier version, opened read-only, has no status index
+        self._by_status = ("evaluations INDEXED BY evaluations_status" if "evaluations_status" in indexes
+                           else "evaluations")
+        if not create and not tables:
             raise StoreDamagedError(f"{self.path}: holds no study tables (a run stopped before it wrote "
                                     "anything, or another program's file); run the study to create it")
         schema = self._get_meta("schema", None)
@@ -389,7 +394,7 @@ class SQLiteStore(BaseStore):
     def _status_counts(self) -> dict[str, int]:
         return dict(self.conn.execute("SELECT status, COUNT(*) FROM evaluations GROUP BY status"))
 
-    def _failed(self, where: str = "", args: tuple = ()) -> list[FailureRow]:
+    def _failed(self) -> list[FailureRow]:
         """Evaluations not ok, in stored order.
 
         Two range lookups on the status index (below and above ``'ok'``) merged by rowid: the
@@ -397,8 +402,8 @@ class SQLiteStore(BaseStore):
         """
         rows: list[tuple] = []
         for op in ("<", ">"):
-            rows += self.conn.execute(f"SELECT rowid, design, condition, status, message FROM evaluations "
-                                      f"WHERE status {op} 'ok'{where}", args).fetchall()
+            rows += self.conn.execute(f"SELECT rowid, design, condition, status, message FROM {self._by_status} "
+                                      f"WHERE status {op} 'ok'").fetchall()
         rows.sort(key=lambda r: r[0])
         return [FailureRow(*r[1:]) for r in rows]
 
@@ -408,10 +413,11 @@ class SQLiteStore(BaseStore):
 
     @_translated
     def _last_failure(self) -> FailureRow | None:
+        # without INDEXED BY, max(rowid) walks the table back from its end until a row matches
         row = self.conn.execute(
             "SELECT design, condition, status, message FROM evaluations WHERE rowid = (SELECT max(r) FROM ("
-            "SELECT max(rowid) AS r FROM evaluations WHERE status < 'ok' UNION ALL "
-            "SELECT max(rowid) FROM evaluations WHERE status > 'ok'))").fetchone()
+            f"SELECT max(rowid) AS r FROM {self._by_status} WHERE status < 'ok' UNION ALL "
+            f"SELECT max(rowid) FROM {self._by_status} WHERE status > 'ok'))").fetchone()
         return None if row is None else FailureRow(*row)
 
     @_translated
@@ -439,12 +445,13 @@ class SQLiteStore(BaseStore):
             positions: dict[str, list[int]] = {}
             for i, key in enumerate(keys):
                 positions.setdefault(key, []).append(i)
-            names = [name for name, _ in layout]
-            marks = ",".join("?" * len(names))
-            sub = "SELECT key FROM designs" + where
-            failed = self._failed(f" AND condition IN ({marks}) AND design IN ({sub})", (*names, *args)) if names else []
+            names = {name for name, _ in layout}
             first: set[int] = set()
-            for d, c, s, m in failed:
+            # failures are read through the status index and filtered here: a filter on designs and
+            # conditions in SQL makes the planner scan every evaluation instead
+            for d, c, s, m in self._failed():
+                if c not in names:
+                    continue
                 for i in positions.get(d, ()):
                     if i not in first:
                         first.add(i)

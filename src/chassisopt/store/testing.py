@@ -81,6 +81,8 @@ def check_designs(factory: StoreFactory) -> None:
 def check_evaluations(factory: StoreFactory) -> None:
     """A batch is stored whole; the first stored row wins; order, filters and failures as stored."""
     with factory("evaluations") as store:
+        assert store.last_failure() is None and store.failures() == [], "no failure stored yet"
+        assert store.status_counts() == {} and store.done() == set(), "an empty store counts nothing"
         Y = np.array([[1.0, 2.0], [np.nan, np.nan], [_TRICKY[0], np.inf]])
         store.put_evaluations("c1", ["a", "b", "c"], Y, ["ok", "failed", "ok"], ["", "diverged at 1.2 s", ""], 3.0)
         store.put_evaluations("c2", ["a"], [[5.0]], ["timeout"], ["over 5 s"], 5.0)
