@@ -115,3 +115,4 @@ def test_a_store_without_the_status_index_reads_the_same(tmp_path):
     with Store(path, readonly=True) as old:
         assert (old.failures(), old.last_failure(), old.status_counts(), old.table([("c1", 1)]).status) == want
     assert want[1] == ("c", "c1", "failed", "f") and [f.design for f in want[0]] == ["a", "c"]
+

@@ -106,17 +106,22 @@ with Store(sys.argv[1]) as store:
 """
 
 
-def test_kill_9_then_rm_wal_loses_at_most_the_batch_in_flight(tmp_path):
+def test_kill_9_then_a_lost_or_damaged_wal_loses_at_most_the_batch_in_flight(tmp_path):
     db = tmp_path / "study.db"
     rng = np.random.default_rng(3)
-    for _ in range(3):
+    for attempt in range(3):
         proc = subprocess.Popen([sys.executable, "-c", _WRITER, str(db)], env=ENV, stdout=subprocess.PIPE, text=True)
         committed = 0
         for _ in range(int(rng.integers(2, 8))):
             committed = int(proc.stdout.readline())
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
-        os.remove(f"{db}-wal")
+        wal = f"{db}-wal"
+        if attempt == 1:  # garbage over the -wal file instead of none
+            with open(wal, "r+b") as f:
+                f.write(rng.bytes(os.path.getsize(wal)))
+        else:
+            os.remove(wal)
         stored = _count(db)
         assert committed <= stored <= committed + 10, (committed, stored)  # + the batch in flight
     proc = subprocess.run([sys.executable, "-c", _WRITER, str(db)], env=ENV, capture_output=True, text=True)

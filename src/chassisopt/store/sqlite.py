@@ -316,13 +316,6 @@ class SQLiteStore(BaseStore):
             self._connect()
 
     @_translated
-    def wal_pending(self) -> int:
-        """Checkpoint passively, then count the ``-wal`` frames still not in ``study.db`` (0: the file alone is
-        complete)."""
-        busy, log, done = self.conn.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchone()
-        return max(int(log) - int(done), 0) if log >= 0 else 0
-
-    @_translated
     def _backup(self, dest: Path) -> None:
         tmp = dest.with_name(dest.name + ".part")
         tmp.unlink(missing_ok=True)
