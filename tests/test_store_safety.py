@@ -241,10 +241,10 @@ import os, sys, time
 from chassisopt.store import StudyLock
 lock = StudyLock(sys.argv[1]).acquire()
 if len(sys.argv) > 2 and os.fork() == 0:  # a forked worker
-    print("child", os.getpid(), flush=True)
+    os.write(1, f"child {os.getpid()}\\n".encode())  # one write each: the two processes share the pipe
     time.sleep(60)
     os._exit(0)
-print("held", os.getpid(), flush=True)
+os.write(1, f"held {os.getpid()}\\n".encode())
 time.sleep(60)
 """
 
