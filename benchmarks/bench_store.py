@@ -81,8 +81,8 @@ def main() -> None:
               f"without ({with_ckpt / bare:.2f}x)")
         with Store(path, readonly=True) as store:
             for role in (None, "validation"):
-                t_new, new = _best(lambda: store.table(layout, role), args.repeat)
-                t_old, old = _best(lambda: join_table(store.designs(role), store.evaluations(), layout),
+                t_new, new = _best(lambda role=role: store.table(layout, role), args.repeat)
+                t_old, old = _best(lambda role=role: join_table(store.designs(role), store.evaluations(), layout),
                                    args.repeat)
                 assert _same(new, old), f"table({role}) differs from the generic join"
                 print(f"table(role={role!r:12}) {len(new.keys):6d} designs: indexed {t_new * 1e3:8.1f} ms, "

@@ -7,10 +7,10 @@ import sqlite3
 import subprocess
 import sys
 import textwrap
-import time
 
 import numpy as np
 import pytest
+from conftest import COUNTING_STUDY, write_study
 from typer.testing import CliRunner
 
 from chassisopt import SerialExecutor, Study
@@ -25,8 +25,6 @@ from chassisopt.store import (
     lock_holder,
     translate_sqlite_error,
 )
-
-from conftest import COUNTING_STUDY, write_study
 
 SRC = os.path.join(os.path.dirname(__file__), os.pardir, "src")
 ENV = dict(os.environ, PYTHONPATH=os.pathsep.join([os.path.abspath(SRC), os.environ.get("PYTHONPATH", "")]))

@@ -19,7 +19,12 @@ from .base import (
     design_key,
 )
 from .lock import LockHolder, StudyLock, lock_holder
-from .sqlite import SCHEMA_VERSION, SQLiteStore, check_database_file, translate_sqlite_error
+from .sqlite import (
+    SCHEMA_VERSION,
+    SQLiteStore,
+    check_database_file,
+    translate_sqlite_error,
+)
 
 Store = SQLiteStore
 

@@ -196,7 +196,7 @@ class BaseStore(abc.ABC):
         """Release the connection (idempotent)."""
         self._close()
 
-    def __enter__(self) -> "BaseStore":
+    def __enter__(self) -> BaseStore:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -81,7 +81,7 @@ class LockHolder:
         return f"pid {self.pid} on {self.host}, since {when}"
 
     @classmethod
-    def _parse(cls, text: str) -> "LockHolder | None":
+    def _parse(cls, text: str) -> LockHolder | None:
         if not text.strip():
             return None
         try:
@@ -139,7 +139,7 @@ class StudyLock:
         """True while this object holds the lock."""
         return self._key is not None
 
-    def acquire(self) -> "StudyLock":
+    def acquire(self) -> StudyLock:
         """Take the lock, or raise :class:`StoreBusyError` naming the run that holds it.
 
         Raises
@@ -206,7 +206,7 @@ class StudyLock:
             finally:
                 os.close(fd)
 
-    def __enter__(self) -> "StudyLock":
+    def __enter__(self) -> StudyLock:
         return self.acquire()
 
     def __exit__(self, *exc: object) -> None:

@@ -185,7 +185,7 @@ def _translated(method: _F) -> _F:
     """Raise a :class:`StoreError` naming the file instead of an ``sqlite3.Error``."""
 
     @functools.wraps(method)
-    def wrapper(self: "SQLiteStore", *args: Any, **kwargs: Any) -> Any:
+    def wrapper(self: SQLiteStore, *args: Any, **kwargs: Any) -> Any:
         try:
             return method(self, *args, **kwargs)
         except sqlite3.Error as exc:

@@ -21,7 +21,15 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import StoreError
-from .base import BaseStore, Designs, EvaluationRow, FailureRow, StageRecord, Table, join_table
+from .base import (
+    BaseStore,
+    Designs,
+    EvaluationRow,
+    FailureRow,
+    StageRecord,
+    Table,
+    join_table,
+)
 
 __all__ = ["check_store", "CHECKS", "StoreFactory"]
 
