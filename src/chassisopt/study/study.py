@@ -33,7 +33,7 @@ from ..records import StageRecord, record_class
 from ..simulate.engine import BatchRecord, SimulationSummary
 from ..simulate.executors import Executor, make_executor
 from ..space import DesignSpace
-from ..store import Store
+from ..store import Store, StudyLock
 from ..studyfile import StudySpec, load_study_file
 from ..surrogates import SurrogateSet
 from .build import build_model, code_of
@@ -67,6 +67,8 @@ class Study:
         self.folder = Path(folder)
         self.path = path or str(self.folder / "study.toml")
         self.executes = execute
+        #: who held the study's lock when a run of this object took it over (that run was interrupted)
+        self.interrupted: str | None = None
         self.model = build_model(spec, folder=self.folder, path=self.path, execute=execute)
 
     @classmethod
@@ -157,6 +159,16 @@ class Study:
         """
         if until is not None and until not in STAGES:
             raise ConfigError(f"until: {until!r} is not a stage; stages are {', '.join(STAGES)}")
+        # one writer per study for the whole run: a second run is refused, naming the holder
+        with StudyLock(self.folder) as lock:
+            if lock.previous is not None:
+                self.interrupted = lock.previous.describe()
+            return self._run(executor=executor, batch_size=batch_size, timeout=timeout, on_batch=on_batch,
+                             restart=restart, until=until, on_stage=on_stage, on_round=on_round)
+
+    def _run(self, *, executor: Executor | None, batch_size: int | None, timeout: float | None,
+             on_batch: Callable[[BatchRecord, int, int], None] | None, restart: bool, until: str | None,
+             on_stage: Callable[[str, object], None] | None, on_round: Callable[[dict], None] | None) -> RunReport:
         start = time.perf_counter()
         if restart and self.db_path.exists():
             stamp = time.strftime("%Y%m%d-%H%M%S")
@@ -202,7 +214,7 @@ class Study:
         returned, never raised, so it cannot lose what the stages before it computed.
         """
         if store is None:
-            with self.store() as own:
+            with StudyLock(self.folder), self.store() as own:
                 return report(self, own, output)
         return report(self, store, output)
 
@@ -244,7 +256,7 @@ class Study:
         """
         body = stage(name).body
         if store is None:
-            with self.store() as own:
+            with StudyLock(self.folder), self.store() as own:
                 self._check_store(own)
                 return self.run_stage(name, store=own, executor=executor, batch_size=batch_size,
                                       timeout=timeout, on_batch=on_batch, force=force, on_round=on_round)
