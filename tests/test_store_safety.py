@@ -311,3 +311,30 @@ def test_readers_need_no_lock(stored_study):
 def test_a_missing_lock_folder_is_a_store_error(tmp_path):
     with pytest.raises(StoreError, match="cannot create the study's lock file"):
         StudyLock(tmp_path / "missing" / "study.lock").acquire()
+
+
+def test_two_concurrent_runs_the_second_refused_and_after_kill_9_a_run_resumes(tmp_path, study_dir):
+    import time
+
+    text = COUNTING_STUDY.format(n=512, executor="serial", conditions='["a", "b"]')
+    path = write_study(study_dir, text)
+    log = tmp_path / "computed.log"
+    env = dict(os.environ, CHASSISOPT_TEST_LOG=str(log))
+    cmd = [sys.executable, "-m", "chassisopt.cli", "run", str(path), "--until", "simulate"]
+    first = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and (not log.exists() or len(log.read_text().splitlines()) < 16):
+        time.sleep(0.05)
+    second = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+    assert second.returncode != 0
+    lines = [line for line in second.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and f"pid {first.pid}" in lines[0], second.stderr
+    first.send_signal(signal.SIGKILL)
+    first.wait(20)
+    third = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert third.returncode == 0, third.stderr
+    assert "resumed the study after an interrupted run" in third.stdout
+    rows = log.read_text().splitlines()
+    # the refused run computed nothing; the killed one's batch in flight (4 designs) at most ran twice
+    assert len(rows) - len(set(rows)) <= 4
+    assert len(set(rows)) == (512 + 8 + 1) * 2
