@@ -7,7 +7,9 @@ designs (``x`` of shape ``(n_designs,)`` with per-design parameters of shape
 parameters as ``(n_designs, 1)``). Scalars broadcast. Everything is SI
 (m, m/s, N, N/m, N·s/m); convert N/mm at the user interface, never here.
 
-Sources are ``shared/PHYSICS.md`` §1.1 (elastic law, Kelvin–Voigt rubber),
+Each function checks its arguments and then evaluates the same law as
+:mod:`chassisopt.vehicle.laws`, the unchecked versions the models call. The
+equations are in docs/physics.md §1.1 (elastic law, Kelvin–Voigt rubber),
 §1.2 (bilinear damper) and §1.3 (friction).
 
 Sign convention: a force law returns the *element force* ``F`` in the same sense
@@ -20,9 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import expit
 
 from ..errors import ConfigError
+from . import laws
 
 __all__ = [
     "progressive_spring_force",
@@ -62,73 +64,22 @@ def _full(state: FloatArray, *others: FloatArray) -> FloatArray:
     return state if state.shape == shape else np.broadcast_to(state, shape)
 
 
-def _is_zero(value: object) -> bool:
-    """True for a scalar (or 0-d array) equal to 0: a term it multiplies can be skipped."""
-    return not (isinstance(value, np.ndarray) and value.ndim) and value == 0
-
-
 # --------------------------------------------------------------------------- kernels
 #
-# Every law below is a private kernel ``_law`` that only computes, wrapped by the
-# public ``law`` that validates its arguments first (STYLE principle 3). Models call
-# the kernels in their right-hand sides, where the parameters were checked once, at
-# set-up. A kernel trusts its arguments: float arrays or scalars, in range, and the
-# first (state) argument already of the broadcast shape of them all (the public
-# functions broadcast it), because the kernels update their own temporaries in place.
-# A kernel never raises and never hides a NaN: NaN in gives NaN out, so a diverging
-# row stays visible to the integrator, which flags it. A smoothing of 0 skips the
-# softplus/tanh/logistic work altogether.
+# Each public law below validates its arguments (STYLE principle 3), then calls
+# the unchecked law of :mod:`.laws` that the models' right-hand sides call: one
+# implementation per law. The module-level names bind those laws, so that each
+# wrapper looks its law up here.
 
-
-def _softplus_ramp(t: FloatArray, scale: FloatArray | float) -> FloatArray:
-    """``scale · softplus(t / scale) = max(t, 0) + scale · log1p(exp(-|t| / scale))`` for scale > 0.
-
-    The same function as ``scale * np.logaddexp(0, t / scale)`` (to rounding), at
-    half the cost: ``exp`` and ``log1p`` are vectorised in NumPy, ``logaddexp`` is not.
-    """
-    soft = np.abs(t)
-    soft /= -scale
-    soft = np.log1p(np.exp(soft))
-    soft *= scale
-    soft += np.maximum(t, 0.0)
-    return soft
-
-
-def _ramp(t: FloatArray, scale: FloatArray | float) -> FloatArray:
-    """max(0, t), or scale·softplus(t/scale) where scale > 0 (smooth, -> t far above 0)."""
-    if not (isinstance(scale, np.ndarray) and scale.ndim):
-        # `not <= 0` rather than `> 0`, so that a NaN scale gives NaN, not the exact ramp
-        return _softplus_ramp(t, scale) if not scale <= 0 else np.maximum(t, 0.0)
-    smooth = scale > 0
-    if not smooth.any():
-        return np.maximum(t, 0.0)
-    soft = _softplus_ramp(t, np.where(smooth, scale, 1.0))
-    return soft if smooth.all() else np.where(smooth, soft, np.maximum(t, 0.0))
-
-
-def _ramp_slope(t: FloatArray, scale: FloatArray | float) -> FloatArray:
-    """d/dt of :func:`_ramp`: a unit step (0 at t = 0), or the logistic sigmoid where scale > 0."""
-    if not (isinstance(scale, np.ndarray) and scale.ndim):
-        return expit(t / scale) if not scale <= 0 else np.heaviside(t, 0.0)
-    smooth = scale > 0
-    safe = np.where(smooth, scale, 1.0)
-    return np.where(smooth, expit(t / safe), np.heaviside(t, 0.0))
-
-
-def _direction(v: FloatArray, v_eps: FloatArray | float) -> FloatArray:
-    """sign(v), or tanh(v / v_eps) where v_eps > 0."""
-    if not (isinstance(v_eps, np.ndarray) and v_eps.ndim):
-        return np.tanh(v / v_eps) if not v_eps <= 0 else np.sign(v)
-    smooth = v_eps > 0
-    return np.where(smooth, np.tanh(v / np.where(smooth, v_eps, 1.0)), np.sign(v))
-
-
-def _direction_slope(v: FloatArray, v_eps: FloatArray | float) -> FloatArray:
-    """d/dv of :func:`_direction`: 0 (exact sign), or sech²(v / v_eps) / v_eps where v_eps > 0."""
-    smooth = np.asarray(v_eps) > 0
-    safe = np.where(smooth, v_eps, 1.0)
-    t = np.tanh(v / safe)
-    return np.where(smooth, (1.0 - t * t) / safe, 0.0 * v)
+_softplus_ramp = laws.softplus_ramp
+_ramp = laws.smooth_ramp
+_progressive_spring_force = laws.spring_force
+_progressive_spring_stiffness = laws.spring_stiffness
+_damper_force = laws.damper_force
+_damper_damping = laws.damper_damping
+_dahl_friction_rate = laws.dahl_rate
+_regularised_coulomb = laws.coulomb_force
+_rubber_damping_coefficient = laws.rubber_damping
 
 
 # --------------------------------------------------------------------------- springs
@@ -243,38 +194,6 @@ def progressive_spring_force(
     return np.asarray(_progressive_spring_force(x, k, x_it, i, f_max, x_max, s, k_b), dtype=float)
 
 
-def _progressive_spring_force(
-    x: FloatArray,
-    k: FloatArray | float,
-    x_it: FloatArray | float,
-    i: FloatArray | float,
-    f_max: FloatArray | float,
-    x_max: FloatArray | float,
-    s: FloatArray | float,
-    k_b: FloatArray | float,
-) -> FloatArray:
-    """Kernel of :func:`progressive_spring_force` (unchecked; see the kernels' contract above).
-
-    Arguments in the public order, SI: deflection, stiffness, engagement, exponent,
-    max force, max deflection, smoothing, beyond-max stiffness (0 for none).
-    """
-    u = np.abs(x)
-    e = _ramp(u - x_it, s)
-    e /= x_max - x_it
-    # min(e,1)**i + i*max(e-1,0): the power law, then its tangent line (C1 at e = 1).
-    progressive = np.minimum(e, 1.0) ** i
-    progressive += i * np.maximum(e - 1.0, 0.0)
-    progressive *= f_max
-    if not _is_zero(k_b):  # the term is exactly 0 otherwise (for finite x)
-        progressive += k_b * _ramp(u - x_max, s)
-    progressive *= np.sign(x)
-    if _is_zero(k):  # a stop alone: k x would only add zeros
-        return progressive
-    force = k * x
-    force += progressive
-    return force
-
-
 def progressive_spring_stiffness(
     x: ArrayLike,
     stiffness: ArrayLike,
@@ -306,26 +225,6 @@ def progressive_spring_stiffness(
     )
     x = _full(x, k, x_it, i, f_max, x_max, s, k_b)
     return np.asarray(_progressive_spring_stiffness(x, k, x_it, i, f_max, x_max, s, k_b), dtype=float)
-
-
-def _progressive_spring_stiffness(
-    x: FloatArray,
-    k: FloatArray | float,
-    x_it: FloatArray | float,
-    i: FloatArray | float,
-    f_max: FloatArray | float,
-    x_max: FloatArray | float,
-    s: FloatArray | float,
-    k_b: FloatArray | float,
-) -> FloatArray:
-    """Kernel of :func:`progressive_spring_stiffness` (unchecked; arguments as :func:`_progressive_spring_force`)."""
-    u = np.abs(x)
-    span = x_max - x_it
-    e = _ramp(u - x_it, s) / span
-    # d/du [sign(x) P(|x|)] = P'(|x|): the stiffness is even.
-    dg_de = i * np.minimum(e, 1.0) ** (i - 1.0)
-    de_du = _ramp_slope(u - x_it, s) / span
-    return k + f_max * dg_de * de_du + k_b * _ramp_slope(u - x_max, s)
 
 
 # --------------------------------------------------------------------------- dampers
@@ -416,38 +315,6 @@ def damper_force(
     return np.asarray(_damper_force(v, c_b, c_r, r_h, v0, eps, v_eps), dtype=float)
 
 
-def _damper_force(
-    v: FloatArray,
-    c_bl: FloatArray | float,
-    c_rl: FloatArray | float,
-    r_h: FloatArray | float,
-    v0: FloatArray | float,
-    eps: FloatArray | float,
-    v_eps: FloatArray | float,
-) -> FloatArray:
-    """Kernel of :func:`damper_force` (unchecked; see the kernels' contract above).
-
-    Arguments in the public order, SI: velocity, bump and rebound low-speed slopes,
-    high-speed ratio, knee speed, knee smoothing, sign smoothing.
-    """
-    sgn = _direction(v, v_eps)
-    # c_lo = c_bl + (c_rl - c_bl) w with the rebound weight w = (1 + sgn)/2: 1 for
-    # v > 0, 0 for v < 0 (1/2 at v = 0, where F = 0 anyway).
-    c_lo = sgn + 1.0
-    c_lo *= 0.5
-    c_lo *= c_rl - c_bl
-    c_lo += c_bl
-    knee = np.abs(v)
-    knee -= v0
-    knee = _ramp(knee, eps)
-    # F = c_lo (v - sgn (1 - r_h) knee)
-    sgn *= 1.0 - r_h
-    sgn *= knee
-    force = v - sgn
-    force *= c_lo
-    return force
-
-
 def damper_damping(
     velocity: ArrayLike,
     bump_low_speed: ArrayLike,
@@ -478,29 +345,6 @@ def damper_damping(
     )
     v = _full(v, c_b, c_r, r_h, v0, eps, v_eps)
     return np.asarray(_damper_damping(v, c_b, c_r, r_h, v0, eps, v_eps), dtype=float)
-
-
-def _damper_damping(
-    v: FloatArray,
-    c_b: FloatArray | float,
-    c_r: FloatArray | float,
-    r_h: FloatArray | float,
-    v0: FloatArray | float,
-    eps: FloatArray | float,
-    v_eps: FloatArray | float,
-) -> FloatArray:
-    """Kernel of :func:`damper_damping` (unchecked; arguments as :func:`_damper_force`)."""
-    sgn = _direction(v, v_eps)
-    dsgn = _direction_slope(v, v_eps)
-    c_lo = c_b + (c_r - c_b) * 0.5 * (1.0 + sgn)
-    dc_lo = (c_r - c_b) * 0.5 * dsgn
-    a = np.abs(v)
-    knee = _ramp(a - v0, eps)
-    dknee = _ramp_slope(a - v0, eps)
-    # d/dv [sgn * knee(|v|)] = dsgn*knee + sgn*sign(v)*knee' = dsgn*knee + |sgn|*knee'.
-    inner = v - sgn * (1.0 - r_h) * knee
-    dinner = 1.0 - (1.0 - r_h) * (dsgn * knee + np.abs(sgn) * dknee)
-    return dc_lo * inner + c_lo * dinner
 
 
 # --------------------------------------------------------------------------- friction
@@ -555,26 +399,6 @@ def dahl_friction_rate(
     return np.asarray(_dahl_friction_rate(f, v, f_c, k0), dtype=float)
 
 
-def _dahl_friction_rate(
-    f: FloatArray,
-    v: FloatArray,
-    f_c: FloatArray | float,
-    k0: FloatArray | float,
-    out: FloatArray | None = None,
-) -> FloatArray:
-    """Kernel of :func:`dahl_friction_rate` (unchecked; see the kernels' contract above).
-
-    Arguments in the public order, SI: friction state, velocity (of the broadcast
-    shape), Coulomb force, pre-sliding stiffness. ``out``, if given, receives the
-    result (a column of the caller's state derivative, say).
-    """
-    # k0 v (1 - (F_f / F_c) sign v)
-    slip = np.sign(v)
-    slip *= f / f_c
-    slip = 1.0 - slip
-    return np.multiply(k0 * v, slip, out)
-
-
 def regularised_coulomb(
     velocity: ArrayLike,
     coulomb_force: ArrayLike,
@@ -606,11 +430,6 @@ def regularised_coulomb(
     _require(where, "coulomb_force", f_c >= 0, ">= 0 N", f_c)
     _require(where, "velocity_scale", v_eps > 0, "> 0 m/s", v_eps)
     return np.asarray(_regularised_coulomb(v, f_c, v_eps), dtype=float)
-
-
-def _regularised_coulomb(v: FloatArray, f_c: FloatArray | float, v_eps: FloatArray | float) -> FloatArray:
-    """Kernel of :func:`regularised_coulomb` (unchecked): velocity, Coulomb force, velocity scale, SI."""
-    return f_c * np.tanh(v / v_eps)
 
 
 # --------------------------------------------------------------------------- rubber
@@ -650,8 +469,4 @@ def rubber_damping_coefficient(
     return np.asarray(_rubber_damping_coefficient(k, eta, f_ref), dtype=float)
 
 
-def _rubber_damping_coefficient(
-    k: FloatArray | float, eta: FloatArray | float, f_ref: FloatArray | float
-) -> FloatArray:
-    """Kernel of :func:`rubber_damping_coefficient` (unchecked): stiffness, loss factor, frequency, SI."""
-    return eta * k / (2.0 * np.pi * f_ref)
+

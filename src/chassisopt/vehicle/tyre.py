@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigError
+from .laws import tyre_contact_force
 
 __all__ = [
     "point_contact_force",
@@ -95,25 +96,8 @@ def point_contact_force(
     return np.asarray(_point_contact_force(np.broadcast_to(rho, shape), rho_dot, c_z, d_z), dtype=float)
 
 
-def _point_contact_force(
-    rho: FloatArray,
-    rho_dot: FloatArray,
-    c_z: FloatArray | float,
-    d_z: FloatArray | float,
-) -> FloatArray:
-    """Kernel of :func:`point_contact_force`: no checks, never raises, NaN in gives NaN out.
-
-    Arguments in the public order, SI: deflection (already of the broadcast shape
-    of all four, as the result is built in place on it), deflection rate,
-    vertical stiffness, vertical damping. A model's right-hand side calls this
-    with parameters it checked once, at set-up.
-    """
-    force = c_z * rho
-    force += d_z * rho_dot
-    force = np.maximum(force, 0.0)
-    # Lift-off: 0 where rho <= 0. Multiplying by the mask (not np.where) keeps a NaN a NaN.
-    force *= rho > 0
-    return force
+# the unchecked law the wrapper above calls (the models call it from .laws directly)
+_point_contact_force = tyre_contact_force
 
 
 def enveloping_force(

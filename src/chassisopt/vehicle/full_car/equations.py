@@ -39,11 +39,11 @@ import numpy as np
 from scipy.sparse import csr_matrix
 
 from ...errors import ConfigError
-from ..components import _dahl_friction_rate, _damper_force, _progressive_spring_force
+from ..laws import dahl_rate, damper_force, spring_force
 from ..reference_car import ReferenceCar
 from .assembly import ANTI_ROLL_BAR, BUSHING, N_Q, PIVOT, SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z, Assembly
 
-__all__ = ["Designs", "RoadTable", "FullCarRHS", "STATE_NAMES", "N_STATES", "static_equilibrium"]
+__all__ = ["Designs", "RoadTable", "FullCarRHS", "STATE_NAMES", "N_STATES", "static_equilibrium", "static_residual"]
 
 N_POS = N_Q + 2
 V0 = N_POS  # first velocity column
@@ -220,11 +220,11 @@ class FullCarRHS:
         if self._largest(x, axis=None) > self.bump_threshold:
             rows, cols = np.nonzero(x > self.bump_x)
             xit = self.bump_x[rows, cols]
-            force[rows, cols] += _progressive_spring_force(x[rows, cols], 0.0, xit, self.bump_i[rows, cols],
+            force[rows, cols] += spring_force(x[rows, cols], 0.0, xit, self.bump_i[rows, cols],
                                                            self.bump_max, xit + self.bump_range, 0.0, 0.0)
         if -self._largest(-x, axis=None) < -self.rebound[0]:
             rows, cols = np.nonzero(x < -self.rebound[0])
-            force[rows, cols] += _progressive_spring_force(x[rows, cols], 0.0, *self.rebound, 0.0, 0.0)
+            force[rows, cols] += spring_force(x[rows, cols], 0.0, *self.rebound, 0.0, 0.0)
         return force
 
     def bushing_elastic(self, x: np.ndarray) -> np.ndarray:
@@ -234,7 +234,7 @@ class FullCarRHS:
         if self._largest(u, axis=None) > self.b_threshold:
             rows, cols = np.nonzero(u > self.x_b)
             xit = self.x_b[rows, cols]
-            force[rows, cols] += _progressive_spring_force(x[rows, cols], 0.0, xit, self.i_b[rows, cols],
+            force[rows, cols] += spring_force(x[rows, cols], 0.0, xit, self.i_b[rows, cols],
                                                            self.fmax_b[rows], xit + self.range_b, 0.0, 0.0)
         return force
 
@@ -265,7 +265,7 @@ class FullCarRHS:
         # suspension: compression-sense force = elastic - damper(extension speed) - friction
         v_ext = -rate[SUSPENSION]
         fs = self.suspension_elastic(delta[SUSPENSION])
-        fs -= _damper_force(v_ext, *self.damper)
+        fs -= damper_force(v_ext, *self.damper)
         fs -= yt[FF]
         f[SUSPENSION] = fs
         # tyres
@@ -307,7 +307,7 @@ class FullCarRHS:
         lateral *= self.c_alpha
         lateral += self.V * yt[FY]
         np.multiply(lateral, -1.0 / self.sigma_y, out=dyt[FY])
-        _dahl_friction_rate(yt[FF], v_ext, self.f_c, self.k0, dyt[FF])
+        dahl_rate(yt[FF], v_ext, self.f_c, self.k0, dyt[FF])
         return dy
 
 
@@ -316,7 +316,7 @@ class FullCarRHS:
 STATIC_UNKNOWNS = np.array([j for j in range(N_POS) if j not in (0, 1, 5)])
 
 
-def _static_residual(rhs: FullCarRHS, pos: np.ndarray, unknowns: np.ndarray = STATIC_UNKNOWNS) -> np.ndarray:
+def static_residual(rhs: FullCarRHS, pos: np.ndarray, unknowns: np.ndarray = STATIC_UNKNOWNS) -> np.ndarray:
     """Generalised force (N, N·m) on the *unknowns* at positions ``pos`` (n, 24), at rest."""
     y = np.zeros((pos.shape[0], N_STATES))
     y[:, :N_POS] = pos
@@ -357,7 +357,7 @@ def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40
     k = STATIC_UNKNOWNS.size
     step = 1e-7
     for _ in range(max_iter):
-        r = _static_residual(rhs, pos)
+        r = static_residual(rhs, pos)
         done |= np.all(np.abs(r) < tol, axis=1)
         done &= np.isfinite(r).all(axis=1)
         if done.all():
@@ -366,7 +366,7 @@ def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40
         for j, c in enumerate(STATIC_UNKNOWNS):
             shifted = pos.copy()
             shifted[:, c] += step
-            J[:, :, j] = (_static_residual(rhs, shifted) - r) / step
+            J[:, :, j] = (static_residual(rhs, shifted) - r) / step
         todo = ~done
         with np.errstate(all="ignore"):
             try:
@@ -376,6 +376,6 @@ def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40
         update = pos[todo]
         update[:, STATIC_UNKNOWNS] += dx
         pos[todo] = update
-    r = _static_residual(rhs, pos)
+    r = static_residual(rhs, pos)
     done = np.all(np.abs(r) < tol, axis=1) & np.isfinite(pos).all(axis=1)
     return pos, done

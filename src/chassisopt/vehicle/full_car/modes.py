@@ -28,7 +28,7 @@ from ...errors import ConfigError
 from ..components import progressive_spring_stiffness
 from ..reference_car import BUSHINGS
 from .assembly import ANTI_ROLL_BAR, BUSHING, COORDINATES, N_Q, PIVOT, SUSPENSION, TYRE_Z
-from .equations import N_POS, FullCarRHS, RoadTable, _static_residual, static_equilibrium
+from .equations import N_POS, FullCarRHS, RoadTable, static_residual, static_equilibrium
 
 __all__ = ["FullCarModes", "linearised_modes", "roll_stiffness", "seven_dof_frequencies", "MODE_GROUPS"]
 
@@ -82,7 +82,7 @@ def _jacobian_stiffness(rhs: FullCarRHS, pos: np.ndarray, step: float = 1e-7) ->
     n = pos.shape[0]
 
     def residual(p: np.ndarray) -> np.ndarray:
-        return _static_residual(rhs, p, full)
+        return static_residual(rhs, p, full)
 
     r0 = residual(pos)
     K = np.empty((n, N_POS, N_POS))
