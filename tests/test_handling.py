@@ -247,7 +247,7 @@ def test_results_converge_when_the_step_is_halved(model, sweep):
 def test_bushing_laws_are_inverted_to_machine_precision():
     """The deflection under a force, deep in the progressive zone too (up to 7 mm for a 0.5 mm linear limit)."""
     from chassisopt.vehicle.components import progressive_spring_force as law
-    from chassisopt.vehicle.handling import _invert_progressive
+    from chassisopt.vehicle.laws import spring_deflection as _invert_progressive
 
     rng = np.random.default_rng(0)
     force = rng.uniform(-8000.0, 8000.0, 500)

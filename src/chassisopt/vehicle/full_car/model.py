@@ -18,6 +18,7 @@ from ...simulate.base import FAILED, OK, Condition, Evaluation, Index, Model
 from ...space import DesignSpace, Variable
 from ..integrate import integrate
 from ..reference_car import BUSHINGS, ReferenceCar
+from ..road_cache import RoadTableCache
 from .assembly import COORDINATES, NOISE_PATHS, WHEELS, Assembly, assemble
 from .equations import N_POS, N_STATES, STATE_NAMES, Designs, FullCarRHS, RoadTable, static_equilibrium
 from .events import road_table
@@ -297,7 +298,7 @@ class FullCarRide(Model):
         self.space = DesignSpace(variables(self.car))
         self.ntf: NoiseTransferFunctions = load_noise_transfer_functions(parameters.noise_transfer_functions or None)
         self.conditions = tuple(self._condition(*c) for c in CONDITIONS)
-        self._roads: dict[str, RoadTable] = {}
+        self._roads: RoadTableCache[RoadTable] = RoadTableCache()
 
     def _condition(self, name: str, kind: str, speed: float) -> Condition:
         p = self.parameter_set
@@ -356,18 +357,17 @@ class FullCarRide(Model):
 
     def road(self, condition: str) -> RoadTable:
         """Effective road of *condition* (computed once per model, then cached)."""
-        if condition in self._roads:
-            return self._roads[condition]
+        return self._roads.get(condition, lambda: self._build_road(condition))
+
+    def _build_road(self, condition: str) -> RoadTable:
         cond = self.condition(condition)
         p = self.parameter_set
         c = cond.parameters
-        table = road_table(
+        return road_table(
             self.car, kind=c["kind"], speed_kmh=c["speed_kmh"], duration=c["duration"], time_step=p.time_step,
             grid_spacing=p.road_grid_spacing, lead_time=p.obstacle_lead_time, cleat_length=p.cleat_length,
             cleat_height=p.cleat_height, pothole_length=p.pothole_length, pothole_depth=p.pothole_depth,
             side=p.one_sided_pothole_side, road_class=p.road_class, road_seed=p.road_seed, fade_in=p.road_fade_in)
-        self._roads[condition] = table
-        return table
 
     def problem(self, X: np.ndarray, condition: str) -> FullCarProblem:
         """Set up *condition* for designs ``X``: right-hand side and static equilibrium."""
