@@ -15,7 +15,7 @@ What it prints:
    as a Markdown table (``docs/full_car_sweep.md``); where variables are inert, the
    measurements that say why: the bushings' static and largest deflections per event,
    the tyre deflection in the potholes against rim contact, and the sweep of the
-   linear limits and exponents with the strongest rubber data of PHYSICS §1.1.
+   linear limits and exponents with the strongest rubber data of docs/physics.md §1.1.
 
 CPU times are ``time.process_time()`` of this process (the reference) and, for
 the engine run, the CPU time of this process plus its worker processes
@@ -197,10 +197,10 @@ def _progressive_variables(model: FullCarRide) -> list[str]:
 
 
 def strongest_bushing_data(model: FullCarRide):
-    """The sweep of the linear limits and exponents with the bushing data at the top of PHYSICS §1.1.
+    """The sweep of the linear limits and exponents with the bushing data at the top of docs/physics.md §1.1.
 
     Every bushing's F_max at 10 kN with the shortest progressive zone (X_max - X_it = 3 mm)
-    and the deepest pothole of PHYSICS §2.3 (80 mm): the most the progressive zones can act
+    and the deepest pothole of docs/physics.md §2.3 (80 mm): the most the progressive zones can act
     with rubber data in the documented ranges. Obstacle events only (the rough road deflects
     the bushings least).
     """
@@ -274,15 +274,15 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
         "",
         "In 0.5 m the wheel does not reach the pothole's floor (the far-edge impact is the same at",
         "60 and 80 mm of depth, within 2 %), and the rim is not reached: the edge impact loads the",
-        "longitudinal bushings as the deflection table shows, and a deeper pothole within PHYSICS",
-        "§2.3 does not load them harder.",
+        "longitudinal bushings as the deflection table shows, and a deeper pothole within",
+        "docs/physics.md §2.3 does not load them harder.",
         "",
         "### The strongest progressive zones the documented rubber data allow",
         "",
         "The same sweep of the 16 linear limits and exponents, over the 8 obstacle events, with",
-        "every bushing's F_max at the top of PHYSICS §1.1 (10 kN, reference data 4-6 kN), the",
+        "every bushing's F_max at the top of docs/physics.md §1.1 (10 kN, reference data 4-6 kN), the",
         "shortest progressive zone (X_max - X_it = 3 mm, as the reference) and the deepest pothole",
-        f"of PHYSICS §2.3 (80 mm, reference 60 mm); `strongest_bushing_data` in the benchmark, {strong_s:.0f} s:",
+        f"of docs/physics.md §2.3 (80 mm, reference 60 mm); `strongest_bushing_data` in the benchmark, {strong_s:.0f} s:",
         "",
         "| variable | largest change of an index | index |",
         "|---|---:|---|",

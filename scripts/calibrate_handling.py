@@ -1,6 +1,6 @@
 """Calibrate the reference car of the handling model to the seed paper's Tab. 4 (computed column).
 
-Four targets, four parameters (PHYSICS §3.5): the steady yaw rate sets the
+Four targets, four parameters (docs/physics.md §3.5): the steady yaw rate sets the
 steering-system compliance, the sideslip the rear roll steer, the roll angle the
 front anti-roll bar, and the D50 of lateral acceleration the steering lag. The
 other parameters keep their defaults (steering ratio 17, λ_Ky 1.3, ...). The fit

@@ -1,4 +1,4 @@
-"""ISO 2631-1 weightings against the analytic values of PHYSICS §1.4."""
+"""ISO 2631-1 weightings against the analytic values of docs/physics.md §1.4."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from chassisopt.vehicle.comfort import (
 )
 
 FREQ = np.array([0.5, 1, 2, 4, 5, 6.3, 8, 10, 12.5, 16, 20, 31.5, 50, 80])
-# PHYSICS §1.4, analytic filter x 1000 [C].
+# docs/physics.md §1.4, analytic filter x 1000 [C].
 WK = np.array([418.2, 482.5, 531.4, 967.2, 1038.8, 1054.4, 1036.4, 988.4, 902.3, 768.7, 635.9, 404.8, 245.8, 132.4])
 WD = np.array([852.8, 1011.0, 890.2, 511.9, 409.1, 323.1, 253.1, 201.7, 160.9, 125.4, 100.2, 63.2, 38.8, 21.1])
 # Nominal 1/3-octave band centres 0.5-80 Hz.
@@ -33,7 +33,7 @@ def test_analytic_weighting_matches_table(kind: str, table: np.ndarray) -> None:
 def test_known_pitfalls() -> None:
     # Not doubled by (f6/f5)^2: Wk(1 Hz) is 0.4825, not 0.964.
     np.testing.assert_allclose(abs(weighting_response("Wk", 1.0)), 0.4825, rtol=2e-4)
-    # The printed Wd(10 Hz) = 0.212 is ~5 % off the exact filter's 0.2017 (flagged in PHYSICS).
+    # The printed Wd(10 Hz) = 0.212 is ~5 % off the exact filter's 0.2017 (flagged in docs/physics.md §1.4).
     assert abs(abs(weighting_response("Wd", 10.0)) / 0.212 - 1) > 0.04
     # Case-insensitive kind, any array shape.
     assert weighting_response("wk", np.ones((2, 3))).shape == (2, 3)

@@ -1,4 +1,4 @@
-"""Known answers and properties of the component force laws (PHYSICS §1.1–1.3)."""
+"""Known answers and properties of the component force laws (docs/physics.md §1.1–1.3)."""
 
 from __future__ import annotations
 
@@ -19,9 +19,9 @@ from chassisopt.vehicle.components import (
     rubber_damping_coefficient,
 )
 
-# PHYSICS §1.1 test set: K = 24 N/mm, X_it = 60 mm, X_max = 85 mm, F_max = 8000 N, i = 3 (SI here).
+# docs/physics.md §1.1 test set: K = 24 N/mm, X_it = 60 mm, X_max = 85 mm, F_max = 8000 N, i = 3 (SI here).
 SPRING = dict(stiffness=24e3, engagement=0.060, exponent=3.0, max_force=8000.0, max_deflection=0.085)
-# PHYSICS §1.2 test set: c_rl = 3000, c_bl = 1200 N·s/m, r_h = 0.35, V0 = 0.13 m/s.
+# docs/physics.md §1.2 test set: c_rl = 3000, c_bl = 1200 N·s/m, r_h = 0.35, V0 = 0.13 m/s.
 DAMPER = dict(bump_low_speed=1200.0, rebound_low_speed=3000.0, high_speed_ratio=0.35, knee_speed=0.13)
 
 

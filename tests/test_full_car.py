@@ -29,7 +29,7 @@ from chassisopt.vehicle.full_car.equations import N_POS, N_STATES
 from chassisopt.vehicle.integrate import integrate
 from chassisopt.vehicle.reference_car import ReferenceCar
 
-# the 36 names fixed with the handling model (BODY_VARIABLES.md)
+# the 36 names fixed with the handling model (docs/variables.md)
 BODY_VARIABLES = [
     f"{axle}_{name}" for axle in ("front", "rear") for name in (
         "spring_stiffness", "bump_stop_engagement", "bump_stop_exponent", "damper_bump_low_speed_ratio",
@@ -263,7 +263,7 @@ def test_modes_of_the_equations_match_the_assembled_stiffness(model):
 
 @pytest.mark.parametrize("bars", [(0.0, 0.0), (10440.0, 6000.0)], ids=["no_bars", "bars"])
 def test_stiffened_car_matches_the_seven_dof_car(bars):
-    # PHYSICS §2.7's 7-DOF values are for no anti-roll bar; with bars, the 7-DOF car gets the same ones
+    # docs/physics.md §2.7's 7-DOF values are for no anti-roll bar; with bars, the 7-DOF car gets the same ones
     car = ReferenceCar().evolve(front_anti_roll_bar=bars[0], rear_anti_roll_bar=bars[1])
     stiff = {f"{b}_stiffness": 1e3 * getattr(car, f"{b}_stiffness") for b in (
         "lca_front_bushing_x", "lca_front_bushing_y", "lca_rear_bushing_x", "lca_rear_bushing_y",

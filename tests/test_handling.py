@@ -24,7 +24,7 @@ from chassisopt.vehicle.handling import (
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-BODY_NAMES = [  # BODY_VARIABLES.md
+BODY_NAMES = [  # docs/variables.md
     f"{axle}_{name}" for axle in ("front", "rear")
     for name in ("spring_stiffness", "bump_stop_engagement", "bump_stop_exponent", "damper_bump_low_speed_ratio",
                  "damper_rebound_low_speed_ratio", "damper_high_speed_ratio")
@@ -205,7 +205,7 @@ def test_linear_range_matches_the_bicycle_model():
 
 
 def test_understeer_at_0_6_g_is_what_table_4_implies(model, sweep):
-    """PHYSICS §3.5(a): with i_s = 17, r = 13 deg/s needs a secant understeer gradient of 6.35 deg/g."""
+    """docs/physics.md §3.5(a): with i_s = 17, r = 13 deg/s needs a secant understeer gradient of 6.35 deg/g."""
     _, Y = sweep
     p = model.parameter_set
     ay = Y[0, column("lateral_acc")]

@@ -1,4 +1,4 @@
-"""Magic Formula tyre against PHYSICS §3.2's test values and its own structure."""
+"""Magic Formula tyre against docs/physics.md §3.2's test values and its own structure."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ def tyre() -> MagicFormulaTyre:
     return MagicFormulaTyre.shipped()
 
 
-# PHYSICS §3.2 [C]: F_z (N) -> K_yα (N/rad), F_y at α = 1, 2, 4, 6, 10 deg (ISO sign, shifts included)
+# docs/physics.md §3.2 [C]: F_z (N) -> K_yα (N/rad), F_y at α = 1, 2, 4, 6, 10 deg (ISO sign, shifts included)
 LATERAL = {
     2000: (-26609.0, [-435.1, -854.7, -1478.7, -1798.1, -1986.7]),
     3000: (-37467.0, [-613.4, -1214.7, -2131.8, -2611.1, -2892.0]),

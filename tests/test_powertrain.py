@@ -1,4 +1,4 @@
-"""Engine suspension physics against independent computations and PHYSICS.md §4.8 test values."""
+"""Engine suspension physics against independent computations and docs/physics.md §4.8 test values."""
 
 from pathlib import Path
 
@@ -30,7 +30,7 @@ from chassisopt.vehicle.powertrain import (
     torque_roll_axis,
 )
 
-# PHYSICS §4.7: the public NVHteam set (InputParameters.m): mount points and CG in mm, Euler angles in deg
+# docs/physics.md §4.7: the public NVHteam set (InputParameters.m): mount points and CG in mm, Euler angles in deg
 _NVH_CG = np.array([807.342, 153.998, 312.416]) * 1e-3
 _NVH_INERTIA = np.array([[5.163, 0.301, -0.368], [0.301, 3.458, 0.222], [-0.368, 0.222, 4.431]])
 _NVH_MASS = 122.922
@@ -428,7 +428,7 @@ def test_readme_engine_example_runs(capsys):
 
 
 def test_mass_controlled_mount_force_is_flat_with_rpm_and_proportional_to_stiffness():
-    # PHYSICS §4.6: above the rigid-body modes F ≈ K* F2 / (m Ω²), F2 ∝ ω²: flat with rpm, ∝ stiffness
+    # docs/physics.md §4.6: above the rigid-body modes F ≈ K* F2 / (m Ω²), F2 ∝ ω²: flat with rpm, ∝ stiffness
     model = EngineTwoMountsRod()
     rpm = np.linspace(3000.0, 6000.0, 7)
     k = model.local_stiffness(model.space.reference)
@@ -439,7 +439,7 @@ def test_mass_controlled_mount_force_is_flat_with_rpm_and_proportional_to_stiffn
         forces.append(np.abs(res.mount_force[0, :, 0, 2]))  # engine-side mount, vertical
     assert forces[0].max() / forces[0].min() < 1.05
     np.testing.assert_allclose(forces[1] / forces[0], 2.0, rtol=0.12)
-    # the same set and factor give the 22-25 N of PHYSICS §4.6 at the engine-side mount
+    # the same set and factor give the 22-25 N of docs/physics.md §4.6 at the engine-side mount
     assert 20.0 < forces[0].mean() < 26.0
 
 

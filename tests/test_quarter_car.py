@@ -73,7 +73,7 @@ def test_bad_parameters_are_reported():
 # ----------------------------------------------------------------------------- linear analysis
 
 def test_linearised_frequencies_match_physics():
-    # PHYSICS §2.7: m_s 354, m_u 40, k_s 24.13 kN/m, k_t 230 kN/m; c = 1800 N·s/m, no tyre damping
+    # docs/physics.md §2.7: m_s 354, m_u 40, k_s 24.13 kN/m, k_t 230 kN/m; c = 1800 N·s/m, no tyre damping
     m = QuarterCar(QuarterCarParameters(tyre=TyreVertical(vertical_damping=0.0)))
     ratio = 1800.0 / ((1200.0 + 3000.0) / 2)  # the damper's slope at rest is (c_bl + c_rl)/2
     X = designs(m, damper_bump_low_speed_ratio=[1.0, ratio], damper_rebound_low_speed_ratio=[1.0, ratio])
@@ -219,7 +219,7 @@ def test_bump_stop_acts_only_when_reached(model):
 def test_cleat_input_has_the_enveloped_shape(model):
     road = model._road(model.condition("cleat_30"))
     w = np.array(road.height)
-    # PHYSICS §1.6 regression: max effective height 25 mm over the 100 x 25 mm cleat
+    # docs/physics.md §1.6 regression: max effective height 25 mm over the 100 x 25 mm cleat
     assert abs(w.max() - 0.025) < 1e-4
     assert w[0] == 0.0 and w[-1] == 0.0
 

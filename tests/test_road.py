@@ -1,4 +1,4 @@
-"""Road inputs: obstacles and ISO 8608 random profiles (PHYSICS §1.5)."""
+"""Road inputs: obstacles and ISO 8608 random profiles (docs/physics.md §1.5)."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ from chassisopt.vehicle.road import (
     pothole,
 )
 
-B = 1.5  # m, track width of the PHYSICS coherence table
-# PHYSICS §1.5, rounded to 3 decimals; the exact value at 0.05 is 0.84147, printed 0.842.
+B = 1.5  # m, track width of the docs/physics.md §1.5 coherence table
+# docs/physics.md §1.5, rounded to 3 decimals; the exact value at 0.05 is 0.84147, printed 0.842.
 COHERENCE_TABLE = {0.02: 0.959, 0.05: 0.842, 0.1: 0.626, 0.2: 0.307, 0.5: 0.026, 1.0: 0.0003}
 TABLE_TOLERANCE = 1e-3
 

@@ -1,4 +1,4 @@
-"""Tyre vertical force and enveloping models (PHYSICS §1.6)."""
+"""Tyre vertical force and enveloping models (docs/physics.md §1.6)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from chassisopt.vehicle.tyre import (
 
 R0 = 0.316  # m, 205/55 R16
 CLEAT_HEIGHT, CLEAT_LENGTH = 0.025, 0.100
-# Cam spacing l_s = 0.8 · 2a. PHYSICS' cam regression values (0.240, 0.40/0.44/0.35 m) are reproduced
+# Cam spacing l_s = 0.8 · 2a. the cam regression value of docs/physics.md §1.6s (0.240, 0.40/0.44/0.35 m) are reproduced
 # with 2a = 130 mm (l_s = 104 mm, the fixed-footprint test's length), not with 2a(4 kN, 230 kN/m) = 117.7 mm.
 SPACING_PHYSICS = 0.8 * 0.130
 SPACING_MF = 0.8 * 2 * float(contact_half_length(4000.0, 230e3, R0))
@@ -83,7 +83,7 @@ def test_enveloping_force_tilts_backwards_when_climbing() -> None:
 def test_fixed_footprint_cleat(dx: float) -> None:
     x, z = _cleat_road(dx)
     w, slope = fixed_footprint(x, z, 0.130)
-    # PHYSICS [C]: 25 mm · 100/130 = 19.2 mm.
+    # docs/physics.md §1.6 [C]: 25 mm · 100/130 = 19.2 mm.
     np.testing.assert_allclose(w.max(), CLEAT_HEIGHT * CLEAT_LENGTH / 0.130, atol=0.05e-3)
     np.testing.assert_allclose(np.abs(slope).max(), CLEAT_HEIGHT / 0.130, rtol=1e-9)
 
@@ -115,7 +115,7 @@ def test_tandem_cam_physics_values(c_e: float, region: float) -> None:
 
 def test_tandem_cam_with_mf_swift_spacing() -> None:
     # The brief's interpretation, l_s = 0.8 · 2a(4 kN, 230 kN/m) = 94.2 mm. Reference values are the
-    # analytic cam over the continuous cleat (not PHYSICS, which used l_s = 104 mm): 25.0 mm, 0.261, 0.394 m.
+    # analytic cam over the continuous cleat (not docs/physics.md §1.6, which used l_s = 104 mm): 25.0 mm, 0.261, 0.394 m.
     dx = 1e-3
     x, z = _cleat_road(dx)
     w, tan_beta = _cam(x, z, spacing=SPACING_MF)

@@ -4,7 +4,7 @@
 
 The FMU is compiled from ``tests/fixtures/quarter_car_fmu.c`` with the system C
 compiler (nothing is downloaded); the road tables are the effective roads
-(tandem-cam envelope of the obstacle, PHYSICS §1.6) of the built-in quarter
+(tandem-cam envelope of the obstacle, docs/physics.md §1.6) of the built-in quarter
 car's running conditions on its half-step time grid, so the FMU sees the road
 the built-in model sees.
 """

@@ -84,11 +84,11 @@ class LinearQuarterCar(Model):
     Parameters
     ----------
     sprung_mass : float, kg, keyword-only
-        ``m_s``, default 354 kg (front corner, PHYSICS §2.7).
+        ``m_s``, default 354 kg (front corner, docs/physics.md §2.7).
     unsprung_mass : float, kg, keyword-only
         ``m_u``, default 40 kg.
     tyre_stiffness : float, N/m, keyword-only
-        ``k_t``, default 230 kN/m (205/55 R16, PHYSICS §1.6).
+        ``k_t``, default 230 kN/m (205/55 R16, docs/physics.md §1.6).
     speed_kmh : float, km/h, keyword-only
         Vehicle speed ``V``; default 60 km/h. The condition is named
         ``random_<speed rounded to km/h>`` (``random_60``).
@@ -128,7 +128,7 @@ class LinearQuarterCar(Model):
     autocorrelation ``E[w(t) w(t+τ)] = W δ(τ)`` with ``W = G/2`` (``= π S₀`` for
     a two-sided PSD ``S₀`` per rad/s). Here ``W = 2π² n0² Gd(n0) V`` (m²/s). The
     stationary covariance ``P`` solves ``A P + P Aᵀ + W B Bᵀ = 0``; a discrete
-    sequence held over steps ``Δt`` needs the variance ``W/Δt`` (PHYSICS §1.5).
+    sequence held over steps ``Δt`` needs the variance ``W/Δt`` (docs/physics.md §1.5).
     Both the quadrature of ``Gd(n)`` times the displacement transfer function
     and a time-domain simulation confirm it in the tests.
 

@@ -5,16 +5,16 @@ An external model (an FMU, a batch solver) hands back time histories; a
 definitions the built-in models use:
 
 ==================  ===========================================================================
-``pp``              peak to peak, ``max - min`` (PHYSICS §2.4: cleat and pothole accelerations)
+``pp``              peak to peak, ``max - min`` (docs/physics.md §2.4: cleat and pothole accelerations)
 ``rms``             root mean square ``sqrt(mean(y²))`` of the samples
 ``max``, ``min``    largest, smallest sample
 ``abs_max``         largest ``|y|`` (working space, e.g. ``travel_max``)
 ``mean``            mean of the samples
 ``weighted_rms``    ISO 2631-1 frequency-weighted RMS (Wk vertical, Wd horizontal), through
-                    :func:`chassisopt.vehicle.comfort.weighted_rms` (PHYSICS §1.4)
+                    :func:`chassisopt.iso2631.weighted_rms` (docs/physics.md §1.4)
 ``steady``          steady-state value: the mean over the last ``window`` seconds (default
-                    0.5 s, PHYSICS §3.4)
-``delay_50``        50 % delay D50 (PHYSICS §3.4): from the time ``reference`` reaches 50 % of
+                    0.5 s, docs/physics.md §3.4)
+``delay_50``        50 % delay D50 (docs/physics.md §3.4): from the time ``reference`` reaches 50 % of
                     its steady value (or from ``origin``) to the time the signal first reaches
                     50 % of its own, crossings interpolated linearly
 ``final``           the last sample
@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError, suggest
-from ..vehicle.comfort import weighted_rms as _comfort_weighted_rms
+from .. import iso2631
 from .base import Index, Sense
 
 __all__ = [
@@ -109,7 +109,7 @@ def weighted_rms(y: np.ndarray, time: np.ndarray, weighting: str, *, start: floa
     ----------
     y : ndarray of shape (n_designs, n_samples), m/s²
     time : ndarray of shape (n_samples,), s
-        Uniform, at >= 1000 Hz (:data:`chassisopt.vehicle.comfort.MIN_SAMPLING_RATE`).
+        Uniform, at >= 1000 Hz (:data:`chassisopt.iso2631.MIN_SAMPLING_RATE`).
     weighting : {"Wk", "Wd"}
     start : float, s, optional
         Samples before it are dropped after filtering (filter transient, run-in).
@@ -120,7 +120,7 @@ def weighted_rms(y: np.ndarray, time: np.ndarray, weighting: str, *, start: floa
     """
     fs = _uniform_rate(time)
     discard = 0.0 if start is None else max(0.0, start - float(time[0]))
-    return _comfort_weighted_rms(y, fs, weighting, discard=discard)
+    return iso2631.weighted_rms(y, fs, weighting, discard=discard)
 
 
 def steady_value(y: np.ndarray, time: np.ndarray, *, window: float = 0.5) -> np.ndarray:
@@ -160,7 +160,7 @@ def crossing_time(y: np.ndarray, time: np.ndarray, level: np.ndarray) -> np.ndar
 
 def delay_50(y: np.ndarray, time: np.ndarray, *, reference: np.ndarray | None = None, origin: float = 0.0,
              window: float = 0.5, level: float = 0.5) -> np.ndarray:
-    """50 % delay D50 of a step response (PHYSICS §3.4).
+    """50 % delay D50 of a step response (docs/physics.md §3.4).
 
     Parameters
     ----------

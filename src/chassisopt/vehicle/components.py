@@ -106,7 +106,7 @@ def _spring_parts(
     k_b = _as_float(where, "beyond_max_stiffness", 0.0 if beyond_max_stiffness is None else beyond_max_stiffness)
     _require(where, "stiffness", k >= 0, ">= 0 N/m", k)
     _require(where, "engagement", x_it >= 0, ">= 0 m", x_it)
-    # i < 1 has an infinite slope at the engagement point and makes the ODE stiff (PHYSICS §1.1).
+    # i < 1 has an infinite slope at the engagement point and makes the ODE stiff (docs/physics.md §1.1).
     _require(where, "exponent", i >= 1, ">= 1 (i < 1 gives an infinite slope at engagement)", i)
     _require(where, "max_force", f_max >= 0, ">= 0 N", f_max)
     gap = np.broadcast_arrays(x_max, x_it)
@@ -135,7 +135,7 @@ def progressive_spring_force(
 ) -> FloatArray:
     """Force of the progressive elastic law (spring + bump stop, or rubber bushing).
 
-    The seed paper's eq. 2 made odd in ``x`` (PHYSICS §1.1)::
+    The seed paper's eq. 2 made odd in ``x`` (docs/physics.md §1.1)::
 
         e(x) = max(0, (|x| - X_it) / (X_max - X_it))
         F(x) = K x + sign(x) F_max g(e)
@@ -183,7 +183,7 @@ def progressive_spring_force(
 
     Examples
     --------
-    >>> progressive_spring_force(0.070, 24e3, 0.060, 3.0, 8000.0, 0.085)  # PHYSICS §1.1
+    >>> progressive_spring_force(0.070, 24e3, 0.060, 3.0, 8000.0, 0.085)  # docs/physics.md §1.1
     array(2192.)
     """
     x, k, x_it, i, f_max, x_max, s, k_b = _spring_parts(
@@ -266,7 +266,7 @@ def damper_force(
     knee_smoothing: ArrayLike = 0.0,
     sign_smoothing: ArrayLike = 0.0,
 ) -> FloatArray:
-    """Force of the bilinear damper with a fixed knee speed (PHYSICS §1.2).
+    """Force of the bilinear damper with a fixed knee speed (docs/physics.md §1.2).
 
     ::
 
@@ -291,10 +291,10 @@ def damper_force(
         Knee speed ``V0`` (> 0); fixed model data, typically 0.1–0.2 m/s.
     knee_smoothing : array_like, m/s, optional
         ``ε``: if > 0, ``max(0, |v| - V0)`` becomes ``ε softplus((|v| - V0)/ε)``
-        (PHYSICS suggests 0.01 m/s). 0 (default) is exact.
+        (docs/physics.md §1.2 suggests 0.01 m/s). 0 (default) is exact.
     sign_smoothing : array_like, m/s, optional
         ``v_ε``: if > 0, the switch between rebound and bump (and ``sign(v)``)
-        becomes ``tanh(v/v_ε)`` (PHYSICS suggests 1e-3 m/s), so the slope at
+        becomes ``tanh(v/v_ε)`` (docs/physics.md §1.2 suggests 1e-3 m/s), so the slope at
         ``v = 0`` is the mean ``(c_rl + c_bl)/2`` instead of a jump. 0 is exact.
 
     Returns
@@ -304,7 +304,7 @@ def damper_force(
 
     Examples
     --------
-    >>> damper_force(0.52, 1200.0, 3000.0, 0.35, 0.13)  # PHYSICS §1.2
+    >>> damper_force(0.52, 1200.0, 3000.0, 0.35, 0.13)  # docs/physics.md §1.2
     array(799.5)
     """
     v, c_b, c_r, r_h, v0, eps, v_eps = _damper_parts(
@@ -356,7 +356,7 @@ def dahl_friction_rate(
     coulomb_force: ArrayLike,
     presliding_stiffness: ArrayLike,
 ) -> FloatArray:
-    """Time derivative of the Dahl (elasto-plastic) friction force (PHYSICS §1.3, model 2).
+    """Time derivative of the Dahl (elasto-plastic) friction force (docs/physics.md §1.3, model 2).
 
     ::
 
@@ -381,7 +381,7 @@ def dahl_friction_rate(
     coulomb_force : array_like, N
         Sliding (Coulomb) force level ``F_c`` (> 0).
     presliding_stiffness : array_like, N/m
-        Pre-sliding stiffness ``k0`` (> 0); PHYSICS [E]: 50–300 N/mm = 5e4–3e5 N/m.
+        Pre-sliding stiffness ``k0`` (> 0); docs/physics.md §1.3 [E]: 50–300 N/mm = 5e4–3e5 N/m.
 
     Returns
     -------
@@ -404,7 +404,7 @@ def regularised_coulomb(
     coulomb_force: ArrayLike,
     velocity_scale: ArrayLike,
 ) -> FloatArray:
-    """Regularised Coulomb friction ``F_f = F_c tanh(v / v_ε)`` (PHYSICS §1.3, model 1).
+    """Regularised Coulomb friction ``F_f = F_c tanh(v / v_ε)`` (docs/physics.md §1.3, model 1).
 
     Cheap and stateless, but it has no stick stiffness: near ``v = 0`` it acts as
     a viscous damper of coefficient ``F_c / v_ε``.
@@ -442,14 +442,14 @@ def rubber_damping_coefficient(
 ) -> FloatArray:
     """Kelvin–Voigt damping that matches a rubber loss factor at one frequency.
 
-    ``c = η K / ω_ref`` with ``ω_ref = 2π f_ref`` (PHYSICS §1.1): the parallel
+    ``c = η K / ω_ref`` with ``ω_ref = 2π f_ref`` (docs/physics.md §1.1): the parallel
     damper then dissipates like the hysteretic element at ``f_ref``; adequate over
     0–30 Hz for ``f_ref ≈ 15 Hz``.
 
     Parameters
     ----------
     stiffness : array_like of shape (n_designs, ...), N/m
-        (Dynamic) stiffness ``K`` (>= 0); PHYSICS: ``K_dyn = (1.2–2) K_static``.
+        (Dynamic) stiffness ``K`` (>= 0); docs/physics.md §1.1: ``K_dyn = (1.2–2) K_static``.
     loss_factor : array_like, -
         ``η`` (>= 0), typically 0.05–0.15.
     reference_frequency : array_like, Hz, optional

@@ -1,4 +1,4 @@
-"""Magic Formula tyre: lateral and longitudinal force, combined slip, relaxation (PHYSICS §3.1-3.2).
+"""Magic Formula tyre: lateral and longitudinal force, combined slip, relaxation (docs/physics.md §3.1-3.2).
 
 The formulas are those of MF 5.2 (Pacejka, *Tyre and Vehicle Dynamics*, 2006,
 §4.3.2), which MF 6.1 reduces to at nominal inflation pressure: ``PKY4`` (2 when
@@ -80,7 +80,7 @@ class MagicFormulaTyre:
     Examples
     --------
     >>> tyre = MagicFormulaTyre.shipped()
-    >>> round(float(tyre.lateral_force(np.radians(2.0), 4000.0)), 1)   # PHYSICS §3.2
+    >>> round(float(tyre.lateral_force(np.radians(2.0), 4000.0)), 1)   # docs/physics.md §3.2
     -1504.9
     """
 
@@ -143,7 +143,7 @@ class MagicFormulaTyre:
         """A copy with conicity and ply steer (``PHY1, PHY2, PVY1, PVY2``) set to 0.
 
         A vehicle model with the same tyre on both sides either mirrors these
-        shifts or drops them (PHYSICS §3.2); dropping them makes ``F_y`` odd in α.
+        shifts or drops them (docs/physics.md §3.2); dropping them makes ``F_y`` odd in α.
         """
         return replace(self, coefficients={**self.coefficients, **{k: 0.0 for k in LATERAL_SHIFTS}})
 

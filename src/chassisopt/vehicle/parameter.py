@@ -2,7 +2,7 @@
 
 Every parameter set of the built-in models (the quarter car, the reference car, the full-car
 ride model, the powertrain) declares its fields with :func:`parameter`, so tables, templates
-and reports read the unit and the source (PHYSICS.md tags [S], [C], [E], [M], calibration)
+and reports read the unit and the source (docs/physics.md tags [S], [C], [E], [M], calibration)
 from the field's metadata in one format.
 """
 

@@ -1,7 +1,7 @@
 """The reference car: a C-segment FWD hatchback, McPherson front, trailing-arm rear on a subframe.
 
 One frozen parameter set, SI units inside, every field with its unit and a
-source tag in its metadata (PHYSICS.md: [S] cited source, [C] computed,
+source tag in its metadata (docs/physics.md: [S] cited source, [C] computed,
 [E] engineering estimate, [M] formula from memory, ``calibration`` fitted to the
 seed paper by ``scripts/calibrate_handling.py``)::
 
@@ -72,17 +72,17 @@ class ReferenceCar:
     """
 
     # -- masses and inertias ------------------------------------------------------------
-    total_mass: float = _p(1330.0, "kg", "E", "test mass, driver and instrumentation included (PHYSICS 2.6)")
+    total_mass: float = _p(1330.0, "kg", "E", "test mass, driver and instrumentation included (docs/physics.md §2.6)")
     front_unsprung_mass: float = _p(40.0, "kg", "S/E", "front unsprung mass per corner, knuckle, wheel, half strut and LCA")
     rear_unsprung_mass: float = _p(35.0, "kg", "S/E", "rear unsprung mass per corner, wheel and trailing arm")
-    subframe_mass: float = _p(25.0, "kg", "E", "rear subframe (PHYSICS 2.1: 20-35 kg)")
+    subframe_mass: float = _p(25.0, "kg", "E", "rear subframe (docs/physics.md §2.1: 20-35 kg)")
     subframe_pitch_inertia: float = _p(1.5, "kg*m^2", "E", "rear subframe pitch inertia about its CG (1-2)")
     subframe_roll_inertia: float = _p(2.5, "kg*m^2", "E", "rear subframe roll inertia about its CG, 25 kg over 1.1 m")
-    body_roll_inertia: float = _p(420.0, "kg*m^2", "E", "sprung body I_xx about its CG (PHYSICS 2.6: 400-450)")
+    body_roll_inertia: float = _p(420.0, "kg*m^2", "E", "sprung body I_xx about its CG (docs/physics.md §2.6: 400-450)")
     body_pitch_inertia: float = _p(1800.0, "kg*m^2", "S/C", "sprung body I_yy about its CG (index I_yy/(m a b) about 0.95)")
-    body_yaw_inertia: float = _p(2000.0, "kg*m^2", "E", "sprung body I_zz about its CG (PHYSICS 2.6: 1900-2100)")
+    body_yaw_inertia: float = _p(2000.0, "kg*m^2", "E", "sprung body I_zz about its CG (docs/physics.md §2.6: 1900-2100)")
     rear_arm_pitch_inertia: float = _p(0.6, "kg*m^2", "E", "trailing arm pitch inertia about the wheel centre, 8 kg over 0.45 m")
-    wheel_spin_inertia: float = _p(0.9, "kg*m^2", "E", "spin inertia of a 16 in wheel and tyre (PHYSICS 1.6: 0.8-1.0)")
+    wheel_spin_inertia: float = _p(0.9, "kg*m^2", "E", "spin inertia of a 16 in wheel and tyre (docs/physics.md §1.6: 0.8-1.0)")
     gravity: float = _p(9.81, "m/s^2", "S", "gravitational acceleration")
 
     # -- layout ---------------------------------------------------------------------------
@@ -91,9 +91,9 @@ class ReferenceCar:
     cg_height: float = _p(0.54, "m", "S/E", "total CG height above ground (Escort 0.558)")
     front_track: float = _p(1.50, "m", "E", "front track")
     rear_track: float = _p(1.48, "m", "E", "rear track")
-    seat_behind_cg: float = _p(0.35, "m", "E", "driver's H-point behind the total CG (PHYSICS 2.4: 0.30-0.40)")
+    seat_behind_cg: float = _p(0.35, "m", "E", "driver's H-point behind the total CG (docs/physics.md §2.4: 0.30-0.40)")
     seat_lateral: float = _p(0.36, "m", "E", "H-point left of the centre line (left-hand drive)")
-    seat_height: float = _p(0.50, "m", "E", "seat cushion height above ground (PHYSICS 2.4)")
+    seat_height: float = _p(0.50, "m", "E", "seat cushion height above ground (docs/physics.md §2.4)")
 
     # -- front McPherson ----------------------------------------------------------------------
     strut_top_height: float = _p(0.75, "m", "E", "strut top mount T height; the knuckle pivots about T in side and front view")
@@ -108,7 +108,7 @@ class ReferenceCar:
     lca_bushing_height: float = _p(0.20, "m", "E", "LCA bushing height")
 
     # -- rear trailing arms on the subframe ------------------------------------------------
-    rear_arm_length: float = _p(0.45, "m", "E", "pivot ahead of the rear wheel centre (PHYSICS 2.1: 0.40-0.50)")
+    rear_arm_length: float = _p(0.45, "m", "E", "pivot ahead of the rear wheel centre (docs/physics.md §2.1: 0.40-0.50)")
     rear_arm_pivot_inboard: float = _p(0.10, "m", "E", "arm pivot inboard of the wheel centre")
     rear_arm_pivot_height: float = _p(0.33, "m", "E", "arm pivot height")
     rear_spring_lever_ratio: float = _p(0.70, "-", "E", "spring and damper seat lever over arm length (motion "
@@ -123,8 +123,8 @@ class ReferenceCar:
     subframe_mount_height: float = _p(0.38, "m", "E", "mount height")
 
     # -- springs and stops (at the wheel) ------------------------------------------------------
-    front_spring_stiffness: float = _p(24.1e3, "N/m", "C", "front wheel rate K, body 1.25 Hz (PHYSICS 2.6)")
-    rear_spring_stiffness: float = _p(21.4e3, "N/m", "C", "rear wheel rate K, body 1.45 Hz (PHYSICS 2.6)")
+    front_spring_stiffness: float = _p(24.1e3, "N/m", "C", "front wheel rate K, body 1.25 Hz (docs/physics.md §2.6)")
+    rear_spring_stiffness: float = _p(21.4e3, "N/m", "C", "rear wheel rate K, body 1.45 Hz (docs/physics.md §2.6)")
     front_bump_stop_engagement: float = _p(0.035, "m", "E", "front free jounce travel to the jounce bumper X_it "
                                            "(touched in the 40 km/h pothole, see full_car.model.variables)")
     rear_bump_stop_engagement: float = _p(0.032, "m", "E", "rear free jounce travel to the jounce bumper X_it")
@@ -146,7 +146,7 @@ class ReferenceCar:
                                    "rear anti-roll bar: roll moment per radian of relative left/right wheel "
                                    "travel over the track, (z_left - z_right)/rear_track, at the wheels (0: none)")
 
-    # -- dampers (at the wheel, PHYSICS 1.2) and friction (1.3) -----------------------------------
+    # -- dampers (at the wheel, docs/physics.md §1.2) and friction (1.3) -----------------------------------
     front_damper_bump_low_speed: float = _p(1200.0, "N*s/m", "E", "front reference c_bl")
     front_damper_rebound_low_speed: float = _p(3000.0, "N*s/m", "E", "front reference c_rl")
     front_damper_high_speed_ratio: float = _p(0.35, "-", "E", "front reference r_h")
@@ -184,7 +184,7 @@ class ReferenceCar:
     bushing_reference_frequency: float = _p(15.0, "Hz", "E", "frequency at which the Kelvin-Voigt damping matches eta")
 
     # -- tyres 205/55 R16 -----------------------------------------------------------------------
-    tyre: TyreVertical = _p(TyreVertical(), "-", "S/E", "vertical and enveloping data (PHYSICS 1.6)")
+    tyre: TyreVertical = _p(TyreVertical(), "-", "S/E", "vertical and enveloping data (docs/physics.md §1.6)")
     rim_radius: float = _p(0.2032, "m", "C", "rim radius, 16 in / 2")
     bottoming_offset: float = _p(0.01, "m", "S", "MF6.1 BOTTOM_OFFST")
     bottoming_stiffness: float = _p(2e6, "N/m", "S", "MF6.1 BOTTOM_STIFF, rim contact")

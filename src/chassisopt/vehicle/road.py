@@ -3,7 +3,7 @@
 Positions ``x`` are distances along the track in m, profile heights in m (z up).
 Discrete obstacles are sharp-edged and defined on the half-open interval
 ``start <= x < start + length``. Random roads follow ISO 8608 with waviness
-``w = 2`` (PHYSICS §1.5)::
+``w = 2`` (docs/physics.md §1.5)::
 
     Gd(n) = Gd(n0) (n / n0)^-2,    n0 = 0.1 cycles/m         (one-sided, m³)
 
@@ -181,7 +181,7 @@ class RoadClass:
 def _make_classes() -> MappingProxyType[str, RoadClass]:
     classes = {}
     for k, name in enumerate("ABCDEFGH"):
-        # Means 16e-6 * 4^k m³; the limits are the means x/÷ 2 (ISO 8608 Table, PHYSICS §1.5 [S]).
+        # Means 16e-6 * 4^k m³; the limits are the means x/÷ 2 (ISO 8608 Table, docs/physics.md §1.5 [S]).
         mean = 16e-6 * 4.0**k
         lower = 0.0 if name == "A" else mean / 2
         upper = math.inf if name == "H" else mean * 2
@@ -245,7 +245,7 @@ def _band_variance(gd0: float | FloatArray, n1: FloatArray | float, n2: FloatArr
 def iso8608_band_variance(road_class: str | float, n_min: ArrayLike, n_max: ArrayLike) -> FloatArray:
     """Profile variance in a band, closed form for ``w = 2``.
 
-    ``σ_z² = ∫ Gd dn = Gd(n0) n0² (1/n_min - 1/n_max)`` (PHYSICS §1.5).
+    ``σ_z² = ∫ Gd dn = Gd(n0) n0² (1/n_min - 1/n_max)`` (docs/physics.md §1.5).
 
     Parameters
     ----------
@@ -275,7 +275,7 @@ def isotropic_coherence(n: ArrayLike, track_width: ArrayLike) -> FloatArray:
     """Left/right coherence of an isotropic ``w = 2`` surface, ``γ = (2πnB) K1(2πnB)``.
 
     Cross-spectrum over auto-spectrum of two parallel tracks a distance ``B``
-    apart (PHYSICS §1.5 [C]); ``γ(0) = 1``. With ``B = 1.5 m``: 0.959 at
+    apart (docs/physics.md §1.5 [C]); ``γ(0) = 1``. With ``B = 1.5 m``: 0.959 at
     0.02 cycles/m, 0.626 at 0.1, 0.026 at 0.5. Measured roads are usually more
     coherent than this, so :func:`iso8608_profile` takes the function as a parameter.
 
@@ -329,7 +329,7 @@ def iso8608_profile(
         z_R(x) = Σ_k A_k [γ_k cos(2π n_k x + φ_k) + √(1 - γ_k²) cos(2π n_k x + ψ_k)]
 
     with ``n_k = k / L`` (``L`` the period), ``φ_k`` and ``ψ_k`` independent and
-    uniform on [0, 2π), ``γ_k = coherence(n_k, track_width)`` (PHYSICS §1.5, after
+    uniform on [0, 2π), ``γ_k = coherence(n_k, track_width)`` (docs/physics.md §1.5, after
     Loprencipe & Zoccali 2017). The amplitudes are ``A_k = √(2 Ḡ_k Δn)``,
     ``Δn = 1/L``, where ``Ḡ_k`` is the mean of ``Gd`` over the frequency bin
     ``[n_k - Δn/2, n_k + Δn/2]`` clipped to ``[n_min, n_max]``. In the interior this
@@ -354,7 +354,7 @@ def iso8608_profile(
     n_min, n_max : float, cycles/m, optional
         Band of the synthesised spectrum. Defaults 0.011 and 2.83 cycles/m:
         ``n_max = 2.83`` covers 0–30 Hz at up to 38 km/h and 0–47 Hz at 60 km/h
-        with margin over PHYSICS' 1.8 cycles/m minimum; below ``n_min`` (waves
+        with margin over the 1.8 cycles/m minimum of docs/physics.md §2.3; below ``n_min`` (waves
         over 90 m) a car responds quasi-statically. Frequencies below ``1/L``
         cannot be represented: the lowest bin is ``k = 1``. Keep ``n_max`` below the
         grid's Nyquist frequency ``1/(2 dx)`` or the samples alias.

@@ -1,4 +1,4 @@
-"""Tyre vertical force and enveloping of short obstacles (PHYSICS §1.6).
+"""Tyre vertical force and enveloping of short obstacles (docs/physics.md §1.6).
 
 Three pieces, in increasing fidelity:
 
@@ -107,7 +107,7 @@ def enveloping_force(
     vertical_stiffness: ArrayLike,
     vertical_damping: ArrayLike,
 ) -> tuple[FloatArray, FloatArray]:
-    """Vertical and fore-aft road force on the effective road plane (PHYSICS §1.6, option 4).
+    """Vertical and fore-aft road force on the effective road plane (docs/physics.md §1.6, option 4).
 
     ``F_n = max(0, C_z ρ + c_z ρ̇)`` (with lift-off), then ``F_z = F_n cos β`` and
     ``F_x = -F_n sin β``, ``tan β`` the effective slope: climbing a cleat
@@ -152,7 +152,7 @@ def contact_half_length(
     """Contact patch half-length, MF-Swift form ``a = R0 (q_ra2 ρ_z/R0 + q_ra1 √(ρ_z/R0))``.
 
     ``ρ_z = F_z / C_z`` (0 for a lifted tyre). Defaults from the TNO-style MF6.1
-    example property file (PHYSICS §1.6 [S]). At ``F_z = 4 kN`` and
+    example property file (docs/physics.md §1.6 [S]). At ``F_z = 4 kN`` and
     ``R0 = 0.316 m``: ``2a = 128 / 118 / 109 mm`` for ``C_z = 200 / 230 / 260 kN/m``.
 
     Parameters
@@ -227,7 +227,7 @@ def fixed_footprint(
     """Fixed-footprint effective road: moving average over the contact length.
 
     ``w(x) = (1/2a) ∫_{x-a}^{x+a} z(ξ) dξ`` and its exact slope
-    ``tan β = dw/dx = (z(x+a) - z(x-a)) / 2a`` (PHYSICS §1.6, option 2), with the
+    ``tan β = dw/dx = (z(x+a) - z(x-a)) / 2a`` (docs/physics.md §1.6, option 2), with the
     profile linear between grid points and constant beyond the ends. Any
     increasing grid; ``2a`` need not be a multiple of the spacing.
 
@@ -336,7 +336,7 @@ def tandem_cam(
     contour lies ``h(u) = b_e [1 - (1 - |u/a_e|^c_e)^(1/c_e)]`` above its lowest
     point. A cam centred at ``p`` resting on the road has its lowest point at
     ``w_cam(p) = max_{|ξ-p| <= a_e} [z(ξ) - h(ξ - p)]``. The cams sit at
-    ``x ± l_s/2`` (PHYSICS §1.6, option 4)::
+    ``x ± l_s/2`` (docs/physics.md §1.6, option 4)::
 
         w     = (w_front + w_rear) / 2
         tan β = (w_front - w_rear) / l_s
@@ -411,11 +411,11 @@ class TyreVertical:
     Parameters
     ----------
     unloaded_radius : float, m
-        ``R0``. Default 0.316 = 0.2032 + 0.55·0.205 [C, PHYSICS §1.6].
+        ``R0``. Default 0.316 = 0.2032 + 0.55·0.205 [C, docs/physics.md §1.6].
     vertical_stiffness : float, N/m
-        ``C_z``. Default 230e3, middle of 200–260 kN/m at 2.2–2.5 bar [E, PHYSICS §1.6].
+        ``C_z``. Default 230e3, middle of 200–260 kN/m at 2.2–2.5 bar [E, docs/physics.md §1.6].
     vertical_damping : float, N·s/m
-        ``c_z``. Default 100, inside 50–200 [E, PHYSICS §1.6].
+        ``c_z``. Default 100, inside 50–200 [E, docs/physics.md §1.6].
     contact_sqrt_coefficient : float, -
         ``Q_RA1`` of the contact length. Default 0.60147 [S, MF6.1 example .tir].
     contact_linear_coefficient : float, -

@@ -1,4 +1,4 @@
-"""Full-vehicle ride model (PHYSICS §2): a 3-D rigid-body car on the seed paper's ride events.
+"""Full-vehicle ride model (docs/physics.md §2): a 3-D rigid-body car on the seed paper's ride events.
 
 Structure (``assembly``): body with 6 DOF; McPherson front corners with wheel-centre
 vertical, longitudinal and lateral motion and wheel spin, the knuckle pivoting

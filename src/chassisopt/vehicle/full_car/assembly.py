@@ -2,7 +2,7 @@
 
 Every connector (spring, damper, bushing, anti-roll bar, tyre) has a deflection that is a
 *linear* function of the generalised coordinates (small displacements about the
-design position, PHYSICS §2.2 item 1)::
+design position, docs/physics.md §2.2 item 1)::
 
     δ = B p            p = (q, ψ_arm)  of shape (n_designs, 24)
     Q = -f B[:, :22]   generalised forces from the element forces f (δ-sense)
@@ -20,7 +20,7 @@ Generalised coordinates ``q`` (22, displacements from the design position, absol
 =====  ==========================================================================
 
 and the two massless lower control arms' plan-view yaw about their ball joint,
-``ψ_arm`` (22-23), first-order states (PHYSICS §2.2 item 4: the arm's
+``ψ_arm`` (22-23), first-order states (docs/physics.md §2.2 item 4: the arm's
 translations follow the ball joint L; its yaw obeys moment balance of its two
 bushings, elastic and Kelvin–Voigt). The knuckle pivots about the strut top T,
 so L moves by ``λ_L`` times the wheel centre relative to T, ``λ_L = (h_T - h_L)/(h_T - h_W)``.
@@ -68,8 +68,8 @@ TYRE_Y = slice(32, 36)
 #: deflection u = δ_left - δ_right of the axle's two suspension rows (wheel-equivalent jounce, m)
 ANTI_ROLL_BAR = slice(36, 38)
 
-#: Body attachment forces of the transfer-path noise synthesis (PHYSICS §2.5), 22 paths. The anti-roll
-#: bars' body reactions are not among them (PHYSICS §2.5 lists none): their element forces carry no weight
+#: Body attachment forces of the transfer-path noise synthesis (docs/physics.md §2.5), 22 paths. The anti-roll
+#: bars' body reactions are not among them (docs/physics.md §2.5 lists none): their element forces carry no weight
 #: in :attr:`Assembly.noise_paths`.
 NOISE_PATHS = (
     tuple(f"strut_top_{a}_{s}" for s in SIDES for a in ("x", "z"))
@@ -144,7 +144,7 @@ class _Kinematics:
         r = p - self.c
         J = np.zeros((3, 24))
         J[0, _col("body_x")], J[1, _col("body_y")], J[2, _col("body_z")] = 1.0, 1.0, 1.0
-        # Δx = θ z - ψ y ; Δy = ψ x - φ z ; Δz = φ y - θ x   (PHYSICS §2.2 item 1)
+        # Δx = θ z - ψ y ; Δy = ψ x - φ z ; Δz = φ y - θ x   (docs/physics.md §2.2 item 1)
         J[0, _col("body_pitch")], J[0, _col("body_yaw")] = r[2], -r[1]
         J[1, _col("body_yaw")], J[1, _col("body_roll")] = r[0], -r[2]
         J[2, _col("body_roll")], J[2, _col("body_pitch")] = r[1], -r[0]

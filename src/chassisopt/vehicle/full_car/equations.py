@@ -15,7 +15,7 @@ Element forces ``f`` (compression or deflection sense, 38 of them in the rows of
 ``(Q + G) / m`` with the shared diagonal mass ``m`` and gravity ``G``:
 
 - suspension: preload + K δ + bump stop (δ > X_it) + rebound stop, the bilinear
-  damper on the extension speed ``-δ̇`` (PHYSICS §1.2) and Dahl friction (§1.3);
+  damper on the extension speed ``-δ̇`` (docs/physics.md §1.2) and Dahl friction (§1.3);
 - the 16 design bushings: progressive law (§1.1, ``X_max = X_it + range``) plus a
   Kelvin–Voigt damper ``c = η K / ω_ref``; the arm pivots: linear plus Kelvin–Voigt;
 - anti-roll bars, front and rear: linear, ``f = K_arb / t² u`` on the left-minus-right

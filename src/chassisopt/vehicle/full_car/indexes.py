@@ -2,7 +2,7 @@
 
 Signals are sampled at ``fs`` (1 kHz by default) while the batch integrates:
 
-- seat accelerations at the driver's H-point, body-fixed (PHYSICS §2.4)::
+- seat accelerations at the driver's H-point, body-fixed (docs/physics.md §2.4)::
 
       a_x = ẍ_b + θ̈ z_S - ψ̈ y_S + g θ      (a tilted accelerometer sees g θ)
       a_z = z̈_b + φ̈ y_S - θ̈ x_S            (x_S, y_S, z_S from the body CG)

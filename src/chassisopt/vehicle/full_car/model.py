@@ -48,10 +48,10 @@ class FullCarParameters:
     car_file: str = _p("", "-", "-", "TOML vehicle file replacing `car` (empty: the reference car)")
     cleat_length: float = _p(0.100, "m", "S", "cleat length along the track (seed paper)")
     cleat_height: float = _p(0.025, "m", "S", "cleat height (seed paper)")
-    pothole_length: float = _p(0.5, "m", "E", "pothole length (PHYSICS 2.3; not given by the paper)")
-    pothole_depth: float = _p(0.06, "m", "E", "pothole depth (PHYSICS 2.3: 0.05-0.08)")
+    pothole_length: float = _p(0.5, "m", "E", "pothole length (docs/physics.md §2.3; not given by the paper)")
+    pothole_depth: float = _p(0.06, "m", "E", "pothole depth (docs/physics.md §2.3: 0.05-0.08)")
     one_sided_pothole_side: str = _p("left", "-", "E", "track of the one-sided pothole: left or right")
-    road_class: str = _p("C", "-", "E", "ISO 8608 class of the rough road (PHYSICS 2.3: B/C; paper: unknown)")
+    road_class: str = _p("C", "-", "E", "ISO 8608 class of the rough road (docs/physics.md §2.3: B/C; paper: unknown)")
     road_seed: int = _p(0, "-", "E", "seed of the rough road's random phases, the same road for every design")
     road_fade_in: float = _p(10.0, "m", "E", "raised-cosine fade-in of the random profile")
     obstacle_lead_time: float = _p(0.2, "s", "E", "time before the front cams touch the obstacle")
@@ -129,7 +129,7 @@ class FullCarParameters:
 
 # ------------------------------------------------------------------------------ variables
 
-#: (bushing, stiffness range N/mm) of the seed's Tab. 5 (BODY_VARIABLES.md).
+#: (bushing, stiffness range N/mm) of the seed's Tab. 5 (docs/variables.md).
 _BUSHING_RANGES = {
     "lca_front_bushing_x": (500.0, 1500.0),
     "lca_front_bushing_y": (5000.0, 10000.0),
@@ -145,11 +145,11 @@ _BUSHING_RANGES = {
 def variables(car: ReferenceCar | None = None) -> tuple[Variable, ...]:
     """The 36 body-suspension design variables, references from *car* (default: the reference car).
 
-    Names and ranges are shared with the handling model (BODY_VARIABLES.md).
+    Names and ranges are shared with the handling model (docs/variables.md).
     """
     car = car or ReferenceCar()
     out = []
-    # Bump-stop engagement: BODY_VARIABLES.md proposed 60/65 mm in 40-80/45-85 mm, but the seed's
+    # Bump-stop engagement: docs/variables.md proposed 60/65 mm in 40-80/45-85 mm, but the seed's
     # events then never reach the stop (the 40 km/h pothole, the hardest, peaks at 44 mm of
     # jounce front and 40 mm rear), which leaves engagement and exponent inert; the reference
     # car's jounce bumpers are touched at 35/32 mm instead, in ranges of 20-60 mm.
@@ -264,7 +264,7 @@ class FullCarRide(Model):
     Parameters
     ----------
     parameters : FullCarParameters, optional
-        Fixed data; default the reference C-segment car and the PHYSICS §2.3 events.
+        Fixed data; default the reference C-segment car and the docs/physics.md §2.3 events.
 
     Notes
     -----

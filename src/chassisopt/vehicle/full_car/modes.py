@@ -14,7 +14,7 @@ Both give ``K q = ω² M q`` with the diagonal mass; the body's x, y and yaw
 have no stiffness (the tyres' longitudinal and lateral forces are relaxed
 slip states, not springs) and come out as zero modes.
 :func:`roll_stiffness` is the static roll test of the same linearisation.
-:func:`seven_dof_frequencies` is the textbook 7-DOF vertical car (PHYSICS §2.7).
+:func:`seven_dof_frequencies` is the textbook 7-DOF vertical car (docs/physics.md §2.7).
 """
 
 from __future__ import annotations
@@ -202,7 +202,7 @@ def seven_dof_frequencies(*, sprung_mass: float, roll_inertia: float, pitch_iner
     """Undamped frequencies (Hz) of the 7-DOF vertical full car (body heave, pitch, roll, 4 wheels).
 
     Springs at the wheels (wheel rates), tyres as springs, anti-roll bars
-    (N·m/rad, default none as in PHYSICS §2.7) as a spring ``K_arb / t²`` on the
+    (N·m/rad, default none as in docs/physics.md §2.7) as a spring ``K_arb / t²`` on the
     left-minus-right spring deflection of the axle.
     Modes are named by their largest kinetic-energy share: ``bounce``, ``pitch``,
     ``roll``, ``front_hop``, ``rear_hop`` (the higher-energy one of each axle's pair).

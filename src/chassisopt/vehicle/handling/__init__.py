@@ -1,4 +1,4 @@
-"""Handling model: the ISO 7401 J-turn (step steer) of the C-segment car (PHYSICS §3).
+"""Handling model: the ISO 7401 J-turn (step steer) of the C-segment car (docs/physics.md §3).
 
 A nonlinear lateral-yaw-roll model at constant forward speed ``V``, four wheels
 with per-wheel load transfer and Magic Formula tyres with first-order
@@ -12,7 +12,7 @@ positive when the left side goes up)::
 
     y = [v_y, r, φ, φ̇, δ_rw, α'_FL, α'_FR, α'_RL, α'_RR]
 
-Equations (PHYSICS §3.1), with ``A = v̇_y + V r`` the lateral acceleration of
+Equations (docs/physics.md §3.1), with ``A = v̇_y + V r`` the lateral acceleration of
 the centre of gravity, ``m_s``, ``h_s`` the sprung mass and its height above
 the roll axis, ``I_xr = I_xs + m_s h_s²``::
 
@@ -24,7 +24,7 @@ the roll axis, ``I_xr = I_xs + m_s h_s²``::
     α_i = δ_i - atan((v_y + x_i r) / (V - y_i r))
 
 Suspension, per wheel at ``y_i = ±t/2``: the jounce ``-y_i φ`` loads the spring
-with its bump and rebound stops (seed eq. 2, PHYSICS §1.1), the extension speed
+with its bump and rebound stops (seed eq. 2, docs/physics.md §1.1), the extension speed
 ``y_i φ̇`` the bilinear damper (§1.2), and the car's anti-roll bar
 (``ReferenceCar.front_anti_roll_bar``, ``rear_anti_roll_bar``, the same bars as in
 the ride model) adds ``-y_i K_arb φ / (t²/2)``; their sum ``F_susp,i`` gives the roll moment
@@ -37,7 +37,7 @@ the ride model) adds ``-y_i K_arb φ / (t²/2)``; their sum ``F_susp,i`` gives t
 (one fixed-point pass: the load sensitivity changes the transfer by a few
 newtons). The tyre force is ``F_y,i = F_y0,ISO(-α'_i, F_z,i)`` on the left and
 ``-F_y0,ISO(α'_i, F_z,i)`` on the mirrored right-hand tyres, with the
-conicity/ply-steer shifts left out (PHYSICS §3.2), so that the car is
+conicity/ply-steer shifts left out (docs/physics.md §3.2), so that the car is
 left-right symmetric; its relaxation length
 ``σ_i = σ_α(F_z,i) + |K_yα(F_z,i)| / k_y,i`` adds the suspension's lateral
 compliance ``1/k_y`` at the wheel (§3.3).

@@ -36,7 +36,7 @@ def _first_crossing(t: np.ndarray, s: np.ndarray, level: np.ndarray, start: int)
 def step_response_metrics(t: np.ndarray, y: np.ndarray, *, origin: float, start: float,
                           steady_window: float, settle_window: float, settle_tolerance: float,
                           settle_floor: float = 0.0) -> dict[str, np.ndarray]:
-    """Steady state, D50, 90 % response time and overshoot of step responses (ISO 7401, PHYSICS §3.4).
+    """Steady state, D50, 90 % response time and overshoot of step responses (ISO 7401, docs/physics.md §3.4).
 
     Parameters
     ----------

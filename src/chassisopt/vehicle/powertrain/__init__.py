@@ -4,7 +4,7 @@ Modules: :mod:`.parameters` (powertrain, layouts, vehicle, file loading),
 :mod:`.assembly` (mount stiffness matrix), :mod:`.statics` (steady manoeuvres),
 :mod:`.modes` (modes, kinetic-energy decoupling, torque-roll axis),
 :mod:`.transmissibility` (uneven road), :mod:`.noise` (2nd-order run-up SPL),
-:mod:`.model` (the three built-in models). Physics: PHYSICS.md §4.
+:mod:`.model` (the three built-in models). Physics: docs/physics.md §4.
 """
 
 from .assembly import local_stiffness, mount_transforms, skew, stiffness_matrix

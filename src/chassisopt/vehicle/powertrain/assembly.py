@@ -1,4 +1,4 @@
-"""Stiffness of the powertrain on its mounts and rods (PHYSICS §4.1).
+"""Stiffness of the powertrain on its mounts and rods (docs/physics.md §4.1).
 
 The powertrain is a rigid body with ``q = [u_x, u_y, u_z, θ_x, θ_y, θ_z]`` at
 its centre of gravity in vehicle axes (m, rad). Mount ``i`` at ``r_i`` from the

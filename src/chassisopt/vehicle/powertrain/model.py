@@ -44,7 +44,7 @@ __all__ = ["EngineSuspension", "EngineThreeMounts", "EngineTwoMountsRod", "Engin
 #: Bumped when the equations change, so a study store never mixes results of two versions.
 EQUATIONS_VERSION = 2
 
-#: Admissible static stiffness of a mount along a local axis and of a rod, N/mm [E, PHYSICS §4.7 ranges widened].
+#: Admissible static stiffness of a mount along a local axis and of a rod, N/mm [E, docs/physics.md §4.7 ranges widened].
 MOUNT_STIFFNESS_RANGE = (30.0, 600.0)
 ROD_STIFFNESS_RANGE = (50.0, 500.0)
 
@@ -66,12 +66,12 @@ class EngineSuspension(Model):
     parameters : EngineSuspensionParameters, optional
         Fixed data; the layout defaults to the class's reference layout
         (``data/engine_layouts.toml``), the powertrain to the I4 + transaxle of
-        PHYSICS §4.7.
+        docs/physics.md §4.7.
 
     Notes
     -----
     Static cases use the static stiffness, the uneven road ``κ_d1 K (1 + jη)``,
-    the run-up ``κ_d2 K (1 + jη)`` (PHYSICS §4.9). A design whose stiffness
+    the run-up ``κ_d2 K (1 + jη)`` (docs/physics.md §4.9). A design whose stiffness
     matrix is not positive definite (mounts leaving a rigid-body motion free) is
     a failed row with that message.
     """

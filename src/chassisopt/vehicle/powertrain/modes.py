@@ -1,4 +1,4 @@
-"""Rigid-body modes, kinetic-energy decoupling and the torque-roll axis (PHYSICS §4.2).
+"""Rigid-body modes, kinetic-energy decoupling and the torque-roll axis (docs/physics.md §4.2).
 
 - Modes: ``K φ = ω² M φ`` with ``M = diag(m I3, I_CG)`` (batched over designs).
 - Kinetic-energy distribution of mode k in coordinate j:

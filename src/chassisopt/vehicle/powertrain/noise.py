@@ -1,4 +1,4 @@
-"""Second-order run-up noise of an in-line 4 (seed eq. (1), PHYSICS §4.5-4.6).
+"""Second-order run-up noise of an in-line 4 (seed eq. (1), docs/physics.md §4.5-4.6).
 
 Excitation at engine speed ω (crank angle θ = ωt), 2nd order Ω = 2ω, complex
 amplitudes of ``e^{jΩt}``:
@@ -18,7 +18,7 @@ Harmonic response with the dynamic stiffness ``K_din2 = κ_d2 K_stat (1 + jη)``
 Mount ``i`` passes ``F̂_i = K*_i Δ̂_i`` (vehicle axes, ``Δ̂_i = T_i q̂``) to the
 body; the pressure at the driver's ear is ``p̂ = Σ_ij F̂_ij TFA_ij(Ω)`` and
 ``SPL = 20 log10(|p̂| / 20 µPa)`` when the TFA phases are known, else the RSS
-``10 log10(Σ |F̂_ij TFA_ij|² / p_ref²)`` (PHYSICS §4.6, §4.9).
+``10 log10(Σ |F̂_ij TFA_ij|² / p_ref²)`` (docs/physics.md §4.6, §4.9).
 """
 
 from __future__ import annotations

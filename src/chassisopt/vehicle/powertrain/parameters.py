@@ -1,9 +1,9 @@
 """Fixed data of the engine suspension: powertrain, mounting layouts, vehicle, excitation.
 
 Every field carries ``unit`` and ``source`` in its metadata (source tags of
-PHYSICS.md: [S] cited source, [C] computed, [E] engineering estimate). The
+docs/physics.md: [S] cited source, [C] computed, [E] engineering estimate). The
 reference powertrain is the in-line 4 transverse petrol engine + transaxle of
-PHYSICS §4.7 (165 kg illustrative set); the reference layouts live in the
+docs/physics.md §4.7 (165 kg illustrative set); the reference layouts live in the
 package data file ``data/engine_layouts.toml``. Users describe their own car
 with a powertrain file (TOML, one key per :class:`Powertrain` field) and a
 layout file (TOML, a ``mount`` list), see :func:`load_powertrain` and
@@ -101,9 +101,9 @@ class Mount:
     stiffness : tuple of 3 float, N/mm
         Reference static stiffness along the local x, y, z axes. For a rod:
         axial (local x, the rod axis), transverse, vertical (the bushing
-        pendulum, about 5 N/mm, PHYSICS §4.1).
+        pendulum, about 5 N/mm, docs/physics.md §4.1).
     orientation : tuple of 3 float, deg
-        Euler angles of the local axes, ``R = Rz Ry Rx`` (PHYSICS §4.9).
+        Euler angles of the local axes, ``R = Rz Ry Rx`` (docs/physics.md §4.9).
     kind : {"mount", "rod"}
         A mount has three design stiffnesses; a rod one (axial), and only its
         axial deflection is limited (its transverse motion is swing).
@@ -267,10 +267,10 @@ class Powertrain:
     Parameters
     ----------
     mass : float, kg
-        165 kg, C-segment I4 + transaxle [E, PHYSICS §4.7].
+        165 kg, C-segment I4 + transaxle [E, docs/physics.md §4.7].
     inertia : tuple of 3 tuples of 3 float, kg·m²
-        Inertia tensor at the CG in vehicle axes, products as +∫xy dm (PHYSICS
-        §4.9) [E, §4.7 illustrative set].
+        Inertia tensor at the CG in vehicle axes, products as +∫xy dm
+        (docs/physics.md §4.9) [E, §4.7 illustrative set].
     crank_axis : tuple of 3 float, -
         Direction of the crankshaft (the torque axis), y for a transverse engine [E].
     crank_centre : tuple of 3 float, m
@@ -314,7 +314,7 @@ class Powertrain:
     final_drive_ratio: float = _p(4.0, "-", "E", "final-drive ratio")
     driveline_efficiency: float = _p(0.975, "-", "E", "gearbox + final drive efficiency")
     gas_torque_factor: float = _p(1.7, "-", "C", "2nd-order gas torque / mean torque at full load")
-    source: str = "E: PHYSICS.md 4.5, 4.7 (C-segment I4 1.6 L + transaxle)"
+    source: str = "E: docs/physics.md §4.5, 4.7 (C-segment I4 1.6 L + transaxle)"
 
     def __post_init__(self) -> None:
         where = "Powertrain"
@@ -337,7 +337,7 @@ class Powertrain:
         # a rigid body's principal moments are positive and obey the triangle inequality
         if principal[0] <= 0 or principal[0] + principal[1] < principal[2] * (1 - 1e-9):
             raise ConfigError(f"{where}: inertia has principal moments {np.round(principal, 4).tolist()} kg*m^2, "
-                              "not a rigid body (check the sign of the products of inertia, PHYSICS 4.9)")
+                              "not a rigid body (check the sign of the products of inertia, docs/physics.md §4.9)")
         object.__setattr__(self, "inertia", tuple(tuple(float(v) for v in row) for row in inertia))
         for f in fields(self):
             if f.name in ("inertia", "crank_axis", "crank_centre", "cylinder_axis", "source"):
@@ -367,7 +367,7 @@ class Powertrain:
 
     @property
     def third_gear_axle_torque(self) -> float:
-        """``T_e i_3 i_final η`` at full load, N·m (PHYSICS §4.3)."""
+        """``T_e i_3 i_final η`` at full load, N·m (docs/physics.md §4.3)."""
         return self.engine_max_torque * self.third_gear_ratio * self.final_drive_ratio * self.driveline_efficiency
 
     def full_load_torque(self, rpm: np.ndarray) -> np.ndarray:
@@ -395,7 +395,7 @@ def load_powertrain(path: str | Path) -> Powertrain:
 
 @dataclass(frozen=True)
 class LinearVehicle:
-    """Linearised vehicle for the floor transmissibility (PHYSICS §4.4, §4.8); SI units.
+    """Linearised vehicle for the floor transmissibility (docs/physics.md §4.4, §4.8); SI units.
 
     Degrees of freedom: body heave and pitch (without the powertrain),
     powertrain heave and pitch on its mounts, front and rear unsprung masses.
@@ -470,11 +470,11 @@ class EngineSuspensionParameters:
     Parameters
     ----------
     powertrain : Powertrain
-        Default: the reference I4 + transaxle of PHYSICS §4.7.
+        Default: the reference I4 + transaxle of docs/physics.md §4.7.
     layout : Layout or None
         Default None: the reference layout of the model class.
     vehicle : LinearVehicle
-        For the uneven-road transmissibility (PHYSICS §4.8).
+        For the uneven-road transmissibility (docs/physics.md §4.8).
     powertrain_file, layout_file, vehicle_file : str
         A TOML file replacing ``powertrain`` / ``layout`` / ``vehicle`` (relative
         paths are read from the working directory); empty: not used.
@@ -484,7 +484,7 @@ class EngineSuspensionParameters:
         empty: the shipped ``data/engine_acoustic_transfer.csv`` [E].
     gravity : float, m/s²
     braking_deceleration : float, g
-        Progressive braking, steady 1 g [E, PHYSICS §4.3 (1 or 0.8 g)].
+        Progressive braking, steady 1 g [E, docs/physics.md §4.3 (1 or 0.8 g)].
     cornering_acceleration : float, g
         Steady lateral acceleration, 1 g [E, §4.3].
     third_gear_acceleration : float, m/s²

@@ -1,4 +1,4 @@
-"""Steady manoeuvres (seed Tab. 3, PHYSICS §4.3): ``K_static q = F`` at the CG.
+"""Steady manoeuvres (seed Tab. 3, docs/physics.md §4.3): ``K_static q = F`` at the CG.
 
 Inertial loads are ``-m a`` at the CG, on top of gravity:
 
@@ -11,7 +11,7 @@ Inertial loads are ``-m a`` at the CG, on top of gravity:
 ==================  ===============================================================
 
 The sign of ``M_y`` makes forward drive rotate the engine top rearwards
-(θ_y < 0 moves a point above the CG towards -x), as PHYSICS §4.3 asks.
+(θ_y < 0 moves a point above the CG towards -x), as docs/physics.md §4.3 asks.
 """
 
 from __future__ import annotations

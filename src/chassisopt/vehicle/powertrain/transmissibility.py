@@ -1,4 +1,4 @@
-"""Floor transmissibility on an uneven road (PHYSICS §4.4, seed Tab. 3 "uneven road").
+"""Floor transmissibility on an uneven road (docs/physics.md §4.4, seed Tab. 3 "uneven road").
 
 A linearised vehicle in the vertical plane, six degrees of freedom::
 

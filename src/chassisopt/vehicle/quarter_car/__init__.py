@@ -1,10 +1,10 @@
 """The quarter car: the first built-in model (front corner of the C-segment car).
 
-Two masses on a vertical line (PHYSICS §2.6–2.7):
+Two masses on a vertical line (docs/physics.md §2.6–2.7):
 
 - the sprung body (``m_s``, a quarter of the sprung mass, front) carried by the
   suspension: a linear spring with progressive bump and rebound stops (seed
-  eq. 2, PHYSICS §1.1), a bilinear damper with a fixed knee speed (§1.2) and
+  eq. 2, docs/physics.md §1.1), a bilinear damper with a fixed knee speed (§1.2) and
   Dahl damper friction (§1.3, model 2) in parallel;
 - the wheel (``m_u``) on the tyre: a radial spring and damper with lift-off on
   the effective road of Schmeitz's tandem elliptical cams (§1.6, option 4), with

@@ -55,7 +55,7 @@ class QuarterCar(Model):
     Parameters
     ----------
     parameters : QuarterCarParameters, optional
-        Fixed data; default the C-segment front corner of PHYSICS §2.6.
+        Fixed data; default the C-segment front corner of docs/physics.md §2.6.
 
     Notes
     -----
@@ -71,7 +71,7 @@ class QuarterCar(Model):
     with ``body_acc_weighted_rms``, ``tyre_force_rms``, ``travel_max``. All
     indexes are minimised and in SI units.
 
-    Road class: "C" by default. The paper does not give it (PHYSICS §2.3: B/C).
+    Road class: "C" by default. The paper does not give it (docs/physics.md §2.3: B/C).
     On class C the body sees about 1 m/s² weighted, and the travel reaches the
     bump stop for short engagements, so the bump-stop variables act on the rough
     road too; class B (half the amplitude) is a smooth road where friction

@@ -29,13 +29,13 @@ class QuarterCarParameters:
     """Fixed (non-design) data of the quarter car; SI units throughout.
 
     Every field carries ``unit`` and ``source`` in its metadata
-    (``dataclasses.fields(QuarterCarParameters)``); source tags follow PHYSICS.md:
+    (``dataclasses.fields(QuarterCarParameters)``); source tags follow docs/physics.md:
     [S] cited source, [C] computed, [E] engineering estimate, [M] formula from memory.
 
     Parameters
     ----------
     sprung_mass : float, kg
-        Front-corner sprung mass, 1180 kg × 0.60 / 2 [C/E, PHYSICS §2.6–2.7].
+        Front-corner sprung mass, 1180 kg × 0.60 / 2 [C/E, docs/physics.md §2.6–2.7].
     unsprung_mass : float, kg
         Front unsprung mass per corner, 38–42 kg [S/E, §2.6].
     gravity : float, m/s²
