@@ -17,7 +17,7 @@ from chassisopt.vehicle.tyre import (
 
 R0 = 0.316  # m, 205/55 R16
 CLEAT_HEIGHT, CLEAT_LENGTH = 0.025, 0.100
-# Cam spacing l_s = 0.8 · 2a. the cam regression value of docs/physics.md §1.6s (0.240, 0.40/0.44/0.35 m) are reproduced
+# Cam spacing l_s = 0.8 · 2a. The cam regression values of docs/physics.md §1.6 (0.240, 0.40/0.44/0.35 m) are reproduced
 # with 2a = 130 mm (l_s = 104 mm, the fixed-footprint test's length), not with 2a(4 kN, 230 kN/m) = 117.7 mm.
 SPACING_PHYSICS = 0.8 * 0.130
 SPACING_MF = 0.8 * 2 * float(contact_half_length(4000.0, 230e3, R0))

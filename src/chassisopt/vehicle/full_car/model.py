@@ -149,7 +149,7 @@ def variables(car: ReferenceCar | None = None) -> tuple[Variable, ...]:
     """
     car = car or ReferenceCar()
     out = []
-    # Bump-stop engagement: docs/variables.md proposed 60/65 mm in 40-80/45-85 mm, but the seed's
+    # Bump-stop engagement: an engagement of 60/65 mm in 40-80/45-85 mm was the first choice, but the seed's
     # events then never reach the stop (the 40 km/h pothole, the hardest, peaks at 44 mm of
     # jounce front and 40 mm rear), which leaves engagement and exponent inert; the reference
     # car's jounce bumpers are touched at 35/32 mm instead, in ranges of 20-60 mm.
