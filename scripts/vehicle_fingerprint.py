@@ -32,8 +32,8 @@ VEHICLE_MODELS = (
 )
 
 
-def fingerprint(name: str, n_designs: int, seed: int) -> tuple[str, float]:
-    """SHA-256 of model *name* on *n_designs* seeded designs, and the seconds it took."""
+def fingerprint(name: str, n_designs: int, seed: int) -> tuple[str, float, int]:
+    """SHA-256 of model *name* on *n_designs* seeded designs, the seconds it took and the rows that succeeded."""
     model = build_builtin(name)
     rng = np.random.default_rng(seed)
     U = rng.random((n_designs, len(model.space)))
@@ -46,7 +46,7 @@ def fingerprint(name: str, n_designs: int, seed: int) -> tuple[str, float]:
     digest.update(np.ascontiguousarray(evaluation.Y, dtype=np.float64).tobytes())
     digest.update("\n".join(map(str, evaluation.status)).encode())
     digest.update("\n".join(model.index_names).encode())
-    return digest.hexdigest(), elapsed
+    return digest.hexdigest(), elapsed, int(evaluation.ok.sum())
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -56,8 +56,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=20261220, help="seed of the designs")
     args = parser.parse_args(argv)
     for name in args.models:
-        digest, elapsed = fingerprint(name, args.n, args.seed)
-        print(f"{name:26s} {digest}  ({elapsed:.1f} s)", flush=True)
+        digest, elapsed, ok = fingerprint(name, args.n, args.seed)
+        print(f"{name:26s} {digest}  ({ok}/{args.n} rows ok, {elapsed:.1f} s)", flush=True)
 
 
 if __name__ == "__main__":

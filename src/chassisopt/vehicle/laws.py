@@ -25,19 +25,20 @@ its deflection or velocity (a spring compressed by ``x > 0`` pushes with
 ``F > 0``; a damper extending at ``v > 0`` resists with ``F > 0``). The model
 that assembles the elements applies ``-F`` to the moving end.
 
-=========================  =====================================================
-Law                        Used for
-=========================  =====================================================
-:func:`spring_force`       coil spring + bump/rebound stop, rubber bushing, mount
-:func:`spring_stiffness`   its tangent, for linearised modes
-:func:`spring_deflection`  its inverse (quasi-static compliances)
-:func:`damper_force`       three-parameter bilinear damper
-:func:`damper_damping`     its tangent, for linearised modes
-:func:`dahl_rate`          Dahl (elasto-plastic) friction state
-:func:`coulomb_force`      regularised Coulomb friction
-:func:`rubber_damping`     Kelvin–Voigt damping of a rubber element
-:func:`tyre_contact_force` radial tyre spring and damper with lift-off
-=========================  =====================================================
+================================  ==============================================
+Law                               Used for
+================================  ==============================================
+:func:`spring_force`              coil spring + bump/rebound stop, rubber bushing, mount
+:func:`spring_stiffness`          its tangent, for linearised modes
+:func:`spring_deflection`         its inverse (quasi-static compliances)
+:func:`damper_force`              three-parameter bilinear damper
+:func:`damper_damping`            its tangent, for linearised modes
+:func:`dahl_rate`                 Dahl (elasto-plastic) friction state
+:func:`coulomb_force`             regularised Coulomb friction
+:func:`rubber_damping`            Kelvin–Voigt damping of a rubber element
+:func:`dynamic_stiffness_factor`  complex stiffness ratio of rubber (engine mounts)
+:func:`tyre_contact_force`        radial tyre spring and damper with lift-off
+================================  ==============================================
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ __all__ = [
     "dahl_rate",
     "coulomb_force",
     "rubber_damping",
+    "dynamic_stiffness_factor",
     "tyre_contact_force",
 ]
 
@@ -510,6 +512,26 @@ def rubber_damping(k: FloatArray | float, eta: FloatArray | float, f_ref: FloatA
     ndarray or float, N·s/m
     """
     return eta * k / (2.0 * np.pi * f_ref)
+
+
+def dynamic_stiffness_factor(dynamic_factor: float, loss_factor: float) -> complex:
+    """Ratio ``K* / K_static = κ_d (1 + jη)`` of a rubber element in the frequency domain (docs/physics.md §4.1).
+
+    The frequency-domain counterpart of :func:`rubber_damping`: the engine-suspension
+    models multiply the static stiffness of every mount by it.
+
+    Parameters
+    ----------
+    dynamic_factor : float, -
+        ``κ_d = K_dyn / K_static`` (1.2–2 for rubber).
+    loss_factor : float, -
+        ``η`` (0.05–0.15 for rubber).
+
+    Returns
+    -------
+    complex, -
+    """
+    return dynamic_factor * (1 + 1j * loss_factor)
 
 
 # --------------------------------------------------------------------------- tyre

@@ -251,6 +251,21 @@ class MagicFormulaTyre:
         fz, g = self._check("relaxation_length", vertical_load=vertical_load, camber=camber)
         return self._relaxation_length(np.maximum(fz, 0.0), g)
 
+    # -- unchecked forms for a model's right-hand side ---------------------------------
+    # A model checks its states once per design at set-up and must never raise on a diverging
+    # row (NaN in, NaN out), so its right-hand side calls these instead of the checking methods.
+    def lateral_force_unchecked(self, alpha: FloatArray, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        """:meth:`lateral_force` without the argument checks (ISO sign; N for ``α`` in rad, ``F_z`` in N)."""
+        return self._lateral(alpha, fz, g)[0]
+
+    def cornering_stiffness_unchecked(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        """:meth:`cornering_stiffness` without the checks, for ``F_z >= 0`` (N), N/rad."""
+        return self._cornering_stiffness(fz, g)
+
+    def relaxation_length_unchecked(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        """:meth:`relaxation_length` without the checks, for ``F_z >= 0`` (N), m."""
+        return self._relaxation_length(fz, g)
+
     # -- kernels (unchecked) --------------------------------------------------------
     def _relaxation_length(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
         c = self._c  # type: ignore[attr-defined]

@@ -118,7 +118,7 @@ class HandlingRHS:
     def _tyre_forces(self, slip: np.ndarray, fz: np.ndarray) -> np.ndarray:
         # vehicle convention: F_y = F_y0,ISO(-α) on the left; the right-hand tyres are mounted mirrored,
         # F_y = -F_y0,ISO(α), so that the car is left-right symmetric (the curvature E_y is not odd in α)
-        return self.tyre._lateral(self.mirror * slip, fz)[0] * -self.mirror
+        return self.tyre.lateral_force_unchecked(self.mirror * slip, fz) * -self.mirror
 
     def __call__(self, t: float, s: np.ndarray) -> np.ndarray:
         p = self.p
@@ -156,8 +156,8 @@ class HandlingRHS:
         vx_w = V - self.y * r[:, None]
         alpha = delta - np.arctan2(vy[:, None] + self.x * r[:, None], vx_w)
         tyre = self.tyre
-        sigma = tyre._relaxation_length(np.maximum(fz_all, 0.0)) \
-            + np.abs(tyre._cornering_stiffness(np.maximum(fz_all, 0.0), 0.0)) * self.lateral_compliance
+        sigma = tyre.relaxation_length_unchecked(np.maximum(fz_all, 0.0)) \
+            + np.abs(tyre.cornering_stiffness_unchecked(np.maximum(fz_all, 0.0), 0.0)) * self.lateral_compliance
         # a wheel about to lift has a vanishing relaxation length; 5 cm keeps V/σ within the RK4
         # step's stability (its force is small there anyway)
         sigma = np.maximum(sigma, 0.05)

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import ConfigError
+from ..laws import dynamic_stiffness_factor
 from .assembly import mount_stiffness_vehicle, mount_transforms, stiffness_matrix
 from .parameters import Layout, Powertrain
 
@@ -210,7 +211,7 @@ def run_up_response(layout: Layout, powertrain: Powertrain, k_local: np.ndarray,
     rpm = np.asarray(rpm, dtype=float)
     freq = rpm / 30.0
     Omega = 2 * np.pi * freq
-    factor = dynamic_factor * (1 + 1j * loss_factor)
+    factor = dynamic_stiffness_factor(dynamic_factor, loss_factor)
     k_dyn = factor * k_local
     K = stiffness_matrix(layout, np.asarray(k_local, dtype=float))
     M = powertrain.mass_matrix
