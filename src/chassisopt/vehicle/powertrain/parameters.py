@@ -42,7 +42,6 @@ LAYOUT_NAMES = ("three_mounts", "two_mounts_rod", "three_mounts_rod")
 _AXES = ("x", "y", "z")
 
 
-
 def _in(unit: str) -> str:
     return "" if unit in ("-", "") else f" in {unit}"
 
