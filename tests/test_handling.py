@@ -24,7 +24,7 @@ from chassisopt.vehicle.handling import (
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-BODY_NAMES = [  # BODY_VARIABLES.md
+BODY_NAMES = [  # docs/variables.md
     f"{axle}_{name}" for axle in ("front", "rear")
     for name in ("spring_stiffness", "bump_stop_engagement", "bump_stop_exponent", "damper_bump_low_speed_ratio",
                  "damper_rebound_low_speed_ratio", "damper_high_speed_ratio")
@@ -205,7 +205,7 @@ def test_linear_range_matches_the_bicycle_model():
 
 
 def test_understeer_at_0_6_g_is_what_table_4_implies(model, sweep):
-    """PHYSICS §3.5(a): with i_s = 17, r = 13 deg/s needs a secant understeer gradient of 6.35 deg/g."""
+    """docs/physics.md §3.5(a): with i_s = 17, r = 13 deg/s needs a secant understeer gradient of 6.35 deg/g."""
     _, Y = sweep
     p = model.parameter_set
     ay = Y[0, column("lateral_acc")]
@@ -247,7 +247,7 @@ def test_results_converge_when_the_step_is_halved(model, sweep):
 def test_bushing_laws_are_inverted_to_machine_precision():
     """The deflection under a force, deep in the progressive zone too (up to 7 mm for a 0.5 mm linear limit)."""
     from chassisopt.vehicle.components import progressive_spring_force as law
-    from chassisopt.vehicle.handling import _invert_progressive
+    from chassisopt.vehicle.laws import spring_deflection as _invert_progressive
 
     rng = np.random.default_rng(0)
     force = rng.uniform(-8000.0, 8000.0, 500)

@@ -1,4 +1,4 @@
-"""Magic Formula tyre: lateral and longitudinal force, combined slip, relaxation (PHYSICS §3.1-3.2).
+"""Magic Formula tyre: lateral and longitudinal force, combined slip, relaxation (docs/physics.md §3.1-3.2).
 
 The formulas are those of MF 5.2 (Pacejka, *Tyre and Vehicle Dynamics*, 2006,
 §4.3.2), which MF 6.1 reduces to at nominal inflation pressure: ``PKY4`` (2 when
@@ -80,7 +80,7 @@ class MagicFormulaTyre:
     Examples
     --------
     >>> tyre = MagicFormulaTyre.shipped()
-    >>> round(float(tyre.lateral_force(np.radians(2.0), 4000.0)), 1)   # PHYSICS §3.2
+    >>> round(float(tyre.lateral_force(np.radians(2.0), 4000.0)), 1)   # docs/physics.md §3.2
     -1504.9
     """
 
@@ -143,7 +143,7 @@ class MagicFormulaTyre:
         """A copy with conicity and ply steer (``PHY1, PHY2, PVY1, PVY2``) set to 0.
 
         A vehicle model with the same tyre on both sides either mirrors these
-        shifts or drops them (PHYSICS §3.2); dropping them makes ``F_y`` odd in α.
+        shifts or drops them (docs/physics.md §3.2); dropping them makes ``F_y`` odd in α.
         """
         return replace(self, coefficients={**self.coefficients, **{k: 0.0 for k in LATERAL_SHIFTS}})
 
@@ -250,6 +250,21 @@ class MagicFormulaTyre:
         """Lateral relaxation length ``σ_α`` (MF 5.2), m."""
         fz, g = self._check("relaxation_length", vertical_load=vertical_load, camber=camber)
         return self._relaxation_length(np.maximum(fz, 0.0), g)
+
+    # -- unchecked forms for a model's right-hand side ---------------------------------
+    # A model checks its states once per design at set-up and must never raise on a diverging
+    # row (NaN in, NaN out), so its right-hand side calls these instead of the checking methods.
+    def lateral_force_unchecked(self, alpha: FloatArray, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        """:meth:`lateral_force` without the argument checks (ISO sign; N for ``α`` in rad, ``F_z`` in N)."""
+        return self._lateral(alpha, fz, g)[0]
+
+    def cornering_stiffness_unchecked(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        """:meth:`cornering_stiffness` without the checks, for ``F_z >= 0`` (N), N/rad."""
+        return self._cornering_stiffness(fz, g)
+
+    def relaxation_length_unchecked(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        """:meth:`relaxation_length` without the checks, for ``F_z >= 0`` (N), m."""
+        return self._relaxation_length(fz, g)
 
     # -- kernels (unchecked) --------------------------------------------------------
     def _relaxation_length(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
