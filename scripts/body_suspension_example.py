@@ -23,7 +23,7 @@ import argparse
 import time
 from pathlib import Path
 
-from chassisopt.vehicle.body_suspension import study_file
+from chassisopt.templates import body_suspension_study
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,7 +40,7 @@ def main() -> None:
     parser.add_argument("--output", type=Path, default=ROOT / "examples" / "body_suspension.toml")
     args = parser.parse_args()
     start = time.perf_counter()
-    text = study_file(name=args.name, n=args.n, validation=args.validation, candidates=args.candidates,
+    text = body_suspension_study(name=args.name, n=args.n, validation=args.validation, candidates=args.candidates,
                       verify=args.verify, ride_slack=args.ride_slack, jturn_slack=args.jturn_slack)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding="utf-8")

@@ -107,7 +107,7 @@ def _quarter_car(folder: Path) -> Path:
 
 
 def _body_suspension(folder: Path) -> Path:
-    from chassisopt.vehicle.body_suspension import study_file
+    from chassisopt.templates import body_suspension_study as study_file
 
     text = study_file(name="fingerprint-body", n=64, validation=16, executor="serial", candidates=20_000, verify=20)
     folder.mkdir(parents=True)

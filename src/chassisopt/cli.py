@@ -588,10 +588,10 @@ def demo_cmd(path: Path = typer.Argument(Path("chassisopt-demo"), help="a new fo
     sizes = dict(name="demo", n=n or default_n, validation=validation, executor=executor, candidates=candidates,
                  verify=verify)
     if model == "full_car":
-        from .vehicle.body_suspension import study_file
+        from .templates import body_suspension_study
 
         typer.echo("simulating the reference car for the constraints ...")
-        text = study_file(**sizes)
+        text = body_suspension_study(**sizes)
     else:
         text = study_template(model, **sizes)
     path.mkdir(parents=True, exist_ok=True)

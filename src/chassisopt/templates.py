@@ -11,7 +11,7 @@ from .registry import builtin_model
 from .simulate.base import Model
 from .studyfile import read_design_file
 
-__all__ = ["study_template"]
+__all__ = ["study_template", "body_suspension_study"]
 
 
 def _num(value: float) -> str:
@@ -182,3 +182,23 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "",
     ]
     return "\n".join(lines)
+
+
+def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, validation: int = 100, candidates: int = 1_000_000,
+               verify: int = 200, ride_slack: float = 0.05, jturn_slack: float = 0.05,
+               executor: str = "processes") -> str:
+    """The body-suspension study file: ``chassisopt init full_car`` with the constraints of
+    :func:`chassisopt.vehicle.body_suspension.reference_constraints` (the reference car simulated once).
+
+    Defaults are the seed's set-up (1024 Sobol runs, 100 validation runs, 10^6
+    candidates, 200 verified); ``examples/body_suspension.toml`` is this text
+    (``python scripts/body_suspension_example.py``).
+    """
+    from .vehicle.body_suspension import FullCar, reference_constraints
+
+    text = study_template("full_car", name=name, n=n, validation=validation, candidates=candidates, verify=verify,
+                          executor=executor)
+    head, tail = text.split("[constraints]\n", 1)
+    tail = tail.split("\n\n", 1)[1]  # drop the template's commented example
+    body = "\n".join(reference_constraints(FullCar(), ride_slack, jturn_slack))
+    return f"{head}[constraints]\n{body}\n\n{tail}"

@@ -27,7 +27,7 @@ from .full_car.model import FullCarParameters, FullCarRide
 from .handling import Handling, HandlingParameters
 from .reference_car import vehicle_parameter_hint
 
-__all__ = ["FullCar", "BodySuspensionParameters", "reference_constraints", "study_file"]
+__all__ = ["FullCar", "BodySuspensionParameters", "reference_constraints"]
 
 _PREFIXES = {"ride": FullCarParameters, "handling": HandlingParameters}
 
@@ -176,22 +176,3 @@ def reference_constraints(model: FullCar, ride_slack: float = 0.05, jturn_slack:
         low, high = sorted((target * (1 - jturn_slack), target * (1 + jturn_slack)))
         lines.append(f'"{name}" = {{ min = {low:.6g}, max = {high:.6g} }}   # target {target:.6g}')
     return lines
-
-
-def study_file(*, name: str = "body-suspension", n: int = 1024, validation: int = 100, candidates: int = 1_000_000,
-               verify: int = 200, ride_slack: float = 0.05, jturn_slack: float = 0.05,
-               executor: str = "processes") -> str:
-    """The body-suspension study file: ``chassisopt init full_car`` with :func:`reference_constraints`.
-
-    Defaults are the seed's set-up (1024 Sobol runs, 100 validation runs, 10^6
-    candidates, 200 verified); ``examples/body_suspension.toml`` is this text
-    (``python scripts/body_suspension_example.py``).
-    """
-    from ..templates import study_template
-
-    text = study_template("full_car", name=name, n=n, validation=validation, candidates=candidates, verify=verify,
-                          executor=executor)
-    head, tail = text.split("[constraints]\n", 1)
-    tail = tail.split("\n\n", 1)[1]  # drop the template's commented example
-    body = "\n".join(reference_constraints(FullCar(), ride_slack, jturn_slack))
-    return f"{head}[constraints]\n{body}\n\n{tail}"
