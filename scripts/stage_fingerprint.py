@@ -31,6 +31,8 @@ VOLATILE = {"seconds", "output", "digest", "html", "files", "problems", "n_timeo
 #: the fit's table prints its fit times; its numbers are compared through summary and per_output
 VOLATILE_OF = {"fit": {"table"}}
 STAGES = ("doe", "simulate", "reduce", "fit", "search", "robust", "verify", "decide")
+#: the seed's one-shot procedure, whose results must not change: no infill rounds, Sobol candidates only
+ONE_SHOT = {"infill": 0, "method": "sample"}
 
 
 def _hash_value(h: "hashlib._Hash", value: object) -> None:
@@ -100,7 +102,7 @@ def fingerprint(folder: Path) -> dict[str, dict[str, str]]:
 
 def _quarter_car(folder: Path) -> Path:
     text = study_template("quarter_car", name="fingerprint-qc", n=64, validation=32, executor="serial",
-                          candidates=20_000, verify=16)
+                          candidates=20_000, verify=16, **ONE_SHOT)
     folder.mkdir(parents=True)
     (folder / "study.toml").write_text(text, encoding="utf-8")
     return folder
@@ -109,7 +111,8 @@ def _quarter_car(folder: Path) -> Path:
 def _body_suspension(folder: Path) -> Path:
     from chassisopt.templates import body_suspension_study as study_file
 
-    text = study_file(name="fingerprint-body", n=64, validation=16, executor="serial", candidates=20_000, verify=20)
+    text = study_file(name="fingerprint-body", n=64, validation=16, executor="serial", candidates=20_000, verify=20,
+                      **ONE_SHOT)
     folder.mkdir(parents=True)
     (folder / "study.toml").write_text(text, encoding="utf-8")
     return folder

@@ -55,7 +55,7 @@ def small_quarter_car_text(name: str = "qc-small", constraints: str | None = Non
     from chassisopt.templates import study_template
 
     text = study_template("quarter_car", name=name, n=32, validation=16, executor="serial",
-                          candidates=20_000, verify=12)
+                          candidates=20_000, verify=12, infill=0, method="sample")
     text = text.replace('conditions = ["cleat_30", "cleat_50", "pothole_40", "pothole_80", "pothole_120", '
                         '"rough_60"]', 'conditions = ["cleat_30", "pothole_40"]')
     text = text.replace('kinds = ["linear", "quadratic", "kriging", "neural"]', 'kinds = ["linear", "quadratic"]')

@@ -410,7 +410,8 @@ def test_examples_are_the_init_templates_and_validate(name, n_constraints):
     from chassisopt.templates import study_template
 
     path = Path(__file__).resolve().parents[1] / "examples" / f"{name}.toml"
-    assert path.read_text() == study_template(name, name=name)
+    # the layout comparison of the README was measured with the seed's one-shot procedure
+    assert path.read_text() == study_template(name, name=name, infill=0, method="sample")
     spec = load_study_file(path)
     assert len(spec.constraints) == n_constraints and len(spec.objectives) == 3
     assert spec.reduce.threshold == 1.0 and spec.doe.n == 1024 and spec.verify.max_designs == 200

@@ -585,8 +585,10 @@ def demo_cmd(path: Path = typer.Argument(Path("chassisopt-demo"), help="a new fo
     if file.exists():
         raise ConfigError(f"{path}: already holds a study; give another folder, or `chassisopt run {file}`")
     default_n, validation, candidates, verify = _DEMO_SIZES[model]
-    sizes = dict(name="demo", n=n or default_n, validation=validation, executor=executor, candidates=candidates,
-                 verify=verify)
+    n = n or default_n
+    # the recommended procedure at a reduced size: as many infill runs as designs of experiments, in 4 rounds
+    sizes = dict(name="demo", n=n, validation=validation, executor=executor, candidates=candidates,
+                 verify=verify, infill=n, per_round=max(8, n // 4))
     if model == "full_car":
         from .templates import body_suspension_study
 

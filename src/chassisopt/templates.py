@@ -40,11 +40,17 @@ def _objective_lines(model: Model) -> list[str]:
 def study_template(model_name: str, *, name: str | None = None, n: int | None = None,
                    validation: int | None = None, seed: int = 1, executor: str = "processes",
                    candidates: int = 1_000_000, verify: int = 200, reference_from: str | Path | None = None,
-                   study_folder: str | Path = ".") -> str:
+                   study_folder: str | Path = ".", infill: int | None = None, per_round: int | None = None,
+                   method: str = "optimise") -> str:
     """The text of a study file for built-in model *model_name*, every variable and condition listed.
 
     With *reference_from* (a design file, e.g. the ``chosen.toml`` of a report), the study reads its
     reference design from that file (``[study] reference_from``) and its ranges lie around it.
+
+    The search optimises on the surrogates (*method* ``"optimise"``) and *infill* exact runs
+    (default: as many as the design of experiments) are spent in rounds of *per_round*
+    (default: an eighth of them, at least 8) after the first fit; ``infill=0`` and
+    ``method="sample"`` write the seed's one-shot procedure.
     """
     entry = builtin_model(model_name)
     model: Model = entry.build()
@@ -59,6 +65,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         reference_from = os.path.relpath(Path(reference_from).resolve(), Path(study_folder).resolve())
     n = n or entry.doe_n
     validation = entry.validation if validation is None else validation
+    infill = n if infill is None else infill
+    per_round = max(8, infill // 8) if per_round is None else per_round
     lines = [
         f"# chassisopt study: {entry.description}",
         "# Every key is checked; `chassisopt validate` tells what is wrong and where.",
@@ -166,8 +174,26 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         *(f"{key} = {value!r}".replace("'", '"') + ("   # per_output | shared" if key == "hyperparameters" else "")
           for key, value in fit["kriging"].items()),
         "",
+        "[infill]",
+        f"{f'budget = {infill}':<25s}# exact runs spent in rounds after the first fit (0: the seed's one-shot "
+        "procedure)",
+        f"{f'per_round = {per_round}':<25s}# designs per round: on the predicted front, where the surrogates "
+        "are uncertain, where the pick lands",
+        "# kappa = 1.0            # standard deviations of the optimistic bound, where the surrogates give one",
+        "# candidates = 65536     # Sobol candidates seeding each round's optimiser",
+        "# generations = 100      # NSGA-III generations per round",
+        "",
+        "[infill.stop]",
+        "hypervolume_gain = 0.005 # stop when the verified front's hypervolume grows by less than this share in a "
+        "round ...",
+        "verification_error = 1.0 # ... and the round's designs were predicted within this mean |error| "
+        "(% of each index's range)",
+        "",
         "[search]",
+        f"{'method = ' + json.dumps(method):<25s}# sample: the seed's Sobol candidates | optimise: then NSGA-III "
+        "and a refinement",
         f"n = {candidates}            # Sobol candidates evaluated on the surrogates",
+        "generations = 200        # NSGA-III generations on the surrogates (method optimise)",
         "",
         "[robust]",
         "tolerance = 0.02         # tolerance on each variable, share of its range",
@@ -186,7 +212,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
 
 def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, validation: int = 100, candidates: int = 1_000_000,
                verify: int = 200, ride_slack: float = 0.05, jturn_slack: float = 0.05,
-               executor: str = "processes") -> str:
+               executor: str = "processes", infill: int | None = None, per_round: int | None = None,
+               method: str = "optimise") -> str:
     """The body-suspension study file: ``chassisopt init full_car`` with the constraints of
     :func:`chassisopt.vehicle.body_suspension.reference_constraints` (the reference car simulated once).
 
@@ -197,7 +224,7 @@ def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, valid
     from .vehicle.body_suspension import FullCar, reference_constraints
 
     text = study_template("full_car", name=name, n=n, validation=validation, candidates=candidates, verify=verify,
-                          executor=executor)
+                          executor=executor, infill=infill, per_round=per_round, method=method)
     head, tail = text.split("[constraints]\n", 1)
     tail = tail.split("\n\n", 1)[1]  # drop the template's commented example
     body = "\n".join(reference_constraints(FullCar(), ride_slack, jturn_slack))
