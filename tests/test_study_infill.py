@@ -168,3 +168,24 @@ def test_kill_9_in_an_infill_round_then_run_recomputes_nothing_finished(tmp_path
         a, b = study.results(role), reference.results(role)
         assert np.array_equal(a[2], b[2]) and np.array_equal(a[3], b[3]), role
     assert study.record("decide").x_chosen == reference.record("decide").x_chosen
+
+
+def test_the_report_and_the_dashboard_show_every_round(finished, tmp_path):
+    from chassisopt.report import open_study, query, write_report
+
+    study, _ = finished
+    rec = study.record("infill")
+    with open_study(study.folder) as r:
+        rounds = query.infill_rounds(r)
+        assert rounds["hypervolume"].tolist() == [x["hypervolume"] for x in rec.rounds]
+        assert rounds["n_added"].tolist() == [8, 8]
+        try:
+            from chassisopt.dashboard import queries as dq
+        except ImportError:  # the dashboard extra is checked by its own tests
+            dq = None
+        if dq is not None:
+            assert [x["round"] for x in dq.monitor(r)["infill_rounds"]] == [0, 1]
+    written = write_report(study, output=tmp_path / "report")
+    page = written.html.read_text()
+    assert 'data-table="infill_rounds"' in page and "16 exact runs added in 2 rounds" in page
+    assert "found by the optimiser" in page

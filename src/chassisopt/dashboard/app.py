@@ -140,6 +140,11 @@ def _monitor_view(data: dict, history: list) -> list:
              html.H4("Stages"), html.Div(_table(stages), className="monitor-stages"),
              html.H4(f"Latest failures ({data['failed']:,} in all)"),
              html.Div(_table(failures) if len(failures) else "none", className="monitor-failures")]
+    if data.get("infill_rounds"):
+        rounds = pd.DataFrame(data["infill_rounds"])[["round", "n_added", "n_runs", "hypervolume", "hypervolume_gain",
+                                                      "verification_error", "stop"]]
+        parts += [html.H4("Infill rounds (verified-front hypervolume, verification error %, designs added)"),
+                  html.Div(_table(rounds), className="monitor-infill")]
     if data.get("run"):
         run = data["run"]
         parts.append(html.P(f"run started here: process {run['pid']}, "

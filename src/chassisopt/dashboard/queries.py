@@ -39,6 +39,7 @@ import pandas as pd
 
 from ..decide import improvement_table
 from ..errors import ConfigError
+from ..study.rounds import finished_rounds
 from ..report import query as q
 from ..report.query import StudyReader
 from ..search import CLOUD
@@ -67,7 +68,8 @@ def monitor(r: StudyReader, *, failures: int = 20) -> dict:
         ``expected``, ``pending`` (evaluations not stored yet: queued or running;
         the store records finished batches only), ``failures`` (the latest ones,
         newest first: design, condition, status, message), ``missing`` (see
-        :func:`chassisopt.report.query.missing`), ``read_at`` (UNIX time, s).
+        :func:`chassisopt.report.query.missing`), ``infill_rounds`` (the rounds finished so far:
+        hypervolume of the verified front, verification error, designs added), ``read_at`` (UNIX time, s).
     """
     prog = q.progress(r)
     counts = {k: int(v) for k, v in prog["counts"].items()}
@@ -83,7 +85,7 @@ def monitor(r: StudyReader, *, failures: int = 20) -> dict:
             "counts": counts, "ok": counts.get("ok", 0), "failed": sum(v for k, v in counts.items() if k != "ok"),
             "finished": prog["finished"], "expected": prog["expected"], "pending": prog["pending"],
             "failures": [{"design": d, "condition": c, "status": s, "message": m} for d, c, s, m in latest],
-            "missing": q.missing(r), "read_at": time.time()}
+            "missing": q.missing(r), "infill_rounds": finished_rounds(r.study, r.store), "read_at": time.time()}
 
 
 def _updated(r: StudyReader, name: str) -> float | None:

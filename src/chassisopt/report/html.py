@@ -288,14 +288,37 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
                          "</details>")
             parts.append(fig("parity", F.parity_figure(r)))
 
+    def _infill() -> None:
+        parts.append(_missing_html(miss, ("infill",)))
+        rounds = q.infill_rounds(r)
+        rec = r.record("infill")
+        if rec is None:
+            return
+        if rounds is None:
+            parts.append("<p>No infill rounds ([infill] budget = 0): the exact runs of the design of experiments "
+                         "and of the verification only, as in the seed's procedure.</p>")
+            return
+        why = "the predicted and verified fronts agree" if rec.stopped == "criterion" else "the budget is spent"
+        parts.append(f"<p>{rec.n_added} exact runs added in {rec.n_rounds} rounds of up to {rec.per_round} "
+                     f"(budget {rec.budget}); stopped because {why}. Each round refits the chosen surrogates on "
+                     "every exact run so far, searches them and runs the designs on the predicted front, where the "
+                     "surrogates are uncertain and where the pick lands. The search below uses the surrogates "
+                     "refitted on every run.</p>")
+        parts.append(table_html(rounds, name="infill_rounds", caption="Infill rounds: hypervolume of the verified "
+                                "front (objectives normalised by the initial front, reference point 1.1), its gain "
+                                "over the round, and the mean |error| of the round's predictions (% of each "
+                                "index's range)"))
+
     def _front() -> None:
         parts.append(_missing_html(miss, ("search",)))
         res = r.record("search")
         fr = q.front(r)
         if res is not None and fr is not None:
-            parts.append(_kv_table({"candidates": res.n_candidates, "feasible": res.n_feasible,
-                                    "Pareto-optimal": res.n_front, "objectives": res.objectives,
-                                    "seconds": res.seconds}, "search", "Candidate search on the surrogates"))
+            parts.append(_kv_table({"method": res.method, "candidates": res.n_candidates, "feasible": res.n_feasible,
+                                    "Pareto-optimal": res.n_front, "found by the optimiser": res.n_optimised,
+                                    "objectives": res.objectives, "seconds": res.seconds}, "search",
+                                   "Search on the surrogates (Sobol candidates; with method optimise, then NSGA-III "
+                                   "and a refinement toward the ideal point)"))
             if r.record("verify") is None:
                 parts.append('<div class="missing">The front below is the surrogates\' prediction only: no design '
                              "has been verified with the exact model yet.</div>")
@@ -382,6 +405,7 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         ("failures", "Failed evaluations", _failures),
         ("reduction", "Spearman reduction", _reduction),
         ("surrogates", "Surrogates: validation (Tab. 9 layout) and parity", _surrogates),
+        ("infill", "Infill rounds", _infill),
         ("front", "Pareto front", _front),
         ("robustness", "Robustness", _robustness),
         ("verification", "Verification with the exact model", _verification),

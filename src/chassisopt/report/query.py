@@ -44,7 +44,7 @@ __all__ = [
     "StudyReader", "open_study", "STAGE_LABELS",
     "setup", "variables", "conditions", "constraints", "objectives", "stages", "missing",
     "design_frame", "designs", "failures", "progress", "coverage", "correlation", "reduction",
-    "validation", "parity", "front", "cloud", "objective_pairs", "robustness", "verified",
+    "validation", "parity", "infill_rounds", "front", "cloud", "objective_pairs", "robustness", "verified",
     "verification_errors", "improvement", "chosen_design",
 ]
 
@@ -313,6 +313,16 @@ def parity(r: StudyReader) -> pd.DataFrame | None:
             pd.DataFrame(columns=["output", "kind", "exact", "predicted", "position"])
 
     return r.cached("parity", compute)
+
+
+def infill_rounds(r: StudyReader) -> pd.DataFrame | None:
+    """The infill rounds, one row each (``round``, ``n_added``, ``n_ok``, ``n_runs``, ``hypervolume``,
+    ``hypervolume_gain``, ``verification_error``, ``stop``, ``seconds``); None without rounds."""
+    rec = r.record("infill")
+    if rec is None or not rec.rounds:
+        return None
+    return pd.DataFrame(rec.rounds, columns=["round", "n_added", "n_ok", "n_runs", "hypervolume", "hypervolume_gain",
+                                             "verification_error", "stop", "seconds"])
 
 
 # -- search, robustness, verification -------------------------------------------------------

@@ -29,7 +29,7 @@ from ..surrogates import SurrogateSet, make_surrogate
 if TYPE_CHECKING:
     from .study import Study
 
-__all__ = ["run_infill", "refit_chosen", "infill_folder"]
+__all__ = ["run_infill", "refit_chosen", "infill_folder", "finished_rounds"]
 
 _FORMAT = 1
 
@@ -101,6 +101,22 @@ def _load_states(folder: Path, digest: str) -> tuple[InfillState | None, list[di
                                 source_gain=tuple(info["source_gain"]) if info["source_gain"] else None)
         rounds.append(info["round"])
     return state, rounds
+
+
+def finished_rounds(study: "Study", store: Store) -> list[dict]:
+    """The summaries of the infill rounds finished so far (also while the stage runs), oldest first."""
+    folder = infill_folder(study)
+    digest = study.stage_digest(store, "infill")
+    out = []
+    for r in range(100_000):
+        file = folder / f"round_{r:03d}.json"
+        if not file.exists():
+            break
+        info = json.loads(file.read_text(encoding="utf-8"))
+        if info.get("format") != _FORMAT or info.get("digest") != digest:
+            break
+        out.append(info["round"])
+    return out
 
 
 def _round_info(result: RoundResult) -> dict:
