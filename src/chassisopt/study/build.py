@@ -75,6 +75,58 @@ class DeferredCode:
                           "`chassisopt run` runs it")
 
 
+def check_code_without_running(spec: str, folder: Path) -> str:
+    """That ``module:attribute`` can be imported, found without running any of its code; what it is.
+
+    The module is looked up on the study folder and ``sys.path`` (nothing is imported); when it
+    is a Python source file, its text is parsed and must define *attribute* at module level.
+
+    Returns
+    -------
+    str
+        ``"function"`` or ``"class"`` when the source says so, else ``"unknown"``.
+
+    Raises
+    ------
+    ConfigError
+        The module is not found, or its source defines no such name.
+    """
+    import ast
+    import importlib.machinery
+    import sys
+
+    module_name, _, attr = spec.partition(":")
+    if not module_name or not attr:
+        raise ConfigError(f"python model {spec!r}: expected 'python:module:function'")
+    parts = module_name.split(".")
+    paths = [str(Path(folder).resolve()), *sys.path]
+    found = None
+    for i, part in enumerate(parts):
+        found = importlib.machinery.PathFinder.find_spec(part, paths)
+        if found is None:
+            raise ConfigError(f"python model {spec!r}: cannot import module {module_name!r} (no module named "
+                              f"{'.'.join(parts[:i + 1])!r})")
+        paths = list(found.submodule_search_locations or [])
+    origin = getattr(found, "origin", None)
+    if origin and origin.endswith(".py") and Path(origin).is_file():
+        tree = ast.parse(Path(origin).read_text(encoding="utf-8"), filename=origin)
+        names: set[str] = set()
+        kinds: dict[str, str] = {}
+        for node in tree.body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                names.add(node.name)
+                kinds[node.name] = "class" if isinstance(node, ast.ClassDef) else "function"
+            elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+                names.update(t.id for t in targets if isinstance(t, ast.Name))
+            elif isinstance(node, (ast.Import, ast.ImportFrom)):
+                names.update((a.asname or a.name).split(".")[0] for a in node.names)
+        if attr.split(".")[0] not in names:
+            raise ConfigError(f"python model {spec!r}: module {module_name!r} has no attribute {attr!r}")
+        return kinds.get(attr, "unknown")
+    return "unknown"
+
+
 def code_of(spec: StudySpec, folder: Path) -> str | None:
     """What a run of this study executes from the study folder, in one line; None for a built-in model."""
     name = spec.study.model
@@ -135,15 +187,18 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml", exec
     if name in ("fmu", "batch"):
         return _restrict_conditions(build_external_model(spec, folder=folder, path=path), spec, path)
     if name.startswith("python:"):
-        if not execute and not spec.indexes:
+        try:
+            if execute:
+                obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve()))
+            else:
+                kind = check_code_without_running(name.removeprefix("python:"), folder)
+                obj = DeferredCode(name.removeprefix("python:"))
+        except ConfigError as exc:
+            raise _study_error(path, "study.model", exc) from None
+        if not execute and not spec.indexes and kind != "function":
             raise StudyFileError(path, "study.model", f"{name} is a Model class whose indexes only its code "
                                  "knows, and this command does not run a study's code; `chassisopt run` does "
                                  "(or declare its [indexes.NAME] tables)")
-        try:
-            obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve())) if execute \
-                else DeferredCode(name.removeprefix("python:"))
-        except ConfigError as exc:
-            raise _study_error(path, "study.model", exc) from None
         if isinstance(obj, type) and issubclass(obj, Model):
             obj = obj()
         if isinstance(obj, Model):
