@@ -1,9 +1,12 @@
-"""Write the body-suspension study file (examples/body_suspension.toml) with the seed paper's set-up.
+"""Write the body-suspension study file (examples/body_suspension.toml) with the seed paper's budget.
 
 The study is ``chassisopt init full_car`` (36 variables, 9 ride conditions and
 the J-turn, ride indexes minimised, J-turn indexes as goal-programming targets
-at the reference car's values) with the seed's sizes (1024 Sobol runs, 100
-validation runs, 10^6 candidates, 200 verified) and constraints in the seed's
+at the reference car's values) with the seed's number of exact runs (1024 Sobol
+runs, 100 validation runs and 200 verified: 1324) spent the recommended way: 512
+Sobol runs, 100 validation runs, 512 in 8 infill rounds of 64 and 200 verified,
+with the optimising search on 10^6 candidates (``--infill 0 --n 1024 --method
+sample`` writes the seed's one-shot procedure), and constraints in the seed's
 way: with 40 objectives almost every candidate is non-dominated, so every ride
 index may be worse than the reference car's by at most ``--ride-slack`` and
 every J-turn index may leave its target by at most ``--jturn-slack``. The
@@ -30,7 +33,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--n", type=int, default=1024, help="training designs (Sobol)")
+    parser.add_argument("--n", type=int, default=512, help="training designs (Sobol)")
+    parser.add_argument("--infill", type=int, default=512, help="exact runs of the infill rounds")
+    parser.add_argument("--per-round", type=int, default=64, help="designs per infill round")
+    parser.add_argument("--method", default="optimise", choices=["optimise", "sample"], help="the search")
     parser.add_argument("--validation", type=int, default=100, help="validation designs")
     parser.add_argument("--candidates", type=int, default=1_000_000, help="candidates searched on the surrogates")
     parser.add_argument("--verify", type=int, default=200, help="Pareto designs verified with the exact model")
@@ -41,7 +47,8 @@ def main() -> None:
     args = parser.parse_args()
     start = time.perf_counter()
     text = body_suspension_study(name=args.name, n=args.n, validation=args.validation, candidates=args.candidates,
-                      verify=args.verify, ride_slack=args.ride_slack, jturn_slack=args.jturn_slack)
+                                 verify=args.verify, ride_slack=args.ride_slack, jturn_slack=args.jturn_slack,
+                                 infill=args.infill, per_round=args.per_round, method=args.method)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding="utf-8")
     print(f"wrote {args.output} ({time.perf_counter() - start:.1f} s)")

@@ -23,12 +23,14 @@ from .sqlite import (
     SCHEMA_VERSION,
     SQLiteStore,
     check_database_file,
+    move_aside,
     translate_sqlite_error,
 )
 
 Store = SQLiteStore
 
 __all__ = [
+    "move_aside",
     "BaseStore",
     "Designs",
     "EvaluationRow",

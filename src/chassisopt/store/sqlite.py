@@ -50,7 +50,7 @@ from .base import (
 )
 from .lock import lock_holder
 
-__all__ = ["SQLiteStore", "SCHEMA_VERSION", "check_database_file", "translate_sqlite_error"]
+__all__ = ["SQLiteStore", "SCHEMA_VERSION", "check_database_file", "translate_sqlite_error", "move_aside"]
 
 SCHEMA_VERSION = "1"
 
@@ -140,6 +140,24 @@ def check_database_file(path: str | Path) -> None:
     if size % page_size or (valid and n_pages * page_size > size):
         raise StoreDamagedError(f"{path}: is truncated ({size} bytes, its header records "
                                 f"{n_pages * page_size}); {_RESTORE}")
+
+
+def move_aside(path: str | Path) -> list[Path]:
+    """Move a study database and its ``-wal``/``-shm`` files to ``<name>.<time>.bak*`` (a fresh start
+    keeps the old results); returns the new paths."""
+    import shutil
+    import time
+
+    path = Path(path)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    moved = []
+    for suffix in ("", "-wal", "-shm"):
+        old = Path(str(path) + suffix)
+        if old.exists():
+            new = Path(str(path) + f".{stamp}.bak{suffix}")
+            shutil.move(old, new)
+            moved.append(new)
+    return moved
 
 
 def _looks_like_text(data: bytes) -> bool:

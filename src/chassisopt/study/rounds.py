@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..infill import InfillState, RoundResult, StopCriterion, infill_round, start_infill
+from ..errors import ConfigError
 from ..records import FitRecord, InfillRecord
 from ..store import Store, design_key
 from ..surrogates import SurrogateSet, make_surrogate
@@ -29,7 +30,7 @@ from ..surrogates import SurrogateSet, make_surrogate
 if TYPE_CHECKING:
     from .study import Study
 
-__all__ = ["run_infill", "refit_chosen", "infill_folder", "finished_rounds"]
+__all__ = ["run_infill", "refit_chosen", "infill_folder", "finished_rounds", "surrogates_path"]
 
 _FORMAT = 1
 
@@ -37,6 +38,29 @@ _FORMAT = 1
 def infill_folder(study: "Study") -> Path:
     """Where the rounds' states and the refitted surrogates live."""
     return study.artifacts / "infill"
+
+
+def surrogates_path(study: "Study", *, stage: str = "latest") -> Path:
+    """Where the study's chosen surrogates are.
+
+    ``stage="fit"``: those the ``fit`` stage fitted and validated on the design of
+    experiments; ``"latest"``: those the search and the stages after it use, refitted on
+    every exact run after infill rounds (``artifacts/infill/surrogates``), else the fit's.
+
+    Raises
+    ------
+    ConfigError
+        Nothing fitted yet.
+    """
+    path = study.artifacts / "surrogates"
+    if stage == "latest" and (study.artifacts / "infill" / "surrogates").exists() and study.db_path.exists():
+        with study.store(readonly=True) as store:
+            st = store.stage("infill")
+        if st is not None and st[0] == "done" and st[1].get("n_rounds", 0) > 0:
+            path = study.artifacts / "infill" / "surrogates"
+    if not path.exists():
+        raise ConfigError(f"{study.path}: no fitted surrogates yet: run `chassisopt fit {study.path}`")
+    return path
 
 
 def refit_chosen(choice: tuple[str, ...], params: Mapping[str, Mapping[str, Any]], names: tuple[str, ...],

@@ -33,10 +33,11 @@ from ..records import StageRecord, record_class
 from ..simulate.engine import BatchRecord, SimulationSummary
 from ..simulate.executors import Executor, make_executor
 from ..space import DesignSpace
-from ..store import Store, StudyLock
+from ..store import Store, StudyLock, move_aside
 from ..studyfile import StudySpec, load_study_file
 from ..surrogates import SurrogateSet
 from .build import build_model, code_of
+from .rounds import surrogates_path
 from .results import EvaluationTable, RunReport, StageResult, StudyStatus, design_frame, export_results, \
     study_status
 from .stages import COMPUTING, STAGES, record_designs, report, simulate_stored, stage, stage_digest
@@ -170,12 +171,8 @@ class Study:
              on_batch: Callable[[BatchRecord, int, int], None] | None, restart: bool, until: str | None,
              on_stage: Callable[[str, object], None] | None, on_round: Callable[[dict], None] | None) -> RunReport:
         start = time.perf_counter()
-        if restart and self.db_path.exists():
-            stamp = time.strftime("%Y%m%d-%H%M%S")
-            for suffix in ("", "-wal", "-shm"):
-                old = Path(str(self.db_path) + suffix)
-                if old.exists():
-                    shutil.move(old, str(self.db_path) + f".{stamp}.bak{suffix}")
+        if restart:
+            move_aside(self.db_path)
         executor = executor or self.executor()
         with self.store() as store:
             self._check_store(store)
@@ -308,21 +305,9 @@ class Study:
         return tuple(names)
 
     def surrogates(self, *, stage: str = "latest") -> SurrogateSet:
-        """The chosen surrogates, loaded from the study folder.
-
-        ``stage="fit"``: those the ``fit`` stage fitted and validated on the design of
-        experiments; ``"latest"``: those the search and the stages after it use, refitted
-        on every exact run after infill rounds (``artifacts/infill/surrogates``), else the fit's.
-        """
-        path = self.artifacts / "surrogates"
-        if stage == "latest" and (self.artifacts / "infill" / "surrogates").exists() and self.db_path.exists():
-            with self.store(readonly=True) as store:
-                st = store.stage("infill")
-            if st is not None and st[0] == "done" and st[1].get("n_rounds", 0) > 0:
-                path = self.artifacts / "infill" / "surrogates"
-        if not path.exists():
-            raise ConfigError(f"{self.path}: no fitted surrogates yet: run `chassisopt fit {self.path}`")
-        return SurrogateSet.load(path)
+        """The chosen surrogates: ``stage="fit"`` those the ``fit`` stage validated on the design of
+        experiments, ``"latest"`` those the search and later stages use (:func:`~chassisopt.study.rounds.surrogates_path`)."""
+        return SurrogateSet.load(surrogates_path(self, stage=stage))
 
     def record(self, name: str, *, store: Store | None = None) -> StageRecord | None:
         """The typed record stage *name* left (:mod:`chassisopt.records`), or None before it finished.
