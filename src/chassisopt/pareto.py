@@ -49,6 +49,8 @@ result never depends on it, only the running time could.
 
 from __future__ import annotations
 
+import contextlib
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -247,6 +249,210 @@ def _nondominated_numpy(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
     return keep
 
 
+# ----------------------------------------------------------------------------- many objectives
+# From this many objectives (and rows) on, the code-grouped comparison below replaces moocore
+# (measured with benchmarks/bench_pareto.py: moocore's cost grows steeply with k, this one with k only)
+_GROUPED_MIN_OBJECTIVES = 6
+_GROUPED_MIN_ROWS = 20_000
+_GROUPED_CODE_BITS = 10        # at most 2**10 groups per split
+_GROUPED_LEAF_TARGETS = 32     # a split leaves groups of about this many targets
+_GROUPED_MIN_GAIN = 0.05       # an objective's bit must save this fraction of the pairs
+_GROUPED_PIVOTS = 10_000       # lowest-sum rows whose own front serves as the pre-filter
+_GROUPED_CHUNK_PAIRS = 1 << 18  # (target, candidate) pairs per vectorised step: ~256 kB of booleans
+
+
+@functools.lru_cache(maxsize=None)
+def _supersets(bits: int) -> tuple[np.ndarray, ...]:
+    """For every code ``c`` in ``[0, 2**bits)``: the codes that hold every bit of ``c``."""
+    codes = np.arange(1 << bits)
+    return tuple(codes[(codes & c) == c] for c in range(1 << bits))
+
+
+@contextlib.contextmanager
+def _ufunc_buffer(size: int):
+    """numpy's ufunc buffer size (elements) inside the block, restored on exit.
+
+    Broadcast comparisons of a column against a row shorter than the buffer
+    take a buffered path that is 5-10x slower (numpy 2.4, measured); a buffer
+    no longer than the row keeps the fast loop.
+    """
+    old = np.setbufsize(size)
+    try:
+        yield
+    finally:
+        np.setbufsize(old)
+
+
+def _dominated_among(X: np.ndarray, score: np.ndarray, targets: np.ndarray,
+                     candidates: np.ndarray) -> np.ndarray:
+    """Mask over ``targets``: True where some candidate row dominates the target row.
+
+    ``X`` (n, k) holds distinct rows (no two equal), ordered so
+    that ``score`` (n,) is ascending and monotone under dominance (a row that
+    dominates another never has a higher score). ``targets`` and
+    ``candidates`` are ascending column indices; a row never dominates itself.
+
+    Split: every row gets a code, one bit per chosen objective ``j`` (value
+    below a threshold ``tau_j`` or not). A candidate can only dominate a
+    target whose bits it all holds (``t_j < tau_j`` forces ``c_j <= t_j <
+    tau_j``), so each group of targets meets only the candidates of the
+    compatible groups; the groups are split again the same way, with
+    thresholds taken from their own targets, until they are small enough for
+    :func:`_compare_block`. On the benchmark's 10-objective data the first
+    split leaves 4 % of the pairs.
+    """
+    out = np.zeros(targets.size, dtype=bool)
+    if targets.size == 0 or candidates.size == 0:
+        return out
+    k = X.shape[1]
+    bits = int(min(k, _GROUPED_CODE_BITS, np.log2(max(targets.size, 1) / _GROUPED_LEAF_TARGETS)))
+    if bits < 1 or targets.size * candidates.size <= _GROUPED_CHUNK_PAIRS:
+        return _compare_block(X, score, targets, candidates)
+    T = X[targets].T
+    C = X[candidates].T
+    # a candidate above every target in some objective dominates none of them
+    near = (C <= T.max(axis=1)[:, None]).all(axis=0)
+    if not near.all():
+        candidates, C = candidates[near], C[:, near]
+        if candidates.size == 0:
+            return out
+    # per objective, the threshold (a quartile of the targets) that best separates: a fraction
+    # alpha of the targets below it meets only the fraction beta of the candidates below it
+    levels = np.quantile(T, [0.25, 0.5, 0.75], axis=1)                 # (3, k)
+    probe = C if C.shape[1] <= 4096 else C[:, :: C.shape[1] // 4096 + 1]
+    beta = (probe[None, :, :] < levels[:, :, None]).mean(axis=2)        # (3, k)
+    alpha = (T[None, :, :] < levels[:, :, None]).mean(axis=2)
+    gain = alpha * (1.0 - beta)                                        # pairs saved by the bit
+    best = gain.argmax(axis=0)
+    gain = gain[best, np.arange(k)]
+    objectives = np.argsort(-gain, kind="stable")[:bits]
+    objectives = objectives[gain[objectives] > _GROUPED_MIN_GAIN]
+    if objectives.size == 0:
+        return _compare_block(X, score, targets, candidates)
+    bits = objectives.size
+    tau = levels[best[objectives], objectives][:, None]
+    weights = 1 << np.arange(bits)
+    cand_code = (C[objectives] < tau).T @ weights
+    target_code = (T[objectives] < tau).T @ weights
+    # stable sorts: inside each group the rows stay in ascending column (= score) order
+    cand_order = np.argsort(cand_code, kind="stable")
+    cand_bounds = np.searchsorted(cand_code[cand_order], np.arange((1 << bits) + 1))
+    target_order = np.argsort(target_code, kind="stable")
+    target_bounds = np.searchsorted(target_code[target_order], np.arange((1 << bits) + 1))
+    supersets = _supersets(bits)
+    for code in np.flatnonzero(np.diff(target_bounds)):
+        groups = supersets[code]
+        starts, stops = cand_bounds[groups], cand_bounds[groups + 1]
+        sizes = stops - starts
+        total = int(sizes.sum())
+        if total == 0:
+            continue
+        pick = np.repeat(starts - np.cumsum(sizes) + sizes, sizes) + np.arange(total)
+        members = target_order[target_bounds[code]:target_bounds[code + 1]]
+        out[members] = _dominated_among(X, score, targets[members], np.sort(candidates[cand_order[pick]]))
+    return out
+
+
+def _compare_block(X: np.ndarray, score: np.ndarray, targets: np.ndarray,
+                   candidates: np.ndarray) -> np.ndarray:
+    """:func:`_dominated_among` by direct comparison, a chunk of targets at a time.
+
+    A chunk meets only the candidates whose score does not exceed its highest
+    score (a prefix, both being in ascending score order) and compares all
+    objectives at once.
+    """
+    k = X.shape[1]
+    out = np.zeros(targets.size, dtype=bool)
+    C = np.ascontiguousarray(X[candidates].T)  # a row gather, then one row per objective
+    cscore = score[candidates]
+    chunk = int(np.clip(_GROUPED_CHUNK_PAIRS // candidates.size, 8, 1024))
+    le = np.empty(min(chunk, targets.size) * candidates.size, dtype=bool)
+    tmp = np.empty_like(le)
+    for s in range(0, targets.size, chunk):
+        tcols = targets[s:s + chunk]
+        m = int(np.searchsorted(cscore, score[tcols[-1]], side="right"))
+        if m == 0:
+            continue
+        r = tcols.size
+        with _ufunc_buffer(min(max(1 << max(m.bit_length() - 2, 0), 256), 8192)):
+            T = X[tcols].T
+            near = np.flatnonzero((C[:, :m] <= T.max(axis=1)[:, None]).all(axis=0))
+            m = near.size
+            if m == 0:
+                continue
+            Cn = C.take(near, axis=1) if m < near[-1] + 1 else C
+            cand = candidates.take(near)
+            L = le[:r * m].reshape(r, m)
+            W = tmp[:r * m].reshape(r, m)
+            np.less_equal(Cn[0, None, :m], T[0, :, None], out=L)
+            for j in range(1, k):
+                np.less_equal(Cn[j, None, :m], T[j, :, None], out=W)
+                np.logical_and(L, W, out=L)
+            # a row is <= itself everywhere: clear that one pair
+            at = np.searchsorted(cand, tcols)
+            self_pair = (at < m) & (cand[np.minimum(at, m - 1)] == tcols)
+            L[np.flatnonzero(self_pair), at[self_pair]] = False
+            out[s:s + chunk] = L.any(axis=1)
+    return out
+
+
+def _monotone_score(A: np.ndarray) -> np.ndarray:
+    """Row sums, or sums of scaled rows where plain sums overflow: never higher for a dominating row.
+
+    Rounding is monotone and every row is added up in the same order, so a
+    row that is no worse in every objective never gets a higher floating-point
+    sum; scaling by a power of two keeps that and keeps ``inf - inf`` out.
+    """
+    with np.errstate(over="ignore"):
+        s = _column_sum(A)
+    if not np.isfinite(s).all():
+        s = _column_sum(A * 2.0 ** -int(np.ceil(np.log2(A.shape[1])) + 1))
+    return s
+
+
+def _column_sum(A: np.ndarray) -> np.ndarray:
+    """Row sums added column by column: the same order of additions for every row."""
+    s = A[:, 0].copy()
+    for j in range(1, A.shape[1]):
+        s += A[:, j]
+    return s
+
+
+def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
+    """Indices (ascending) of the non-dominated rows of a finite ``A``, for many objectives.
+
+    Rows are sorted by their sum (a dominating row never has a higher one),
+    exact copies are merged into their first row, the front of the
+    ``_GROUPED_PIVOTS`` lowest-sum rows removes every row it dominates
+    (measured on the benchmark's 10-objective data: 97 % of the dominated
+    rows), and every survivor is compared with the survivors of no higher sum
+    by :func:`_dominated_among`. A row removed by the pre-filter is dominated
+    by a pivot, which survives, so no dominator is lost.
+    """
+    n = A.shape[0]
+    score = _monotone_score(A)
+    order = np.argsort(score, kind="stable")  # copies share a sum and keep their row order
+    score = score[order]
+    X = A[order]
+    rep = None                                # rep[i]: the first copy of row i
+    tie = np.flatnonzero(score[1:] == score[:-1])
+    if tie.size:
+        # copies have equal sums: only rows in runs of equal sums need a closer look
+        runs = np.unique(np.concatenate([tie, tie + 1]))
+        _, firsts, inverse = np.unique(X[runs], axis=0, return_index=True, return_inverse=True)
+        rep = np.arange(n)
+        rep[runs] = runs[firsts[inverse.reshape(-1)]]
+    rows = np.arange(n) if rep is None else np.flatnonzero(rep == np.arange(n))
+    if rows.size > 2 * _GROUPED_PIVOTS:
+        pivots = rows[:_GROUPED_PIVOTS]
+        pivots = pivots[~_dominated_among(X, score, pivots, pivots)]
+        rows = rows[~_dominated_among(X, score, rows, pivots)]
+    front = rows[~_dominated_among(X, score, rows, rows)]
+    if keep_duplicates and rep is not None:
+        front = np.flatnonzero(np.isin(rep, front))
+    return np.sort(order[front])
+
+
 def _nondominated_rows(F: np.ndarray, rows: np.ndarray | None, keep_duplicates: bool,
                        may_have_inf: bool = True) -> np.ndarray:
     """Indices (ascending) of the non-dominated rows among ``F[rows]`` (None: all rows, NaN-free)."""
@@ -261,6 +467,13 @@ def _nondominated_rows(F: np.ndarray, rows: np.ndarray | None, keep_duplicates: 
         col = F[rows, 0]
         hit = rows[col == col.min()]
         return hit if keep_duplicates else hit[:1]
+    m = F.shape[0] if rows is None else rows.size
+    if k >= _GROUPED_MIN_OBJECTIVES and m >= _GROUPED_MIN_ROWS:
+        A = F if rows is None else F[rows]
+        if may_have_inf:
+            A = _rank_columns_with_inf(A)
+        hit = _nondominated_grouped(A, keep_duplicates)
+        return hit if rows is None else rows[hit]
     if k > _MOOCORE_MAX_OBJECTIVES:
         return rows[_nondominated_numpy(F[rows], keep_duplicates)]
     rows = _prefilter(F, rows)
