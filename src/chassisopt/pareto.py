@@ -255,9 +255,9 @@ def _nondominated_numpy(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
 _GROUPED_MIN_OBJECTIVES = 6
 _GROUPED_MIN_ROWS = 20_000
 _GROUPED_CODE_BITS = 10        # at most 2**10 groups per split
-_GROUPED_LEAF_TARGETS = 32     # a split leaves groups of about this many targets
+_GROUPED_LEAF_PAIRS = 1 << 20  # a group of fewer (target, candidate) pairs is compared directly
 _GROUPED_MIN_GAIN = 0.05       # an objective's bit must save this fraction of the pairs
-_GROUPED_PIVOTS = 10_000       # lowest-sum rows whose own front serves as the pre-filter
+_GROUPED_PIVOTS = (1_000, 10_000)  # pre-filter stages: the front of this many lowest-sum rows
 _GROUPED_CHUNK_PAIRS = 1 << 18  # (target, candidate) pairs per vectorised step: ~256 kB of booleans
 
 
@@ -283,60 +283,61 @@ def _ufunc_buffer(size: int):
         np.setbufsize(old)
 
 
-def _dominated_among(X: np.ndarray, score: np.ndarray, targets: np.ndarray,
-                     candidates: np.ndarray) -> np.ndarray:
-    """Mask over ``targets``: True where some candidate row dominates the target row.
+def _dominated_among(T: np.ndarray, t_score: np.ndarray, t_id: np.ndarray,
+                     C: np.ndarray, c_score: np.ndarray, c_id: np.ndarray) -> np.ndarray:
+    """Mask over the target rows ``T``: True where some candidate row of ``C`` dominates it.
 
-    ``X`` (n, k) holds distinct rows (no two equal), ordered so
-    that ``score`` (n,) is ascending and monotone under dominance (a row that
-    dominates another never has a higher score). ``targets`` and
-    ``candidates`` are ascending column indices; a row never dominates itself.
+    Rows are distinct (no two equal objective vectors share an id), ``*_id``
+    name them (a row never dominates itself), and ``*_score`` is a score
+    that never increases under dominance (see :func:`_monotone_score`); the
+    targets come in ascending score order, the candidates in any order.
 
     Split: every row gets a code, one bit per chosen objective ``j`` (value
     below a threshold ``tau_j`` or not). A candidate can only dominate a
     target whose bits it all holds (``t_j < tau_j`` forces ``c_j <= t_j <
     tau_j``), so each group of targets meets only the candidates of the
-    compatible groups; the groups are split again the same way, with
-    thresholds taken from their own targets, until they are small enough for
-    :func:`_compare_block`. On the benchmark's 10-objective data the first
-    split leaves 4 % of the pairs.
+    compatible groups; groups are split again the same way, with thresholds
+    from their own targets, until they are small enough for
+    :func:`_compare_block`.
     """
-    out = np.zeros(targets.size, dtype=bool)
-    if targets.size == 0 or candidates.size == 0:
+    out = np.zeros(T.shape[0], dtype=bool)
+    # a candidate above every target in some objective, or with a higher score, dominates none
+    near = (C <= T.max(axis=0)).all(axis=1) & (c_score <= t_score[-1]) if T.shape[0] else None
+    if near is None or not near.any():
         return out
-    k = X.shape[1]
-    bits = int(min(k, _GROUPED_CODE_BITS, np.log2(max(targets.size, 1) / _GROUPED_LEAF_TARGETS)))
-    if bits < 1 or targets.size * candidates.size <= _GROUPED_CHUNK_PAIRS:
-        return _compare_block(X, score, targets, candidates)
-    T = X[targets].T
-    C = X[candidates].T
-    # a candidate above every target in some objective dominates none of them
-    near = (C <= T.max(axis=1)[:, None]).all(axis=0)
     if not near.all():
-        candidates, C = candidates[near], C[:, near]
-        if candidates.size == 0:
-            return out
+        C, c_score, c_id = C[near], c_score[near], c_id[near]
+    k = T.shape[1]
+    pairs = T.shape[0] * C.shape[0]
+    # as many bits as keep a group's expected work worth a step (a bit keeps ~1/2 of the
+    # targets and ~3/4 of the candidates)
+    bits = min(k, _GROUPED_CODE_BITS)
+    while bits and pairs * 0.375 ** bits < _GROUPED_CHUNK_PAIRS:
+        bits -= 1
+    if bits == 0 or pairs <= _GROUPED_LEAF_PAIRS:
+        return _compare_block(T, t_score, t_id, C, c_score, c_id)
     # per objective, the threshold (a quartile of the targets) that best separates: a fraction
     # alpha of the targets below it meets only the fraction beta of the candidates below it
-    levels = np.quantile(T, [0.25, 0.5, 0.75], axis=1)                 # (3, k)
-    probe = C if C.shape[1] <= 4096 else C[:, :: C.shape[1] // 4096 + 1]
-    beta = (probe[None, :, :] < levels[:, :, None]).mean(axis=2)        # (3, k)
-    alpha = (T[None, :, :] < levels[:, :, None]).mean(axis=2)
-    gain = alpha * (1.0 - beta)                                        # pairs saved by the bit
+    Ts = T[:: T.shape[0] // 4096 + 1]
+    Cs = C[:: C.shape[0] // 4096 + 1]
+    levels = np.quantile(Ts, [0.25, 0.5, 0.75], axis=0)                 # (3, k)
+    alpha = (Ts[None, :, :] < levels[:, None, :]).mean(axis=1)          # (3, k)
+    beta = (Cs[None, :, :] < levels[:, None, :]).mean(axis=1)
+    gain = alpha * (1.0 - beta)                                         # pairs saved by the bit
     best = gain.argmax(axis=0)
     gain = gain[best, np.arange(k)]
     objectives = np.argsort(-gain, kind="stable")[:bits]
     objectives = objectives[gain[objectives] > _GROUPED_MIN_GAIN]
     if objectives.size == 0:
-        return _compare_block(X, score, targets, candidates)
+        return _compare_block(T, t_score, t_id, C, c_score, c_id)
     bits = objectives.size
-    tau = levels[best[objectives], objectives][:, None]
+    tau = levels[best[objectives], objectives]
     weights = 1 << np.arange(bits)
-    cand_code = (C[objectives] < tau).T @ weights
-    target_code = (T[objectives] < tau).T @ weights
-    # stable sorts: inside each group the rows stay in ascending column (= score) order
-    cand_order = np.argsort(cand_code, kind="stable")
+    cand_code = (C[:, objectives] < tau) @ weights
+    target_code = (T[:, objectives] < tau) @ weights
+    cand_order = np.argsort(cand_code)
     cand_bounds = np.searchsorted(cand_code[cand_order], np.arange((1 << bits) + 1))
+    # stable: inside each group the targets stay in ascending score order
     target_order = np.argsort(target_code, kind="stable")
     target_bounds = np.searchsorted(target_code[target_order], np.arange((1 << bits) + 1))
     supersets = _supersets(bits)
@@ -347,53 +348,68 @@ def _dominated_among(X: np.ndarray, score: np.ndarray, targets: np.ndarray,
         total = int(sizes.sum())
         if total == 0:
             continue
-        pick = np.repeat(starts - np.cumsum(sizes) + sizes, sizes) + np.arange(total)
+        pick = cand_order[np.repeat(starts - np.cumsum(sizes) + sizes, sizes) + np.arange(total)]
         members = target_order[target_bounds[code]:target_bounds[code + 1]]
-        out[members] = _dominated_among(X, score, targets[members], np.sort(candidates[cand_order[pick]]))
+        out[members] = _dominated_among(T[members], t_score[members], t_id[members],
+                                        C[pick], c_score[pick], c_id[pick])
     return out
 
 
-def _compare_block(X: np.ndarray, score: np.ndarray, targets: np.ndarray,
-                   candidates: np.ndarray) -> np.ndarray:
+def _compare_block(T: np.ndarray, t_score: np.ndarray, t_id: np.ndarray,
+                   C: np.ndarray, c_score: np.ndarray, c_id: np.ndarray) -> np.ndarray:
     """:func:`_dominated_among` by direct comparison, a chunk of targets at a time.
 
-    A chunk meets only the candidates whose score does not exceed its highest
-    score (a prefix, both being in ascending score order) and compares all
-    objectives at once.
+    A chunk meets only the candidates below its highest score and below its
+    largest value in every objective, and compares all objectives at once.
     """
-    k = X.shape[1]
-    out = np.zeros(targets.size, dtype=bool)
-    C = np.ascontiguousarray(X[candidates].T)  # a row gather, then one row per objective
-    cscore = score[candidates]
-    chunk = int(np.clip(_GROUPED_CHUNK_PAIRS // candidates.size, 8, 1024))
-    le = np.empty(min(chunk, targets.size) * candidates.size, dtype=bool)
+    out = np.zeros(T.shape[0], dtype=bool)
+    Ct = np.ascontiguousarray(C.T)  # one row per objective
+    chunk = int(np.clip(_GROUPED_CHUNK_PAIRS // C.shape[0], 8, 1024))
+    le = np.empty(min(chunk, T.shape[0]) * C.shape[0], dtype=bool)
     tmp = np.empty_like(le)
-    for s in range(0, targets.size, chunk):
-        tcols = targets[s:s + chunk]
-        m = int(np.searchsorted(cscore, score[tcols[-1]], side="right"))
-        if m == 0:
+    for s in range(0, T.shape[0], chunk):
+        Tc = T[s:s + chunk]
+        ids = t_id[s:s + chunk]
+        near = (c_score <= t_score[min(s + chunk, T.shape[0]) - 1]) & (Ct <= Tc.max(axis=0)[:, None]).all(axis=0)
+        near = np.flatnonzero(near)
+        if near.size == 0:
             continue
-        r = tcols.size
-        with _ufunc_buffer(min(max(1 << max(m.bit_length() - 2, 0), 256), 8192)):
-            T = X[tcols].T
-            near = np.flatnonzero((C[:, :m] <= T.max(axis=1)[:, None]).all(axis=0))
-            m = near.size
-            if m == 0:
-                continue
-            Cn = C.take(near, axis=1) if m < near[-1] + 1 else C
-            cand = candidates.take(near)
-            L = le[:r * m].reshape(r, m)
-            W = tmp[:r * m].reshape(r, m)
-            np.less_equal(Cn[0, None, :m], T[0, :, None], out=L)
-            for j in range(1, k):
-                np.less_equal(Cn[j, None, :m], T[j, :, None], out=W)
-                np.logical_and(L, W, out=L)
-            # a row is <= itself everywhere: clear that one pair
-            at = np.searchsorted(cand, tcols)
-            self_pair = (at < m) & (cand[np.minimum(at, m - 1)] == tcols)
-            L[np.flatnonzero(self_pair), at[self_pair]] = False
-            out[s:s + chunk] = L.any(axis=1)
+        L = _weakly_below(Ct.take(near, axis=1), Tc.T, le, tmp)
+        # a row is <= itself everywhere: clear that one pair (targets are in ascending id order)
+        cand = c_id[near]
+        at = np.minimum(np.searchsorted(ids, cand), ids.size - 1)
+        self_pair = np.flatnonzero(ids[at] == cand)
+        L[self_pair, at[self_pair]] = False
+        out[s:s + chunk] = L.any(axis=0)
     return out
+
+
+def _weakly_below(C: np.ndarray, T: np.ndarray, le: np.ndarray, tmp: np.ndarray) -> np.ndarray:
+    """``L[c, t]``: column ``c`` of ``C`` (k, m) is <= column ``t`` of ``T`` (k, r) everywhere.
+
+    ``le`` and ``tmp`` are work buffers of at least ``m * r`` booleans. The
+    longer side runs along the rows of the comparisons (numpy's fast loop).
+    """
+    k, m = C.shape
+    r = T.shape[1]
+    if m >= r:
+        a, b, inner = C, T, m
+        L, W = le[:r * m].reshape(r, m), tmp[:r * m].reshape(r, m)
+    else:
+        a, b, inner = np.ascontiguousarray(T), C, r
+        L, W = le[:r * m].reshape(m, r), tmp[:r * m].reshape(m, r)
+    with _ufunc_buffer(min(max(1 << max(inner.bit_length() - 2, 0), 256), 8192)):
+        if m >= r:
+            np.less_equal(a[0, None, :], b[0, :, None], out=L)
+            for j in range(1, k):
+                np.less_equal(a[j, None, :], b[j, :, None], out=W)
+                np.logical_and(L, W, out=L)
+            return L.T
+        np.greater_equal(a[0, None, :], b[0, :, None], out=L)
+        for j in range(1, k):
+            np.greater_equal(a[j, None, :], b[j, :, None], out=W)
+            np.logical_and(L, W, out=L)
+        return L
 
 
 def _monotone_score(A: np.ndarray) -> np.ndarray:
@@ -416,6 +432,12 @@ def _column_sum(A: np.ndarray) -> np.ndarray:
     for j in range(1, A.shape[1]):
         s += A[:, j]
     return s
+
+
+def _dominated_within(X: np.ndarray, score: np.ndarray, targets: np.ndarray,
+                      candidates: np.ndarray) -> np.ndarray:
+    """:func:`_dominated_among` for rows of ``X`` named by ascending indices (their ids)."""
+    return _dominated_among(X[targets], score[targets], targets, X[candidates], score[candidates], candidates)
 
 
 def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
@@ -443,11 +465,13 @@ def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
         rep = np.arange(n)
         rep[runs] = runs[firsts[inverse.reshape(-1)]]
     rows = np.arange(n) if rep is None else np.flatnonzero(rep == np.arange(n))
-    if rows.size > 2 * _GROUPED_PIVOTS:
-        pivots = rows[:_GROUPED_PIVOTS]
-        pivots = pivots[~_dominated_among(X, score, pivots, pivots)]
-        rows = rows[~_dominated_among(X, score, rows, pivots)]
-    front = rows[~_dominated_among(X, score, rows, rows)]
+    for size in _GROUPED_PIVOTS:
+        if rows.size <= 2 * size:
+            break
+        pivots = rows[:size]
+        pivots = pivots[~_dominated_within(X, score, pivots, pivots)]
+        rows = rows[~_dominated_within(X, score, rows, pivots)]
+    front = rows[~_dominated_within(X, score, rows, rows)]
     if keep_duplicates and rep is not None:
         front = np.flatnonzero(np.isin(rep, front))
     return np.sort(order[front])
