@@ -284,13 +284,14 @@ def _ufunc_buffer(size: int):
 
 
 def _dominated_among(T: np.ndarray, t_score: np.ndarray, t_id: np.ndarray,
-                     C: np.ndarray, c_score: np.ndarray, c_id: np.ndarray) -> np.ndarray:
-    """Mask over the target rows ``T``: True where some candidate row of ``C`` dominates it.
+                     Ct: np.ndarray, c_score: np.ndarray, c_id: np.ndarray) -> np.ndarray:
+    """Mask over the target rows ``T`` (r, k): True where some candidate dominates the row.
 
-    Rows are distinct (no two equal objective vectors share an id), ``*_id``
-    name them (a row never dominates itself), and ``*_score`` is a score
-    that never increases under dominance (see :func:`_monotone_score`); the
-    targets come in ascending score order, the candidates in any order.
+    The candidates are the columns of ``Ct`` (k, m). Rows are distinct (no
+    two equal objective vectors share an id), ``*_id`` name them (a row never
+    dominates itself), and ``*_score`` is a score that never increases under
+    dominance (see :func:`_monotone_score`); the targets come in ascending
+    score order, the candidates in any order.
 
     Split: every row gets a code, one bit per chosen objective ``j`` (value
     below a threshold ``tau_j`` or not). A candidate can only dominate a
@@ -301,42 +302,51 @@ def _dominated_among(T: np.ndarray, t_score: np.ndarray, t_id: np.ndarray,
     :func:`_compare_block`.
     """
     out = np.zeros(T.shape[0], dtype=bool)
+    if T.shape[0] == 0:
+        return out
+    k = T.shape[1]
     # a candidate above every target in some objective, or with a higher score, dominates none
-    near = (C <= T.max(axis=0)).all(axis=1) & (c_score <= t_score[-1]) if T.shape[0] else None
-    if near is None or not near.any():
+    top = T.max(axis=0)
+    near = c_score <= t_score[-1]
+    for j in range(k):
+        near &= Ct[j] <= top[j]
+    if not near.any():
         return out
     if not near.all():
-        C, c_score, c_id = C[near], c_score[near], c_id[near]
-    k = T.shape[1]
-    pairs = T.shape[0] * C.shape[0]
+        Ct, c_score, c_id = Ct[:, near], c_score[near], c_id[near]
+    pairs = T.shape[0] * Ct.shape[1]
     # as many bits as keep a group's expected work worth a step (a bit keeps ~1/2 of the
     # targets and ~3/4 of the candidates)
     bits = min(k, _GROUPED_CODE_BITS)
     while bits and pairs * 0.375 ** bits < _GROUPED_CHUNK_PAIRS:
         bits -= 1
     if bits == 0 or pairs <= _GROUPED_LEAF_PAIRS:
-        return _compare_block(T, t_score, t_id, C, c_score, c_id)
+        return _compare_block(T, t_score, t_id, Ct, c_score, c_id)
     # per objective, the threshold (a quartile of the targets) that best separates: a fraction
     # alpha of the targets below it meets only the fraction beta of the candidates below it
     Ts = T[:: T.shape[0] // 4096 + 1]
-    Cs = C[:: C.shape[0] // 4096 + 1]
+    Cs = Ct[:, :: Ct.shape[1] // 4096 + 1]
     levels = np.quantile(Ts, [0.25, 0.5, 0.75], axis=0)                 # (3, k)
     alpha = (Ts[None, :, :] < levels[:, None, :]).mean(axis=1)          # (3, k)
-    beta = (Cs[None, :, :] < levels[:, None, :]).mean(axis=1)
+    beta = (Cs[None, :, :] < levels[:, :, None]).mean(axis=2)
     gain = alpha * (1.0 - beta)                                         # pairs saved by the bit
     best = gain.argmax(axis=0)
     gain = gain[best, np.arange(k)]
     objectives = np.argsort(-gain, kind="stable")[:bits]
     objectives = objectives[gain[objectives] > _GROUPED_MIN_GAIN]
     if objectives.size == 0:
-        return _compare_block(T, t_score, t_id, C, c_score, c_id)
+        return _compare_block(T, t_score, t_id, Ct, c_score, c_id)
     bits = objectives.size
     tau = levels[best[objectives], objectives]
-    weights = 1 << np.arange(bits)
-    cand_code = (C[:, objectives] < tau) @ weights
-    target_code = (T[:, objectives] < tau) @ weights
+    cand_code = np.zeros(Ct.shape[1], dtype=np.intp)
+    target_code = np.zeros(T.shape[0], dtype=np.intp)
+    for b, (j, t) in enumerate(zip(objectives.tolist(), tau.tolist())):
+        cand_code |= (Ct[j] < t).astype(np.intp) << b
+        target_code |= (T[:, j] < t).astype(np.intp) << b
+    # candidates in code order: a group's compatible candidates are a few contiguous slices
     cand_order = np.argsort(cand_code)
     cand_bounds = np.searchsorted(cand_code[cand_order], np.arange((1 << bits) + 1))
+    Ct, c_score, c_id = _take_columns(Ct, cand_order), c_score[cand_order], c_id[cand_order]
     # stable: inside each group the targets stay in ascending score order
     target_order = np.argsort(target_code, kind="stable")
     target_bounds = np.searchsorted(target_code[target_order], np.arange((1 << bits) + 1))
@@ -344,37 +354,48 @@ def _dominated_among(T: np.ndarray, t_score: np.ndarray, t_id: np.ndarray,
     for code in np.flatnonzero(np.diff(target_bounds)):
         groups = supersets[code]
         starts, stops = cand_bounds[groups], cand_bounds[groups + 1]
-        sizes = stops - starts
-        total = int(sizes.sum())
-        if total == 0:
+        full = np.flatnonzero(stops > starts)
+        if full.size == 0:
             continue
-        pick = cand_order[np.repeat(starts - np.cumsum(sizes) + sizes, sizes) + np.arange(total)]
+        slices = [slice(a, b) for a, b in zip(starts[full].tolist(), stops[full].tolist())]
         members = target_order[target_bounds[code]:target_bounds[code + 1]]
         out[members] = _dominated_among(T[members], t_score[members], t_id[members],
-                                        C[pick], c_score[pick], c_id[pick])
+                                        np.concatenate([Ct[:, s] for s in slices], axis=1),
+                                        np.concatenate([c_score[s] for s in slices]),
+                                        np.concatenate([c_id[s] for s in slices]))
+    return out
+
+
+def _take_columns(Ct: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``Ct[:, index]`` as a C-contiguous array, one contiguous gather per row (faster)."""
+    out = np.empty((Ct.shape[0], index.size), dtype=Ct.dtype)
+    for j in range(Ct.shape[0]):
+        np.take(Ct[j], index, out=out[j])
     return out
 
 
 def _compare_block(T: np.ndarray, t_score: np.ndarray, t_id: np.ndarray,
-                   C: np.ndarray, c_score: np.ndarray, c_id: np.ndarray) -> np.ndarray:
+                   Ct: np.ndarray, c_score: np.ndarray, c_id: np.ndarray) -> np.ndarray:
     """:func:`_dominated_among` by direct comparison, a chunk of targets at a time.
 
     A chunk meets only the candidates below its highest score and below its
     largest value in every objective, and compares all objectives at once.
     """
     out = np.zeros(T.shape[0], dtype=bool)
-    Ct = np.ascontiguousarray(C.T)  # one row per objective
-    chunk = int(np.clip(_GROUPED_CHUNK_PAIRS // C.shape[0], 8, 1024))
-    le = np.empty(min(chunk, T.shape[0]) * C.shape[0], dtype=bool)
+    chunk = int(np.clip(_GROUPED_CHUNK_PAIRS // Ct.shape[1], 8, 1024))
+    le = np.empty(min(chunk, T.shape[0]) * Ct.shape[1], dtype=bool)
     tmp = np.empty_like(le)
     for s in range(0, T.shape[0], chunk):
         Tc = T[s:s + chunk]
         ids = t_id[s:s + chunk]
-        near = (c_score <= t_score[min(s + chunk, T.shape[0]) - 1]) & (Ct <= Tc.max(axis=0)[:, None]).all(axis=0)
+        top = Tc.max(axis=0)
+        near = c_score <= t_score[min(s + chunk, T.shape[0]) - 1]
+        for j in range(T.shape[1]):
+            near &= Ct[j] <= top[j]
         near = np.flatnonzero(near)
         if near.size == 0:
             continue
-        L = _weakly_below(Ct.take(near, axis=1), Tc.T, le, tmp)
+        L = _weakly_below(_take_columns(Ct, near), Tc.T, le, tmp)
         # a row is <= itself everywhere: clear that one pair (targets are in ascending id order)
         cand = c_id[near]
         at = np.minimum(np.searchsorted(ids, cand), ids.size - 1)
@@ -437,7 +458,8 @@ def _column_sum(A: np.ndarray) -> np.ndarray:
 def _dominated_within(X: np.ndarray, score: np.ndarray, targets: np.ndarray,
                       candidates: np.ndarray) -> np.ndarray:
     """:func:`_dominated_among` for rows of ``X`` named by ascending indices (their ids)."""
-    return _dominated_among(X[targets], score[targets], targets, X[candidates], score[candidates], candidates)
+    return _dominated_among(X[targets], score[targets], targets,
+                            np.ascontiguousarray(X[candidates].T), score[candidates], candidates)
 
 
 def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
