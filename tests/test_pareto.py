@@ -103,6 +103,72 @@ def test_prefilter_is_exact_on_ties(forced_prefilter, F, keep):  # the patch hol
     np.testing.assert_array_equal(nondominated(F, keep_duplicates=keep), brute_nondominated(F, keep))
 
 
+@pytest.fixture
+def forced_grouped(monkeypatch):
+    """Take the many-objective path even on tiny sets, with tiny pivot stages, splits and chunks."""
+    monkeypatch.setattr(pareto, "_GROUPED_MIN_ROWS", 2)
+    monkeypatch.setattr(pareto, "_GROUPED_PIVOTS", (2, 5))
+    monkeypatch.setattr(pareto, "_GROUPED_LEAF_PAIRS", 16)
+    monkeypatch.setattr(pareto, "_GROUPED_CHUNK_PAIRS", 4)
+
+
+def many_objective_sets(max_n: int = 60):
+    """6-12 objectives, values 0-2 (many ties and copies) and a few NaN, +-inf and +-1.8e308."""
+    values = st.one_of(*[st.integers(0, 2).map(float)] * 8,
+                       st.sampled_from([np.nan, np.inf, -np.inf, 1.7976931348623157e308,
+                                        -1.7976931348623157e308]))
+    return st.integers(6, 12).flatmap(
+        lambda k: hnp.arrays(np.float64, st.tuples(st.integers(0, max_n), st.just(k)), elements=values))
+
+
+@settings(FAST, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(F=many_objective_sets(), keep=st.booleans())
+def test_grouped_filter_equals_brute_force(forced_grouped, F, keep):
+    np.testing.assert_array_equal(nondominated(F, keep_duplicates=keep), brute_nondominated(F, keep))
+
+
+@settings(FAST, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(F=many_objective_sets(max_n=50), cuts=st.lists(st.integers(0, 50), max_size=4), keep=st.booleans())
+def test_grouped_archive_equals_one_shot(forced_grouped, F, cuts, keep):
+    archive = ParetoArchive(keep_duplicates=keep)
+    bounds = [0, *sorted(c for c in cuts if c <= len(F)), len(F)]
+    for a, b in itertools.pairwise(bounds):
+        archive.update(F[a:b])
+    np.testing.assert_array_equal(archive.ids, np.flatnonzero(brute_nondominated(F, keep)))
+
+
+def test_grouped_filter_sums_that_overflow(forced_grouped):
+    """Rows whose sums overflow to +-inf still sort in an order that dominance respects."""
+    big = 1.7976931348623157e308
+    F = np.array([[big, big, -big, -big, 0, 0], [big, big, -big, -big, 0, 1], [big, 0, 0, 0, 0, 0],
+                  [0, big, -big, -big, 0, 0], [big, big, -big, -big, 0, 0], [-big, 0, 0, 0, 0, 5]])
+    for keep in (False, True):
+        np.testing.assert_array_equal(nondominated(F, keep_duplicates=keep), brute_nondominated(F, keep))
+
+
+@pytest.mark.parametrize("k", [6, 9])
+def test_many_objectives_match_moocore(k):
+    """30 000 front-like rows (default tuning: pivot stages and splits on) with copies, NaN and inf."""
+    import moocore
+
+    rng = np.random.default_rng(k)
+    n = 30_000
+    F = rng.dirichlet(np.ones(k), n) + 0.3 * rng.random((n, k))
+    F[rng.integers(0, n, 300)] = F[rng.integers(0, n, 300)]                  # exact copies
+    F[:2000] = np.round(F[:2000], 1)                                          # ties
+    F[rng.integers(0, n, 20), rng.integers(0, k, 20)] = np.inf
+    F[rng.integers(0, n, 20), rng.integers(0, k, 20)] = -np.inf
+    F[rng.integers(0, n, 20), rng.integers(0, k, 20)] = np.nan
+    ok = ~np.isnan(F).any(axis=1)
+    ranked = np.column_stack([np.unique(c, return_inverse=True)[1] for c in F[ok].T]).astype(float)
+    for keep in (False, True):
+        expected = np.zeros(n, dtype=bool)
+        expected[ok] = moocore.is_nondominated(ranked, keep_weakly=keep)
+        got = nondominated(F, keep_duplicates=keep)
+        assert got.sum() > 1000
+        np.testing.assert_array_equal(got, expected)
+
+
 @pytest.mark.parametrize("k", [2, 3, 4, 5])
 def test_large_sets_through_prefilter_match_moocore(k):
     """10^5 rows (pre-filter on) with ties, duplicates, NaN and inf rows."""

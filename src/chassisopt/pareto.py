@@ -434,17 +434,15 @@ def _weakly_below(C: np.ndarray, T: np.ndarray, le: np.ndarray, tmp: np.ndarray)
 
 
 def _monotone_score(A: np.ndarray) -> np.ndarray:
-    """Row sums, or sums of scaled rows where plain sums overflow: never higher for a dominating row.
+    """Row sums, added column by column: never higher for a dominating row.
 
     Rounding is monotone and every row is added up in the same order, so a
     row that is no worse in every objective never gets a higher floating-point
-    sum; scaling by a power of two keeps that and keeps ``inf - inf`` out.
+    sum. Overflow only gives ``+-inf`` (a partial sum of finite values never
+    meets an infinity of the other sign), which keeps the order.
     """
     with np.errstate(over="ignore"):
-        s = _column_sum(A)
-    if not np.isfinite(s).all():
-        s = _column_sum(A * 2.0 ** -int(np.ceil(np.log2(A.shape[1])) + 1))
-    return s
+        return _column_sum(A)
 
 
 def _column_sum(A: np.ndarray) -> np.ndarray:
