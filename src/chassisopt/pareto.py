@@ -31,20 +31,43 @@ crowding_distance   NSGA-II crowding distance
 
 How :func:`nondominated` is fast
 --------------------------------
-The exact work is done by moocore's ``is_nondominated`` (Kung et al.'s
-algorithm, ``O(n log n)`` for 2-3 objectives, ``O(n log^(k-2) n)`` beyond),
-which spends most of its time on points that are dominated anyway. An exact,
-vectorised *pre-filter* removes most of those first: a few "pivot" designs are
-picked from random samples of the data (the greedy best cover of a sample by
-the sample's own front) and every row that a pivot beats *strictly in every
-objective* is discarded (a pivot is a real row, so those rows are dominated).
-Rounds repeat on the survivors while a sample says a round pays for itself;
-on data where dominated points are only dominated by close neighbours (a thin
-front) the first sample says so and the pre-filter stops at a cost of a few
-per cent. For four or more objectives the survivors reach moocore sorted by
-their first objective, which makes its recursion cache-friendly (measured:
-3-15 % faster from 10^5 to 10^6 points). The sampling uses a fixed internal seed: the
-result never depends on it, only the running time could.
+Up to five objectives the exact work is done by moocore's ``is_nondominated``
+(Kung et al.'s algorithm, ``O(n log n)`` for 2-3 objectives, ``O(n
+log^(k-2) n)`` beyond), which spends most of its time on points that are
+dominated anyway. An exact, vectorised *pre-filter* removes most of those
+first: a few "pivot" designs are picked from random samples of the data (the
+greedy best cover of a sample by the sample's own front) and every row that a
+pivot beats *strictly in every objective* is discarded (a pivot is a real row,
+so those rows are dominated). Rounds repeat on the survivors while a sample
+says a round pays for itself; on data where dominated points are only
+dominated by close neighbours (a thin front) the first sample says so and the
+pre-filter stops at a cost of a few per cent. For four or five objectives the
+survivors reach moocore sorted by their first objective, which makes its
+recursion cache-friendly (measured: 3-15 % faster from 10^5 to 10^6 points).
+The sampling uses a fixed internal seed: the result never depends on it, only
+the running time could.
+
+From six objectives on (and 20 000 rows), moocore's cost grows steeply with
+the number of objectives and much of it is spent on the front itself (on the
+benchmark's 10-objective data, 10^6 rows with a 338 714-row front, moocore
+took 18.5 s on the front alone and 33.5 s on all rows, wall clock on a loaded
+2-core machine), which no pre-filter removes, so the filter is our own:
+
+1. rows are sorted by their sum (a dominating row never has a higher one)
+   and exact copies are set aside, each behind its first row;
+2. the front of the 1 000, then of the 10 000 lowest-sum rows serves as
+   pivots: every row a pivot dominates is dropped (98 % of the dominated
+   rows of that data);
+3. every survivor is compared with the survivors, in groups: one bit per
+   objective (below a quartile of the group's rows or not) gives each row a
+   code, and a row can only dominate rows whose bits it all holds, so a group
+   meets only the compatible groups; groups are split again until small,
+   then compared by blocks of vectorised ``<=`` over all objectives, each
+   block cut to the candidates of no higher sum and below the block's largest
+   value in every objective.
+
+It needs only numpy; the result is exactly moocore's (same mask, same rule for
+copies, tested against it and against brute force).
 """
 
 from __future__ import annotations
@@ -464,12 +487,14 @@ def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
     """Indices (ascending) of the non-dominated rows of a finite ``A``, for many objectives.
 
     Rows are sorted by their sum (a dominating row never has a higher one),
-    exact copies are merged into their first row, the front of the
-    ``_GROUPED_PIVOTS`` lowest-sum rows removes every row it dominates
-    (measured on the benchmark's 10-objective data: 97 % of the dominated
-    rows), and every survivor is compared with the survivors of no higher sum
+    exact copies are merged into their first row, the front of the lowest-sum
+    rows (stages of ``_GROUPED_PIVOTS`` rows) removes every row it dominates
+    (on the benchmark's 10-objective data, 10^6 rows: 647 241 of the 661 286
+    dominated rows), and every survivor is compared with the survivors of no higher sum
     by :func:`_dominated_among`. A row removed by the pre-filter is dominated
-    by a pivot, which survives, so no dominator is lost.
+    by a pivot, which survives its stage (pivots are each other's front), so
+    through a chain of pivots every removed row's dominators leave one that
+    survives: no row is kept that a removed row dominated.
     """
     n = A.shape[0]
     score = _monotone_score(A)
@@ -558,11 +583,13 @@ def nondominated(F: object, *, keep_duplicates: bool = False) -> np.ndarray:
 
     Notes
     -----
-    Exact for every input. Fast for large sets: an exact pivot pre-filter
-    removes most dominated rows with vectorised comparisons, then moocore's
-    ``is_nondominated`` decides on the rest (see the module docstring and
-    ``benchmarks/bench_pareto.py``). More than 255 objectives fall back to a
-    plain ``O(n^2 k)`` comparison.
+    Exact for every input. Fast for large sets: up to five objectives an
+    exact pivot pre-filter removes most dominated rows with vectorised
+    comparisons, then moocore's ``is_nondominated`` decides on the rest; from
+    six objectives and 20 000 rows on, a code-grouped numpy comparison does
+    all of it (see the module docstring and ``benchmarks/bench_pareto.py``).
+    Fewer rows with more than 255 objectives fall back to a plain
+    ``O(n^2 k)`` comparison.
 
     Examples
     --------
