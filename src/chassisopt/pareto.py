@@ -483,7 +483,7 @@ def _dominated_within(X: np.ndarray, score: np.ndarray, targets: np.ndarray,
                             np.ascontiguousarray(X[candidates].T), score[candidates], candidates)
 
 
-def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
+def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool, settled: int = 0) -> np.ndarray:
     """Indices (ascending) of the non-dominated rows of a finite ``A``, for many objectives.
 
     Rows are sorted by their sum (a dominating row never has a higher one),
@@ -495,6 +495,10 @@ def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
     by a pivot, which survives its stage (pivots are each other's front), so
     through a chain of pivots every removed row's dominators leave one that
     survives: no row is kept that a removed row dominated.
+
+    The first ``settled`` rows may be known not to dominate each other (the
+    front so far of a stream): they are then compared with the other
+    survivors only, and those with every survivor.
     """
     n = A.shape[0]
     score = _monotone_score(A)
@@ -516,15 +520,28 @@ def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
         pivots = rows[:size]
         pivots = pivots[~_dominated_within(X, score, pivots, pivots)]
         rows = rows[~_dominated_within(X, score, rows, pivots)]
-    front = rows[~_dominated_within(X, score, rows, rows)]
+    if settled:
+        # a settled row dominated by a new row that is itself dominated is also dominated by
+        # that row's dominator, which is new (settled rows do not dominate each other)
+        old = order[rows] < settled
+        fresh = rows[~old]
+        fresh = fresh[~_dominated_within(X, score, fresh, rows)]
+        kept = rows[old]
+        front = np.union1d(kept[~_dominated_within(X, score, kept, fresh)], fresh)
+    else:
+        front = rows[~_dominated_within(X, score, rows, rows)]
     if keep_duplicates and rep is not None:
         front = np.flatnonzero(np.isin(rep, front))
     return np.sort(order[front])
 
 
 def _nondominated_rows(F: np.ndarray, rows: np.ndarray | None, keep_duplicates: bool,
-                       may_have_inf: bool = True) -> np.ndarray:
-    """Indices (ascending) of the non-dominated rows among ``F[rows]`` (None: all rows, NaN-free)."""
+                       may_have_inf: bool = True, settled: int = 0) -> np.ndarray:
+    """Indices (ascending) of the non-dominated rows among ``F[rows]`` (None: all rows, NaN-free).
+
+    ``settled``: with ``rows`` None, the first rows are known not to dominate
+    each other (a hint that saves work, never changes the result).
+    """
     import moocore
 
     k = F.shape[1]
@@ -541,7 +558,7 @@ def _nondominated_rows(F: np.ndarray, rows: np.ndarray | None, keep_duplicates: 
         A = F if rows is None else F[rows]
         if may_have_inf:
             A = _rank_columns_with_inf(A)
-        hit = _nondominated_grouped(A, keep_duplicates)
+        hit = _nondominated_grouped(A, keep_duplicates, settled if rows is None else 0)
         return hit if rows is None else rows[hit]
     if k > _MOOCORE_MAX_OBJECTIVES:
         return rows[_nondominated_numpy(F[rows], keep_duplicates)]
@@ -710,7 +727,7 @@ class ParetoArchive:
             # archive rows first: they came earlier in the stream, so "first copy" stays right
             A = np.concatenate([self._front, C])
             A_ids = np.concatenate([self._ids, ids])
-        keep = _nondominated_rows(A, None, bool(self.keep_duplicates))
+        keep = _nondominated_rows(A, None, bool(self.keep_duplicates), settled=len(self))
         self._front, self._ids = A[keep], A_ids[keep]
         self._front.flags.writeable = False  # the archive's state: read it, don't edit it
         self._ids.flags.writeable = False
