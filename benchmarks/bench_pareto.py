@@ -12,7 +12,8 @@ Data (minimisation, n points, k objectives, seeded):
 * ``front``: a point of the unit simplex (Dirichlet(1)) plus U(0, ``--noise``)
   noise in every objective (default 0.3): front-like data, dense near the
   front, as in DESIGN.md's measurements (moocore ~0.25 s for k = 3 and ~1.3 s
-  for k = 5 at n = 10^6 on the 2-core machine).
+  for k = 5 at n = 10^6 on the 2-core machine; at k = 10 a third of the rows,
+  338 714, are on the front: moocore 23.3 s, ours 9.4 s, CPU time under load).
 * ``shell``: the positive octant of the unit sphere with 10 % radial noise: a
   thin front where dominated points are only dominated by close neighbours
   (the hard case for any pre-filter).

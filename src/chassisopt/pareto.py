@@ -67,7 +67,16 @@ took 18.5 s on the front alone and 33.5 s on all rows, wall clock on a loaded
    value in every objective.
 
 It needs only numpy; the result is exactly moocore's (same mask, same rule for
-copies, tested against it and against brute force).
+copies, tested against it and against brute force). A :class:`ParetoArchive`
+update takes the same path and compares its front, whose rows do not dominate
+each other, only with the new rows.
+
+Measured with ``benchmarks/bench_pareto.py --libs ours,moocore --clock cpu``
+(CPU seconds on a loaded 2-core machine, ``front`` data, 10^6 rows): 0.050 vs
+moocore's 0.26 at 3 objectives, 0.63 vs 1.34 at 5, 9.4 vs 23.3 at 10 (a
+338 714-row front). Streaming the first 3 x 10^5 of those 10-objective rows
+through a :class:`ParetoArchive` in chunks of 10^5: 5.5 s, against 7.8 s with
+the pre-filter + moocore path.
 """
 
 from __future__ import annotations
@@ -273,8 +282,10 @@ def _nondominated_numpy(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- many objectives
-# From this many objectives (and rows) on, the code-grouped comparison below replaces moocore
-# (measured with benchmarks/bench_pareto.py: moocore's cost grows steeply with k, this one with k only)
+# From this many objectives (and rows) on, the code-grouped comparison below replaces the pivot
+# pre-filter + moocore. CPU seconds on 10^6 rows of the benchmark's front data (loaded 2-core
+# machine): k = 5: 2.09 grouped, 0.66 pre-filter + moocore, 1.26 moocore alone; k = 6: 1.67,
+# 1.86, 2.70; k = 8: 3.75, 8.20, 9.80.
 _GROUPED_MIN_OBJECTIVES = 6
 _GROUPED_MIN_ROWS = 20_000
 _GROUPED_CODE_BITS = 10        # at most 2**10 groups per split
@@ -514,19 +525,22 @@ def _nondominated_grouped(A: np.ndarray, keep_duplicates: bool, settled: int = 0
         rep = np.arange(n)
         rep[runs] = runs[firsts[inverse.reshape(-1)]]
     rows = np.arange(n) if rep is None else np.flatnonzero(rep == np.arange(n))
+    old = order < settled                     # settled rows, by sorted position
     for size in _GROUPED_PIVOTS:
         if rows.size <= 2 * size:
             break
         pivots = rows[:size]
         pivots = pivots[~_dominated_within(X, score, pivots, pivots)]
-        rows = rows[~_dominated_within(X, score, rows, pivots)]
+        # settled rows can only be dominated by new ones: the comparison below finds those
+        drop = ~old[rows]
+        drop[drop] = _dominated_within(X, score, rows[drop], pivots)
+        rows = rows[~drop]
     if settled:
         # a settled row dominated by a new row that is itself dominated is also dominated by
         # that row's dominator, which is new (settled rows do not dominate each other)
-        old = order[rows] < settled
-        fresh = rows[~old]
+        fresh = rows[~old[rows]]
         fresh = fresh[~_dominated_within(X, score, fresh, rows)]
-        kept = rows[old]
+        kept = rows[old[rows]]
         front = np.union1d(kept[~_dominated_within(X, score, kept, fresh)], fresh)
     else:
         front = rows[~_dominated_within(X, score, rows, rows)]
