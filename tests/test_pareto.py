@@ -147,9 +147,11 @@ def test_grouped_filter_sums_that_overflow(forced_grouped):
 
 
 @pytest.mark.parametrize("k", [6, 9])
-def test_many_objectives_match_moocore(k):
-    """30 000 front-like rows (default tuning: pivot stages and splits on) with copies, NaN and inf."""
+def test_many_objectives_match_moocore(k, monkeypatch):
+    """30 000 front-like rows (default pivot stages and splits) with copies, NaN and inf."""
     import moocore
+
+    monkeypatch.setattr(pareto, "_GROUPED_MIN_ROWS", 20_000)
 
     rng = np.random.default_rng(k)
     n = 30_000

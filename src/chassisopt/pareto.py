@@ -47,7 +47,7 @@ recursion cache-friendly (measured: 3-15 % faster from 10^5 to 10^6 points).
 The sampling uses a fixed internal seed: the result never depends on it, only
 the running time could.
 
-From six objectives on (and 20 000 rows), moocore's cost grows steeply with
+From six objectives on (and 10^5 rows), moocore's cost grows steeply with
 the number of objectives and much of it is spent on the front itself (on the
 benchmark's 10-objective data, 10^6 rows with a 338 714-row front, moocore
 took 18.5 s on the front alone and 33.5 s on all rows, wall clock on a loaded
@@ -83,7 +83,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -287,7 +287,9 @@ def _nondominated_numpy(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
 # machine): k = 5: 2.09 grouped, 0.66 pre-filter + moocore, 1.26 moocore alone; k = 6: 1.67,
 # 1.86, 2.70; k = 8: 3.75, 8.20, 9.80.
 _GROUPED_MIN_OBJECTIVES = 6
-_GROUPED_MIN_ROWS = 20_000
+# below this many rows the older path is as fast or faster (CPU s, same data, 5 x 10^4 rows:
+# k = 6: 0.088 grouped vs 0.102; k = 10: 0.49 vs 0.40; at 10^5 rows, k = 10: 1.12 vs moocore 1.21)
+_GROUPED_MIN_ROWS = 100_000
 _GROUPED_CODE_BITS = 10        # at most 2**10 groups per split
 _GROUPED_LEAF_PAIRS = 1 << 20  # a group of fewer (target, candidate) pairs is compared directly
 _GROUPED_MIN_GAIN = 0.05       # an objective's bit must save this fraction of the pairs
@@ -303,12 +305,13 @@ def _supersets(bits: int) -> tuple[np.ndarray, ...]:
 
 
 @contextlib.contextmanager
-def _ufunc_buffer(size: int):
+def _ufunc_buffer(size: int) -> Iterator[None]:
     """numpy's ufunc buffer size (elements) inside the block, restored on exit.
 
     Broadcast comparisons of a column against a row shorter than the buffer
-    take a buffered path that is 5-10x slower (numpy 2.4, measured); a buffer
-    no longer than the row keeps the fast loop.
+    take a buffered path that is about 5x slower (numpy 2.4, measured: 7.4
+    against 1.6 ns CPU per pair over 10 objectives, rows of 1 300, buffers of
+    8 192 and 512); a buffer no longer than the row keeps the fast loop.
     """
     old = np.setbufsize(size)
     try:
@@ -617,7 +620,7 @@ def nondominated(F: object, *, keep_duplicates: bool = False) -> np.ndarray:
     Exact for every input. Fast for large sets: up to five objectives an
     exact pivot pre-filter removes most dominated rows with vectorised
     comparisons, then moocore's ``is_nondominated`` decides on the rest; from
-    six objectives and 20 000 rows on, a code-grouped numpy comparison does
+    six objectives and 10^5 rows on, a code-grouped numpy comparison does
     all of it (see the module docstring and ``benchmarks/bench_pareto.py``).
     Fewer rows with more than 255 objectives fall back to a plain
     ``O(n^2 k)`` comparison.
