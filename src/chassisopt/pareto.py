@@ -31,7 +31,8 @@ crowding_distance   NSGA-II crowding distance
 
 How :func:`nondominated` is fast
 --------------------------------
-Up to five objectives the exact work is done by moocore's ``is_nondominated``
+Up to five objectives, and beyond twelve, the exact work is done by moocore's
+``is_nondominated``
 (Kung et al.'s algorithm, ``O(n log n)`` for 2-3 objectives, ``O(n
 log^(k-2) n)`` beyond), which spends most of its time on points that are
 dominated anyway. An exact, vectorised *pre-filter* removes most of those
@@ -41,13 +42,13 @@ pivot beats *strictly in every objective* is discarded (a pivot is a real row,
 so those rows are dominated). Rounds repeat on the survivors while a sample
 says a round pays for itself; on data where dominated points are only
 dominated by close neighbours (a thin front) the first sample says so and the
-pre-filter stops at a cost of a few per cent. For four or five objectives the
+pre-filter stops at a cost of a few per cent. For four or more objectives the
 survivors reach moocore sorted by their first objective, which makes its
 recursion cache-friendly (measured: 3-15 % faster from 10^5 to 10^6 points).
 The sampling uses a fixed internal seed: the result never depends on it, only
 the running time could.
 
-From six objectives on (and 10^5 rows), moocore's cost grows steeply with
+From six to twelve objectives (and 10^5 rows), moocore's cost grows steeply with
 the number of objectives and much of it is spent on the front itself (on the
 benchmark's 10-objective data, 10^6 rows with a 338 714-row front, moocore
 took 18.5 s on the front alone and 33.5 s on all rows, wall clock on a loaded
@@ -66,7 +67,9 @@ took 18.5 s on the front alone and 33.5 s on all rows, wall clock on a loaded
    block cut to the candidates of no higher sum and below the block's largest
    value in every objective.
 
-It needs only numpy; the result is exactly moocore's (same mask, same rule for
+Beyond twelve objectives nearly every row of such data is on the front and
+moocore is faster again (see ``_GROUPED_MAX_OBJECTIVES``). The grouped filter
+needs only numpy; the result is exactly moocore's (same mask, same rule for
 copies, tested against it and against brute force). A :class:`ParetoArchive`
 update takes the same path and compares its front, whose rows do not dominate
 each other, only with the new rows.
@@ -287,6 +290,10 @@ def _nondominated_numpy(A: np.ndarray, keep_duplicates: bool) -> np.ndarray:
 # machine): k = 5: 2.09 grouped, 0.66 pre-filter + moocore, 1.26 moocore alone; k = 6: 1.67,
 # 1.86, 2.70; k = 8: 3.75, 8.20, 9.80.
 _GROUPED_MIN_OBJECTIVES = 6
+# beyond this many objectives nearly every row of such data is on the front, where moocore is
+# faster (CPU s, front data, ours / moocore: k = 12: 1.65 / 1.77 at 10^5 rows, 5.77 / 8.20 at
+# 3 x 10^5; k = 16: 3.02 / 2.47 and 13.7 / 13.4; k = 20: 4.31 / 3.04 at 10^5, a 99 % front)
+_GROUPED_MAX_OBJECTIVES = 12
 # below this many rows the older path is as fast or faster (CPU s, same data, 5 x 10^4 rows:
 # k = 6: 0.088 grouped vs 0.102; k = 10: 0.49 vs 0.40; at 10^5 rows, k = 10: 1.12 vs moocore 1.21)
 _GROUPED_MIN_ROWS = 100_000
@@ -571,7 +578,7 @@ def _nondominated_rows(F: np.ndarray, rows: np.ndarray | None, keep_duplicates: 
         hit = rows[col == col.min()]
         return hit if keep_duplicates else hit[:1]
     m = F.shape[0] if rows is None else rows.size
-    if k >= _GROUPED_MIN_OBJECTIVES and m >= _GROUPED_MIN_ROWS:
+    if _GROUPED_MIN_OBJECTIVES <= k <= _GROUPED_MAX_OBJECTIVES and m >= _GROUPED_MIN_ROWS:
         A = F if rows is None else F[rows]
         if may_have_inf:
             A = _rank_columns_with_inf(A)
@@ -617,13 +624,13 @@ def nondominated(F: object, *, keep_duplicates: bool = False) -> np.ndarray:
 
     Notes
     -----
-    Exact for every input. Fast for large sets: up to five objectives an
-    exact pivot pre-filter removes most dominated rows with vectorised
+    Exact for every input. Fast for large sets: up to five objectives (and
+    beyond twelve) an exact pivot pre-filter removes most dominated rows with vectorised
     comparisons, then moocore's ``is_nondominated`` decides on the rest; from
-    six objectives and 10^5 rows on, a code-grouped numpy comparison does
-    all of it (see the module docstring and ``benchmarks/bench_pareto.py``).
-    Fewer rows with more than 255 objectives fall back to a plain
-    ``O(n^2 k)`` comparison.
+    six to twelve objectives and from 10^5 rows on, a code-grouped numpy
+    comparison does all of it (see the module docstring and
+    ``benchmarks/bench_pareto.py``). More than 255 objectives fall back to a
+    plain ``O(n^2 k)`` comparison.
 
     Examples
     --------
