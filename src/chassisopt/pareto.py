@@ -31,10 +31,9 @@ crowding_distance   NSGA-II crowding distance
 
 How :func:`nondominated` is fast
 --------------------------------
-Up to five objectives, and beyond twelve, the exact work is done by moocore's
-``is_nondominated``
-(Kung et al.'s algorithm, ``O(n log n)`` for 2-3 objectives, ``O(n
-log^(k-2) n)`` beyond), which spends most of its time on points that are
+Up to five objectives, and beyond twelve, the exact work is done by
+moocore's ``is_nondominated`` (Kung et al.'s algorithm, ``O(n log n)`` for 2-3
+objectives, ``O(n log^(k-2) n)`` beyond), which spends most of its time on points that are
 dominated anyway. An exact, vectorised *pre-filter* removes most of those
 first: a few "pivot" designs are picked from random samples of the data (the
 greedy best cover of a sample by the sample's own front) and every row that a
@@ -48,8 +47,8 @@ recursion cache-friendly (measured: 3-15 % faster from 10^5 to 10^6 points).
 The sampling uses a fixed internal seed: the result never depends on it, only
 the running time could.
 
-From six to twelve objectives (and 10^5 rows), moocore's cost grows steeply with
-the number of objectives and much of it is spent on the front itself (on the
+From six to twelve objectives (and 10^5 rows), moocore's cost grows steeply
+with the number of objectives and much of it is spent on the front itself (on the
 benchmark's 10-objective data, 10^6 rows with a 338 714-row front, moocore
 took 18.5 s on the front alone and 33.5 s on all rows, wall clock on a loaded
 2-core machine), which no pre-filter removes, so the filter is our own:
@@ -625,8 +624,9 @@ def nondominated(F: object, *, keep_duplicates: bool = False) -> np.ndarray:
     Notes
     -----
     Exact for every input. Fast for large sets: up to five objectives (and
-    beyond twelve) an exact pivot pre-filter removes most dominated rows with vectorised
-    comparisons, then moocore's ``is_nondominated`` decides on the rest; from
+    beyond twelve) an exact pivot pre-filter removes most dominated rows with
+    vectorised comparisons, then moocore's ``is_nondominated`` decides on the
+    rest; from
     six to twelve objectives and from 10^5 rows on, a code-grouped numpy
     comparison does all of it (see the module docstring and
     ``benchmarks/bench_pareto.py``). More than 255 objectives fall back to a
