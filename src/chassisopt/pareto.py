@@ -626,9 +626,8 @@ def nondominated(F: object, *, keep_duplicates: bool = False) -> np.ndarray:
     Exact for every input. Fast for large sets: up to five objectives (and
     beyond twelve) an exact pivot pre-filter removes most dominated rows with
     vectorised comparisons, then moocore's ``is_nondominated`` decides on the
-    rest; from
-    six to twelve objectives and from 10^5 rows on, a code-grouped numpy
-    comparison does all of it (see the module docstring and
+    rest; from six to twelve objectives and from 10^5 rows on, a code-grouped
+    numpy comparison does all of it (see the module docstring and
     ``benchmarks/bench_pareto.py``). More than 255 objectives fall back to a
     plain ``O(n^2 k)`` comparison.
 
