@@ -81,13 +81,13 @@ def point_sets(max_k: int = 6, max_n: int = 40, specials: bool = True):
 @pytest.fixture
 def forced_prefilter(monkeypatch):
     """Run the pivot pre-filter even on tiny sets, so its exactness is tested on ties too."""
-    original = pareto._prefilter_config
+    original = pareto.filter._prefilter_config
 
     def tiny(k: int):
         return dataclasses.replace(original(k), min_rows=4, sample_candidates=8, sample_eval=8,
                                    apply_cover=0.0, continue_cover=0.0, max_front_fraction=1.0, min_gain=0.0)
 
-    monkeypatch.setattr(pareto, "_prefilter_config", tiny)
+    monkeypatch.setattr(pareto.filter, "_prefilter_config", tiny)
 
 
 # ----------------------------------------------------------------------------- nondominated
@@ -106,10 +106,10 @@ def test_prefilter_is_exact_on_ties(forced_prefilter, F, keep):  # the patch hol
 @pytest.fixture
 def forced_grouped(monkeypatch):
     """Take the many-objective path even on tiny sets, with tiny pivot stages, splits and chunks."""
-    monkeypatch.setattr(pareto, "_GROUPED_MIN_ROWS", 2)
-    monkeypatch.setattr(pareto, "_GROUPED_PIVOTS", (2, 5))
-    monkeypatch.setattr(pareto, "_GROUPED_LEAF_PAIRS", 16)
-    monkeypatch.setattr(pareto, "_GROUPED_CHUNK_PAIRS", 4)
+    monkeypatch.setattr(pareto.grouped, "_GROUPED_MIN_ROWS", 2)
+    monkeypatch.setattr(pareto.grouped, "_GROUPED_PIVOTS", (2, 5))
+    monkeypatch.setattr(pareto.grouped, "_GROUPED_LEAF_PAIRS", 16)
+    monkeypatch.setattr(pareto.grouped, "_GROUPED_CHUNK_PAIRS", 4)
 
 
 def many_objective_sets(max_n: int = 60):
@@ -151,7 +151,7 @@ def test_many_objectives_match_moocore(k, monkeypatch):
     """30 000 front-like rows (default pivot stages and splits) with copies, NaN and inf."""
     import moocore
 
-    monkeypatch.setattr(pareto, "_GROUPED_MIN_ROWS", 20_000)
+    monkeypatch.setattr(pareto.grouped, "_GROUPED_MIN_ROWS", 20_000)
 
     rng = np.random.default_rng(k)
     n = 30_000
