@@ -108,7 +108,7 @@ def test_a_finished_study_gives_its_records_to_readers(study_dir):
 
 
 def test_constraint_misses_on_exact_values_are_counted_and_named():
-    from chassisopt.cli import describe_stage
+    from chassisopt.report.text import describe_stage
     from chassisopt.objectives import Constraint
     from chassisopt.verify import constraint_sentence, verify_front
 

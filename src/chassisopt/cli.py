@@ -18,8 +18,6 @@ import numpy as np
 import typer
 
 from .errors import ChassisoptError, ConfigError
-from .records import (RECORDS, DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
-                      VerifyRecord)
 from .registry import BUILTIN_MODELS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -154,71 +152,9 @@ def _print_summary(study, report) -> None:
                 break
 
 
-def describe_stage(name: str, info: dict) -> str:
-    """A stage's stored result as the text the command prints."""
-    if name == "report":
-        if "error" in info:
-            return f"Report: failed: {info['error']}"
-        missing = "; ".join(f"{m['what']}: {m['status']}" for m in info.get("missing", []))
-        return (f"Report: {info['html']} ({info['files']} files, {info['seconds']:.1f} s)"
-                + (f"\n  incomplete: {missing}" if missing else "")
-                + "".join(f"\n  not written: {p}" for p in info.get("problems", [])))
-    if name not in RECORDS:
-        return str(info)
-    rec = RECORDS[name].from_record(info)
-    if isinstance(rec, ReductionRecord):
-        lines = [f"Spearman reduction: kept {len(rec.kept)} of {len(rec.names)} objectives "
-                 f"(Rs > {rec.threshold:g} is redundant)"]
-        lines += [f"  dropped {d} (represented by {k})" for d, k in rec.represented_by.items()]
-        lines += [f"  conflicting: {a} / {b} (Rs = {r:.2f})" for a, b, r in rec.conflicting[:8]]
-        return "\n".join(lines)
-    if isinstance(rec, FitRecord):
-        return rec.table
-    if isinstance(rec, InfillRecord):
-        if rec.stopped == "off":
-            return "Infill: no rounds ([infill] budget = 0: the seed's one-shot use of the exact runs)"
-        why = "stopped: the predicted and verified fronts agree" if rec.stopped == "criterion" else "budget spent"
-        head = (f"Infill: {rec.n_rounds} rounds, {rec.n_added} exact runs added of a budget of {rec.budget} "
-                f"({why}; {rec.seconds:.1f} s)")
-        return "\n".join([head, *("  " + round_line(r) for r in rec.rounds)])
-    if isinstance(rec, SearchRecord):
-        optimised = (f"; NSGA-III and the refinement toward the ideal point found {rec.n_optimised:,} of the front's "
-                     "designs" if rec.method == "optimise" else "")
-        return (f"Search: {rec.n_candidates:,} candidates on the surrogates, {rec.n_feasible:,} feasible, "
-                f"{rec.n_front:,} Pareto-optimal over {len(rec.objectives)} objectives{optimised} "
-                f"({rec.seconds:.1f} s)")
-    if isinstance(rec, RobustRecord):
-        per_level = ", ".join(f"{n} at {lv}" for lv, n in rec.front_per_level.items())
-        return (f"Robustness (minimum sensitivity, tolerance {100 * rec.tolerance:g} % of each range): "
-                f"{rec.n_robust} of {rec.n_front} Pareto designs robust at level {rec.level:g}"
-                + (f" (robust front per level: {per_level})" if per_level else "")
-                + f"; Monte Carlo check on {rec.monte_carlo_designs} designs: sampled worst case / first-order "
-                  f"bound median {rec.monte_carlo_ratio_median:.2f}, max {rec.monte_carlo_ratio_max:.2f}")
-    if isinstance(rec, VerifyRecord):
-        from .verify import constraint_sentence
-
-        mean = [m for m in rec.mean_error if m == m]
-        mx = [m for m in rec.max_error if m == m]
-        lines = [f"Verification: {rec.n_ok} of {rec.n_verified} Pareto designs re-simulated; "
-                 f"predicted vs exact mean |%err| {sum(mean) / max(len(mean), 1):.2f} %, max "
-                 f"{max(mx, default=float('nan')):.2f} %; {100 * rec.still_nondominated:.0f} % stay "
-                 f"non-dominated ({rec.n_front} on the verified front)"]
-        for n, m, x in zip(rec.outputs, rec.mean_error, rec.max_error):
-            lines.append(f"  {n:<40s} mean {m:6.2f} %  max {x:6.2f} %")
-        lines.append(f"Constraints on exact values: {constraint_sentence(rec)}")
-        return "\n".join(lines)
-    assert isinstance(rec, DecisionRecord)
-    ranking = (f"\nVerified designs that meet every constraint and are non-dominated among themselves: "
-               f"{len(rec.k_optimality)}, best k-optimality {rec.max_k_optimality} (the chosen design: "
-               f"{rec.chosen_k_optimality}); knee: verified design {rec.knee_row}")
-    worse = ""
-    if rec.regressions:
-        worse = ("\nThe chosen design is worse than the reference in " + ", ".join(
-            f"{n} ({d:+.2f} %)" for n, d in sorted(rec.regressions.items(), key=lambda kv: -abs(kv[1]))))
-    return rec.table + worse + "\n\n" + rec.balanced_table + ranking
-
-
 def _print_stage(study, name: str) -> None:
+    from .report.text import describe_stage
+
     with study.store(readonly=True) as store:
         st = store.stage(name)
     if st is not None:
@@ -227,15 +163,9 @@ def _print_stage(study, name: str) -> None:
 
 
 def _print_round(summary: dict) -> None:
+    from .report.text import round_line
+
     typer.echo(round_line(summary))
-
-
-def round_line(summary: dict) -> str:
-    """One infill round in one line, as ``run`` prints it."""
-    return (f"infill round {summary['round']}: {summary['n_added']} designs run ({summary['n_ok']} ok, "
-            f"{summary['n_runs']} exact runs in all); verified-front hypervolume {summary['hypervolume']:.4f} "
-            f"({100 * summary['hypervolume_gain']:+.2f} %), verification error {summary['verification_error']:.2f} %"
-            f"{'; the fronts agree: stop' if summary['stop'] else ''} ({summary['seconds']:.1f} s)")
 
 
 def _run_one(study: Path, name: str, **options) -> None:
