@@ -202,7 +202,9 @@ def test_picked_chosen_design_has_the_reports_improvement_table(state, study):
     assert "exact values" in title
     with open_study(study) as r:
         report = q.improvement(r)
-    np.testing.assert_allclose(table["delta_pct"], report["delta_pct"], rtol=0, atol=0)
+    # the report shows every index of the study; the picked design's table, the objectives it predicts
+    same = report.set_index("objective").loc[list(table["objective"]), "delta_pct"]
+    np.testing.assert_allclose(table["delta_pct"], same, rtol=0, atol=0)
     assert table.attrs["average_improvement"] == pytest.approx(report.attrs["average_improvement"])
     # a front design that was not verified gets its predicted values, labelled so
     unverified = int(np.flatnonzero(ex.verified_row < 0)[0])
