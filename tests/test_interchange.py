@@ -25,6 +25,7 @@ from chassisopt.study import Study
 from chassisopt.vehicle.components import damper_force
 from chassisopt.vehicle.full_car import FullCarParameters, FullCarRHS, FullCarRide, RoadTable
 from chassisopt.vehicle.quarter_car import QuarterCar
+from chassisopt.vehicle.quarter_car.equations import elastic_force
 from chassisopt.vehicle.reference_car import BUSHINGS, ReferenceCar
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -477,7 +478,7 @@ def test_quarter_car_spring_file_is_the_models_own_law(tmp_path):
     d0 = p.spring_preload / d.stiffness[0]
     top = d.bump_engagement[0] + 1.2 * p.bump_stop_range  # past full compression: the steep term
     for jounce in (-0.06, d.bump_engagement[0] + 0.5 * p.bump_stop_range, top):
-        model = p.spring_preload + qc._elastic(d, np.array([jounce]))[0][0]
+        model = p.spring_preload + elastic_force(p, d, np.array([jounce]))[0][0]
         assert np.interp(1e3 * (jounce + d0), table[:, 0], table[:, 1]) == pytest.approx(model, rel=5e-3)
 
 

@@ -68,7 +68,7 @@ def test_each_stage_command_loads_its_stored_result(lqc):
         after = {name: store.stage(name) for name in before}
     assert after == before  # nothing recomputed
     out = CliRunner().invoke(app, ["decide", str(study.path)]).output
-    assert "average improvement" in out
+    assert "better than the reference in" in out and "mean Δ%" in out
 
 
 def test_a_changed_section_reruns_its_stage_and_the_ones_after(lqc, tmp_path):

@@ -22,4 +22,4 @@ def test_from_python_examples_run(capsys):
     for code in blocks:
         exec(compile(code, "README.md", "exec"), {})
     out = capsys.readouterr().out
-    assert "Mean ABS Err." in out and "average improvement" in out and "cleat_30.body_acc_pp" in out
+    assert "Mean ABS Err." in out and "better than the reference in" in out and "cleat_30.body_acc_pp" in out

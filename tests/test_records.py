@@ -61,7 +61,7 @@ def test_a_record_read_back_through_json_and_npz_equals_the_one_written(record, 
 
 
 def test_every_stage_with_a_result_has_a_record():
-    assert list(RECORDS) == ["reduce", "fit", "search", "robust", "verify", "decide"]
+    assert list(RECORDS) == ["reduce", "fit", "infill", "search", "robust", "verify", "decide"]
     with pytest.raises(ConfigError, match="stage 'report' keeps no record"):
         record_class("report")
 

@@ -59,18 +59,20 @@ def _open(study: Path, *, execute: bool = True):
     return Study.open(study, execute=execute)
 
 
-def _announce_code(s) -> None:
+def _announce_code(s, *, restart: bool = False) -> None:
     """Before a run: the study folder's code it will execute, and whether it changed since the results were stored."""
     from .study.build import code_digest
 
     code = s.code()
     if code is None:
         return
-    typer.echo(f"runs code from the study folder: {code}")
-    if s.db_path.exists():
+    stored = None
+    if s.db_path.exists() and not restart:  # a damaged database is said first, in its one line
         with s.store(readonly=True) as store:
             stored = store.get_meta("code_digest")
-        if stored is not None and stored != code_digest(s.spec, s.folder):
+    typer.echo(f"runs code from the study folder: {code}")
+    if stored is not None:
+        if stored != code_digest(s.spec, s.folder):
             typer.echo("the study folder's code changed since its results were stored: finished evaluations are "
                        "kept (run with --restart to compute them again)", err=True)
 
@@ -277,7 +279,7 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     s = _open(study)
     if executor is not None and executor not in ("serial", "processes", "dask"):
         raise ConfigError(f"--executor: {executor!r} is not one of serial, processes, dask")
-    _announce_code(s)
+    _announce_code(s, restart=restart)
     ex = s.executor(kind=executor, workers=workers, scheduler=scheduler)
     with _Progress("simulate") as progress:
         try:

@@ -147,16 +147,24 @@ class ImprovementTable:
                  f"{'Δ%':>8s}  verdict"]
         role = self.role or tuple("target" if k == "target" else "objective" for k in self.kind)
         verdict = self.verdict or ("",) * len(self.names)
-        for n, r, d, dl, w, u, v in zip(self.names, self.reference, self.design, self.delta, role, self.units,
-                                        verdict):
+        goal_rows = []
+        for n, r, d, dl, w, u, v, k in zip(self.names, self.reference, self.design, self.delta, role, self.units,
+                                           verdict, self.kind):
             cond, _, idx = n.rpartition(".")
             mark = " <-" if v in ("worse", "misses") else ""
-            lines.append(f"{cond:<16s} {idx:<26s} {w[:30]:<30s} {u:<8s} {r:>11.4g} {d:>11.4g} {dl:>+7.1f}%  {v}{mark}")
-        lines.append(self.summary())
-        variation = self.target_variation()
-        if variation.size:
-            lines.append(f"goal programming: mean |variation| over {variation.size} targets {variation.mean():.1f} %, "
-                         f"largest {variation.max():.1f} %")
+            row = f"{cond:<16s} {idx:<26s} {w[:30]:<30s} {u:<8s} {r:>11.4g} {d:>11.4g} {dl:>+7.1f}%  {v}{mark}"
+            (goal_rows if k == "target" else lines).append(row)
+        if any(k in ("min", "max") for k in self.kind):
+            lines.append(self.summary())
+        else:
+            lines.append("no index to minimise or maximise: every objective is a goal-programming target")
+        if goal_rows:
+            lines.append("Goal programming: variation with respect to the target")
+            lines.extend(goal_rows)
+            variation = self.target_variation()
+            if variation.size:
+                lines.append(f"mean |variation| over {variation.size} targets: {variation.mean():.1f} %, "
+                             f"largest {variation.max():.1f} %")
         return "\n".join(lines)
 
 

@@ -54,7 +54,7 @@ def describe_stage(name: str, info: dict) -> str:
                 + f"; Monte Carlo check on {rec.monte_carlo_designs} designs: sampled worst case / first-order "
                   f"bound median {rec.monte_carlo_ratio_median:.2f}, max {rec.monte_carlo_ratio_max:.2f}")
     if isinstance(rec, VerifyRecord):
-        from .verify import constraint_sentence
+        from ..verify import constraint_sentence
 
         mean = [m for m in rec.mean_error if m == m]
         mx = [m for m in rec.max_error if m == m]
