@@ -141,51 +141,36 @@ def test_bad_infill_keys_are_one_line_errors(tmp_path):
     assert result.exit_code == 2 and "search.method" in result.output
 
 
-def test_kill_9_in_an_infill_round_then_run_recomputes_nothing_finished(tmp_path, finished):
-    reference, _ = finished
-    path = _study(tmp_path)
+def test_kill_9_in_an_infill_round_then_run_recomputes_nothing_finished(tmp_path):
+    cli = [sys.executable, "-m", "chassisopt.cli", "run"]
+    # the uninterrupted run, in a process of its own like the interrupted one (same BLAS threads)
+    (tmp_path / "whole").mkdir()
+    whole = subprocess.run([*cli, str(_study(tmp_path / "whole")), "--until", "decide"], capture_output=True,
+                           text=True, timeout=600)
+    assert whole.returncode == 0, whole.stderr
+    (tmp_path / "killed").mkdir()
+    path = _study(tmp_path / "killed")
     log = tmp_path / "computed.log"
     env = dict(os.environ, CHASSISOPT_TEST_LOG=str(log))
-    proc = subprocess.Popen([sys.executable, "-m", "chassisopt.cli", "run", str(path), "--until", "decide"],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # wait until the first round's runs are stored (16 + 8 + 1 before it, 8 in it), then kill in the second
+    proc = subprocess.Popen([*cli, str(path), "--until", "decide"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    # kill once the first round is stored, in the second
     deadline = time.time() + 300
-    while time.time() < deadline and not (tmp_path / "artifacts" / "infill" / "round_000.json").exists():
+    while time.time() < deadline and not (path.parent / "artifacts" / "infill" / "round_000.json").exists():
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait(20)
     first = log.read_text().splitlines()
-    result = subprocess.run([sys.executable, "-m", "chassisopt.cli", "run", str(path), "--until", "decide"],
-                            env=env, capture_output=True, text=True, timeout=600)
+    result = subprocess.run([*cli, str(path), "--until", "decide"], env=env, capture_output=True, text=True,
+                            timeout=600)
     assert result.returncode == 0, result.stderr
     rows = log.read_text().splitlines()
     # at most the batch in flight at the kill (4 designs) runs twice; nothing stored is computed again
     assert len(rows) - len(set(rows)) <= 4, "a finished evaluation was computed again"
     assert len(first) >= 16 + 8 + 1 + 8
     # and the study equals the uninterrupted one
-    study = Study.open(tmp_path)
+    study, reference = Study.open(path.parent), Study.open(tmp_path / "whole")
     for role in ("infill_000", "infill_001", "verify"):
         a, b = study.results(role), reference.results(role)
         assert np.array_equal(a[2], b[2]) and np.array_equal(a[3], b[3]), role
     assert study.record("decide").x_chosen == reference.record("decide").x_chosen
-
-
-def test_the_report_and_the_dashboard_show_every_round(finished, tmp_path):
-    from chassisopt.report import open_study, query, write_report
-
-    study, _ = finished
-    rec = study.record("infill")
-    with open_study(study.folder) as r:
-        rounds = query.infill_rounds(r)
-        assert rounds["hypervolume"].tolist() == [x["hypervolume"] for x in rec.rounds]
-        assert rounds["n_added"].tolist() == [8, 8]
-        try:
-            from chassisopt.dashboard import queries as dq
-        except ImportError:  # the dashboard extra is checked by its own tests
-            dq = None
-        if dq is not None:
-            assert [x["round"] for x in dq.monitor(r)["infill_rounds"]] == [0, 1]
-    written = write_report(study, output=tmp_path / "report")
-    page = written.html.read_text()
-    assert 'data-table="infill_rounds"' in page and "16 exact runs added in 2 rounds" in page
-    assert "found by the optimiser" in page

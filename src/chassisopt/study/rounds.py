@@ -25,7 +25,7 @@ from ..infill import InfillState, RoundResult, StopCriterion, infill_round, star
 from ..errors import ConfigError
 from ..records import FitRecord, InfillRecord
 from ..store import Store, design_key
-from ..surrogates import SurrogateSet, make_surrogate
+from ..surrogates import SurrogateSet, make_surrogate, surrogate_class
 
 if TYPE_CHECKING:
     from .study import Study
@@ -64,13 +64,14 @@ def surrogates_path(study: "Study", *, stage: str = "latest") -> Path:
 
 
 def refit_chosen(choice: tuple[str, ...], params: Mapping[str, Mapping[str, Any]], names: tuple[str, ...],
-                 lower: np.ndarray, upper: np.ndarray
+                 lower: np.ndarray, upper: np.ndarray, *, seed: int = 0
                  ) -> Callable[[np.ndarray, np.ndarray, Mapping[str, Any] | None], tuple[SurrogateSet, dict]]:
     """A fit function for the rounds: each output's chosen kind fitted again on the exact runs so far.
 
-    Each kind is fitted once on the outputs that chose it, with the study's ``[fit.params]``;
-    a kriging fit starts from the last round's length scales without restarts (the
-    ``warm`` it returns).
+    Each kind is fitted once on the outputs that chose it, with the study's ``[fit.params]``
+    and, where the kind draws random numbers and the study file gives no ``random_state``, one
+    seeded from *seed* (so a round gives the same surrogates in any process); a kriging fit
+    starts from the last round's length scales without restarts (the ``warm`` it returns).
     """
 
     def fit(X: np.ndarray, Y: np.ndarray, warm: Mapping[str, Any] | None) -> tuple[SurrogateSet, dict]:
@@ -78,6 +79,8 @@ def refit_chosen(choice: tuple[str, ...], params: Mapping[str, Mapping[str, Any]
         for kind in dict.fromkeys(choice):
             cols = [j for j, c in enumerate(choice) if c == kind]
             kw = dict(params.get(kind, {}))
+            if "random_state" in surrogate_class(kind)._param_names() and kw.get("random_state") is None:
+                kw["random_state"] = int(np.random.default_rng([seed, len(kind)]).integers(0, 2**31 - 1))
             if kind == "kriging" and warm is not None and "kriging" in warm:
                 kw.update(length_scale=np.asarray(warm["kriging"]), n_restarts=0)
             sur = make_surrogate(kind, **kw).fit(X, Y[:, cols], lower=lower, upper=upper)
@@ -175,7 +178,8 @@ def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
     space = study.space
     fitted = study.read(FitRecord, store=store)
     params = {k: dict(v) for k, v in study.spec.fit.params.items()}
-    fit = refit_chosen(tuple(fitted.choice), params, tuple(names), space.lower, space.upper)
+    fit = refit_chosen(tuple(fitted.choice), params, tuple(names), space.lower, space.upper,
+                       seed=study.spec.study.seed)
     fp = study.model.fingerprint()
     layout = [(c.name, len(c.indexes)) for c in study.model.conditions]
     cols = [study.model.index_names.index(n) for n in names]
