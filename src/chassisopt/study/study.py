@@ -37,16 +37,13 @@ from ..studyfile import StudySpec, load_study_file
 from ..surrogates import SurrogateSet
 from .build import build_model, code_of
 from .rounds import surrogates_path
-from .results import EvaluationTable, RunReport, StageResult, StudyStatus, design_frame, export_results, \
-    study_status
+from .results import EvaluationTable, RunReport, StageResult, StudyStatus, design_frame, export_results, study_status
 from .stages import COMPUTING, STAGES, record_designs, report, simulate_stored, stage, stage_digest
 
 __all__ = ["Study", "StudyStatus", "StageResult", "RunReport"]
-
+R = TypeVar("R", bound=StageRecord)
 if TYPE_CHECKING:
     import pandas as pd
-
-R = TypeVar("R", bound=StageRecord)
 
 
 class Study:
@@ -304,8 +301,8 @@ class Study:
         return tuple(names)
 
     def surrogates(self, *, stage: str = "latest") -> SurrogateSet:
-        """The chosen surrogates: ``stage="fit"`` those the ``fit`` stage validated on the design of
-        experiments, ``"latest"`` those the search and later stages use (:func:`~chassisopt.study.rounds.surrogates_path`)."""
+        """The chosen surrogates: ``stage="fit"`` those the ``fit`` stage validated on the design of experiments,
+        ``"latest"`` those the search and later stages use (:func:`chassisopt.study.rounds.surrogates_path`)."""
         return SurrogateSet.load(surrogates_path(self, stage=stage))
 
     def record(self, name: str, *, store: Store | None = None) -> StageRecord | None:
