@@ -2,31 +2,40 @@
 
 The one-shot method fits the surrogates once and verifies a spread of their
 front. Infill rounds instead repeat, until a budget of exact runs is spent or
-the predicted and verified fronts agree:
+the predicted and verified fronts agree (:class:`StopCriterion`):
 
 1. fit the surrogates to every successful exact run so far (warm-started from
-   the previous round's hyper-parameters where the fit allows it);
-2. search them: the Sobol candidate front (:func:`chassisopt.search.search`),
-   then NSGA-III from it (:func:`chassisopt.optimise.optimise`) on the
-   predicted means and, where the surrogates give a standard deviation, on an
-   optimistic bound (each objective ``kappa`` standard deviations better), so
-   designs where the surrogates are uncertain compete with those predicted good;
-   the balanced pick of the predicted front is refined toward the front's ideal
-   point (:func:`chassisopt.optimise.refine`): where the decision would land;
-3. pick a batch: the refined pick first, then greedily the design that adds
-   the most hypervolume to the verified front and the designs already picked
-   (on their predicted, or optimistic, objectives; farthest-point spread in the
-   objectives beyond 4 objectives, where the hypervolume is too costly), never
-   closer than ``min_spacing`` on the unit cube to a design already run;
-4. run them exactly, add them, and measure the round: hypervolume of the
-   verified front and the verification error of the batch (the predictions the
-   round made for the designs it ran).
+   the previous round's hyper-parameters where the fit allows it, see
+   :func:`kriging_fit`);
+2. local steps: for a few directions of the objective space, the verified
+   design best toward that direction is moved by
+   :func:`chassisopt.optimise.refine` (achievement function, SLSQP) on the
+   predicted means, at most ``local_radius`` in every variable, since far from
+   the runs the surrogates extrapolate and an optimiser on them chases the
+   extrapolation errors to the corners of the box;
+3. global search: the Sobol candidate front (:func:`chassisopt.search.search`),
+   NSGA-III from it (:func:`chassisopt.optimise.optimise`) on the predicted
+   means and, where the surrogates give a standard deviation, on an optimistic
+   bound (each objective ``kappa`` standard deviations better), so designs where
+   the surrogates are uncertain compete with those predicted good; the balanced
+   pick of the predicted front refined toward its ideal point is where the
+   decision would land, and goes into the batch;
+4. the batch: the local steps and the pick, then greedily the global design
+   that adds the most hypervolume to the verified front and the designs
+   already picked (farthest-point spread in the objectives beyond 4 objectives,
+   where the hypervolume is too costly, or when nothing adds any), never closer
+   than ``min_spacing`` on the unit cube to a design already run. The split of
+   the batch between local steps and global search follows each source's
+   recent hypervolume gain per design (between a quarter and three quarters);
+5. run the batch exactly, add it, and measure the round: hypervolume of the
+   verified front and the verification error of the batch (what the round's
+   surrogates predicted for the designs it ran, against the exact values).
 
 A round depends only on the data before it (:class:`InfillState`: arrays, the
-normalisation fixed at the start, the seed, the warm-start values), so a study
-can store every state and restart at the next round: :func:`infill_round` is one
-round, :func:`infill` the loop, and calling the rounds one by one gives what the
-loop gives.
+normalisation fixed at the start, the seed, the warm-start values, the sources'
+gains), so a study can store every state and restart at the next round:
+:func:`infill_round` is one round, :func:`infill` the loop, and calling the
+rounds one by one gives what the loop gives.
 """
 
 from __future__ import annotations

@@ -42,6 +42,8 @@ __all__ = ["optimise", "refine", "Refinement", "reference_directions", "achievem
 
 #: the augmentation of the achievement function: keeps its minimisers Pareto-optimal, not only weakly
 _AUGMENT = 1e-4
+#: constraint margin of the refinement, in units of each constraint's spread
+_MARGIN = 1e-7
 
 
 # ----------------------------------------------------------------------------- the problem as arrays
@@ -258,7 +260,8 @@ def _refine_one(prob: _Problem, u0: np.ndarray, z: np.ndarray, scale: np.ndarray
     def cons(v: np.ndarray) -> np.ndarray:
         D, G, _, _ = values(v[:-1])
         # ρ Σ D joins every row so that the epigraph is the augmented achievement function
-        return np.concatenate([v[-1] - D - _AUGMENT * D.sum(), -G])
+        # the margin keeps SLSQP's tolerated violations (1e-10..1e-8) on the feasible side
+        return np.concatenate([v[-1] - D - _AUGMENT * D.sum(), -G - _MARGIN])
 
     def cons_jac(v: np.ndarray) -> np.ndarray:
         _, _, JD, JG = values(v[:-1])

@@ -1,0 +1,142 @@
+"""Infill rounds (chassisopt.infill): fit, search, choose a batch, run it exactly, measure."""
+
+import numpy as np
+import pytest
+
+from chassisopt.doe import design_of_experiments
+from chassisopt.errors import ConfigError
+from chassisopt.infill import (InfillState, RoundResult, StopCriterion, infill, infill_round, kriging_fit,
+                               start_infill, verified_front)
+from chassisopt.objectives import Constraint, Objective
+from chassisopt.problems import ZDT1
+
+MODEL = ZDT1(n_vars=3)
+NAMES = MODEL.index_names
+OBJECTIVES = (Objective("f1"), Objective("f2"))
+#: small searches keep a round well under a second
+FAST = {"n_candidates": 2048, "n_generations": 20, "pop_size": 40}
+
+
+def evaluate(X):
+    ev = MODEL.evaluate_all(X)
+    return ev.Y, ev.ok
+
+
+def _initial(n=16, seed=0):
+    X = design_of_experiments(MODEL.space, n, rng=seed).train
+    Y, ok = evaluate(X)
+    return X, Y, ok
+
+
+FIT = kriging_fit(MODEL.space, n_restarts=0)
+
+
+def test_rounds_raise_the_verified_hypervolume():
+    X, Y, ok = _initial()
+    seen: list[RoundResult] = []
+    res = infill(evaluate, X, Y, ok, FIT, MODEL.space, NAMES, OBJECTIVES, budget=12, per_round=4, stop=None,
+                 on_round=seen.append, rng=1, **FAST)
+    assert res.stopped == "budget" and [r.round for r in res.rounds] == [0, 1, 2] and seen == list(res.rounds)
+    assert res.state.n_runs == 28 and res.state.rounds_done == 3
+    start = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, rng=1)
+    hv = [start.hypervolume] + [r.hypervolume for r in res.rounds]
+    assert all(b >= a for a, b in zip(hv, hv[1:])) and hv[-1] > 1.2 * hv[0]
+    # the rounds found designs closer to the front (x2 = x3 = 0) than any of the Sobol designs
+    front = verified_front(res.state.X, res.state.Y, res.state.ok, MODEL.space, NAMES, OBJECTIVES)
+    assert np.abs(res.state.X[front, 1:]).sum(axis=1).min() < 0.2 * np.abs(X[:, 1:]).sum(axis=1).min()
+    for r in res.rounds:
+        assert r.n_added == 4 and np.isfinite(r.verification_error) and r.seconds > 0
+        assert 1 <= r.n_local <= 3
+        np.testing.assert_array_equal(r.Y_added, MODEL.evaluate_all(r.X_added).Y)
+
+
+def test_stops_on_the_criterion():
+    X, Y, ok = _initial()
+    lenient = StopCriterion(hypervolume_gain=100.0, verification_error=1e6)
+    res = infill(evaluate, X, Y, ok, FIT, MODEL.space, NAMES, OBJECTIVES, budget=40, per_round=4, stop=lenient,
+                 rng=1, **FAST)
+    assert res.stopped == "criterion" and len(res.rounds) == 1 and res.rounds[0].stop
+    strict = StopCriterion(hypervolume_gain=0.0, verification_error=0.0)  # a gain is never below 0
+    res = infill(evaluate, X, Y, ok, FIT, MODEL.space, NAMES, OBJECTIVES, budget=8, per_round=4, stop=strict,
+                 rng=1, **FAST)
+    assert res.stopped == "budget" and len(res.rounds) == 2 and not any(r.stop for r in res.rounds)
+
+
+def test_the_last_round_takes_what_is_left_of_the_budget():
+    X, Y, ok = _initial()
+    res = infill(evaluate, X, Y, ok, FIT, MODEL.space, NAMES, OBJECTIVES, budget=6, per_round=4, stop=None,
+                 rng=2, **FAST)
+    assert [r.n_added for r in res.rounds] == [4, 2] and res.state.n_runs == 22
+
+
+def test_same_seed_same_rounds_and_round_by_round_equals_the_loop():
+    X, Y, ok = _initial()
+    loop = infill(evaluate, X, Y, ok, FIT, MODEL.space, NAMES, OBJECTIVES, budget=8, per_round=4, stop=None,
+                  rng=5, **FAST)
+    again = infill(evaluate, X, Y, ok, FIT, MODEL.space, NAMES, OBJECTIVES, budget=8, per_round=4, stop=None,
+                   rng=5, **FAST)
+    np.testing.assert_array_equal(loop.state.X, again.state.X)
+    state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, rng=5)
+    for _ in range(2):
+        # a fresh state object with the same data: what a study restores from its store after a restart
+        state = InfillState(**{k: getattr(state, k) for k in InfillState.__dataclass_fields__})
+        result, state = infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4,
+                                     stop=StopCriterion(0.0, 0.0), **FAST)
+    np.testing.assert_array_equal(state.X, loop.state.X)
+    np.testing.assert_array_equal(result.X_added, loop.rounds[-1].X_added)
+    assert result.hypervolume == loop.rounds[-1].hypervolume
+    other = infill(evaluate, X, Y, ok, FIT, MODEL.space, NAMES, OBJECTIVES, budget=8, per_round=4, stop=None,
+                   rng=6, **FAST)
+    assert not np.array_equal(other.state.X, loop.state.X)
+
+
+def test_failed_runs_are_kept_as_rows_and_never_fitted():
+    X, Y, ok = _initial()
+
+    def fails_beyond_half(X):
+        Y, ok = evaluate(X)
+        bad = X[:, 0] > 0.5
+        Y = Y.copy()
+        Y[bad] = np.nan
+        return Y, ok & ~bad
+
+    Y0, ok0 = fails_beyond_half(X)
+    assert (~ok0).any()
+    res = infill(fails_beyond_half, X, Y0, ok0, FIT, MODEL.space, NAMES, OBJECTIVES, budget=8, per_round=4,
+                 stop=None, rng=3, **FAST)
+    st = res.state
+    assert st.n_runs == 24 and np.isnan(st.Y[~st.ok]).all() and np.isfinite(st.Y[st.ok]).all()
+
+
+def test_constraints_bound_the_verified_front():
+    X, Y, ok = _initial()
+    cons = (Constraint("f1", min=0.3),)
+    res = infill(evaluate, X, Y, ok, FIT, MODEL.space, NAMES, OBJECTIVES, cons, budget=8, per_round=4, stop=None,
+                 rng=4, **FAST)
+    front = verified_front(res.state.X, res.state.Y, res.state.ok, MODEL.space, NAMES, OBJECTIVES, cons)
+    assert front.size and (res.state.Y[front, 0] >= 0.3).all()
+    # the surrogates' search kept to the constraint as well: most new designs meet it
+    added = np.vstack([r.Y_added for r in res.rounds])
+    assert (added[:, 0] >= 0.3 - 0.05).mean() >= 0.75
+
+
+def test_kriging_fit_warm_starts_from_the_last_length_scales():
+    X, Y, _ = _initial(32)
+    first, warm = FIT(X, Y, None)
+    assert warm["length_scale"].shape == (2, 3)  # per output
+    second, warm2 = FIT(X, Y, warm)
+    np.testing.assert_allclose(second.predict(X), Y, atol=1e-3 * np.ptp(Y))
+    assert second.n_evaluations_ <= first.n_evaluations_
+
+
+def test_bad_arguments_are_named():
+    X, Y, ok = _initial()
+    state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, rng=0)
+    with pytest.raises(ConfigError, match="per_round must be a positive integer, got 0"):
+        infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=0)
+    with pytest.raises(ConfigError, match="budget must be a positive integer"):
+        infill(evaluate, X, Y, ok, FIT, MODEL.space, NAMES, OBJECTIVES, budget=0, per_round=4)
+    with pytest.raises(ConfigError, match="no exact run succeeded"):
+        start_infill(X, Y, np.zeros(len(X), bool), MODEL.space, NAMES, OBJECTIVES)
+    with pytest.raises(ConfigError, match="hypervolume_gain"):
+        StopCriterion(hypervolume_gain=-1.0)
