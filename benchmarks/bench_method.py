@@ -37,20 +37,20 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-import statistics  # noqa: E402
-import time  # noqa: E402
+import argparse
+import statistics
+import time
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from chassisopt.doe import design_of_experiments  # noqa: E402
-from chassisopt.infill import infill, kriging_fit  # noqa: E402
-from chassisopt.objectives import Objective  # noqa: E402
-from chassisopt.pareto import hypervolume, igd, nondominated  # noqa: E402
-from chassisopt.problems import problem  # noqa: E402
-from chassisopt.search import search  # noqa: E402
-from chassisopt.surrogates import compare_surrogates  # noqa: E402
-from chassisopt.verify import select_for_verification  # noqa: E402
+from chassisopt.doe import design_of_experiments
+from chassisopt.infill import infill, kriging_fit
+from chassisopt.objectives import Objective
+from chassisopt.pareto import hypervolume, igd, nondominated
+from chassisopt.problems import problem
+from chassisopt.search import search
+from chassisopt.surrogates import compare_surrogates
+from chassisopt.verify import select_for_verification
 
 METHODS = ("infill", "one-shot", "nsga2", "tpe", "optuna-nsga2", "qlognehvi")
 
@@ -131,8 +131,10 @@ def _optuna(model, budget: int, seed: int, sampler_name: str) -> np.ndarray:
 
 
 def qlognehvi(model, budget: int, seed: int) -> np.ndarray:
-    import torch  # noqa: F401  (only where BoTorch is installed)
-    from botorch.acquisition.multi_objective.logei import qLogNoisyExpectedHypervolumeImprovement
+    import torch
+    from botorch.acquisition.multi_objective.logei import (
+        qLogNoisyExpectedHypervolumeImprovement,
+    )
     from botorch.fit import fit_gpytorch_mll
     from botorch.models import SingleTaskGP
     from botorch.optim import optimize_acqf
@@ -193,7 +195,8 @@ def main() -> None:
             methods.remove("qlognehvi")
     print(f"median over seeds {args.seeds}; HV = hypervolume / the exact front's (reference 1.1 on objectives "
           f"normalised by the exact front), IGD on the same normalised objectives, t = wall time per run")
-    print(f"{'problem':<20s} {'budget':>6s} {'method':<18s} {'HV':>7s} {'IGD':>8s} {'t':>8s}")
+    print(f"{'problem':<20s} {'budget':>6s} {'method':<18s} {'HV':>7s} {'IGD':>8s} {'t':>8s}"
+          + ("  HV of each seed" if len(args.seeds) > 1 else ""))
     for name in args.problems:
         model = problem(name)
         true_front = exact_front(model)
@@ -210,7 +213,8 @@ def main() -> None:
                     hvs.append(hv)
                     igds.append(d)
                 print(f"{name:<20s} {budget:>6d} {LABELS[method]:<18s} {statistics.median(hvs):>7.4f} "
-                      f"{statistics.median(igds):>8.5f} {statistics.median(secs):>7.1f}s", flush=True)
+                      f"{statistics.median(igds):>8.5f} {statistics.median(secs):>7.1f}s"
+                      + ("  " + " ".join(f"{v:.4f}" for v in hvs) if len(hvs) > 1 else ""), flush=True)
 
 
 if __name__ == "__main__":

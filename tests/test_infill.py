@@ -1,12 +1,22 @@
 """Infill rounds (chassisopt.infill): fit, search, choose a batch, run it exactly, measure."""
 
+import itertools
+
 import numpy as np
 import pytest
 
 from chassisopt.doe import design_of_experiments
 from chassisopt.errors import ConfigError
-from chassisopt.infill import (InfillState, RoundResult, StopCriterion, infill, infill_round, kriging_fit,
-                               start_infill, verified_front)
+from chassisopt.infill import (
+    InfillState,
+    RoundResult,
+    StopCriterion,
+    infill,
+    infill_round,
+    kriging_fit,
+    start_infill,
+    verified_front,
+)
 from chassisopt.objectives import Constraint, Objective
 from chassisopt.problems import ZDT1
 
@@ -40,7 +50,7 @@ def test_rounds_raise_the_verified_hypervolume():
     assert res.state.n_runs == 28 and res.state.rounds_done == 3
     start = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, rng=1)
     hv = [start.hypervolume] + [r.hypervolume for r in res.rounds]
-    assert all(b >= a for a, b in zip(hv, hv[1:])) and hv[-1] > 1.2 * hv[0]
+    assert all(b >= a for a, b in itertools.pairwise(hv)) and hv[-1] > 1.2 * hv[0]
     # the rounds found designs closer to the front (x2 = x3 = 0) than any of the Sobol designs
     front = verified_front(res.state.X, res.state.Y, res.state.ok, MODEL.space, NAMES, OBJECTIVES)
     assert np.abs(res.state.X[front, 1:]).sum(axis=1).min() < 0.2 * np.abs(X[:, 1:]).sum(axis=1).min()
@@ -91,7 +101,7 @@ def test_same_seed_same_rounds_and_round_by_round_equals_the_loop():
 
 
 def test_failed_runs_are_kept_as_rows_and_never_fitted():
-    X, Y, ok = _initial()
+    X, _, _ = _initial()
 
     def fails_beyond_half(X):
         Y, ok = evaluate(X)
@@ -124,7 +134,7 @@ def test_kriging_fit_warm_starts_from_the_last_length_scales():
     X, Y, _ = _initial(32)
     first, warm = FIT(X, Y, None)
     assert warm["length_scale"].shape == (2, 3)  # per output
-    second, warm2 = FIT(X, Y, warm)
+    second, _ = FIT(X, Y, warm)
     np.testing.assert_allclose(second.predict(X), Y, atol=1e-3 * np.ptp(Y))
     assert second.n_evaluations_ <= first.n_evaluations_
 

@@ -55,8 +55,17 @@ from .search import InfeasibleError, search
 from .space import DesignSpace
 from .verify import select_for_verification
 
-__all__ = ["StopCriterion", "InfillState", "RoundResult", "InfillResult", "start_infill", "infill_round",
-           "infill", "kriging_fit", "verified_front"]
+__all__ = [
+    "InfillResult",
+    "InfillState",
+    "RoundResult",
+    "StopCriterion",
+    "infill",
+    "infill_round",
+    "kriging_fit",
+    "start_infill",
+    "verified_front",
+]
 
 #: ``fit(X, Y, warm) -> (predictor, warm)``: ``predictor.predict(X)`` and, where it can,
 #: ``predictor.predict(X, return_std=True)``; *warm* is what the next fit starts from (None at first)
@@ -419,7 +428,7 @@ def _local_share(source_gain: tuple[float, float] | None, per_round: int) -> int
     share = 0.5
     if source_gain is not None and sum(source_gain) > 0:
         share = min(max(source_gain[0] / sum(source_gain), 0.25), 0.75)
-    return int(round(share * per_round))
+    return round(share * per_round)
 
 
 def _smoothed(previous: tuple[float, float] | None, own: np.ndarray, is_local: np.ndarray) -> tuple[float, float]:

@@ -38,7 +38,7 @@ from .search import SearchResult
 from .space import DesignSpace
 from .verify import select_for_verification
 
-__all__ = ["optimise", "refine", "Refinement", "reference_directions", "achievement"]
+__all__ = ["Refinement", "achievement", "optimise", "reference_directions", "refine"]
 
 #: the augmentation of the achievement function: keeps its minimisers Pareto-optimal, not only weakly
 _AUGMENT = 1e-4
@@ -448,13 +448,13 @@ def optimise(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, in
         U_init = qmc.Sobol(d, scramble=True, rng=sobol_seed).random(pop)
     if seeds is not None and len(seeds):
         Us = space.to_unit(space.validate(np.atleast_2d(np.asarray(seeds, dtype=float)), where=f"{where}: seeds"))
-        _, _, Fs, Gs = prob.evaluate(Us)
+        _, _, Fs, _ = prob.evaluate(Us)
         ok = np.isfinite(Fs).all(axis=1)
         Us, Fs = Us[ok], Fs[ok]
         if len(Us) > pop // 2:
             Us = Us[select_for_verification(Fs, pop // 2)]
         U_init = np.vstack([Us, U_init[: pop - len(Us)]])
-    _, _, F_init, G_init = prob.evaluate(U_init)
+    _, _, _, G_init = prob.evaluate(U_init)
     prob.set_scale(G_init * prob.scale)
     use_archive = M <= 3 if archive is None else bool(archive)
 
