@@ -22,8 +22,10 @@ the predicted and verified fronts agree (:class:`StopCriterion`):
    decision would land, and goes into the batch;
 4. the batch: the local steps and the pick, then greedily the global design
    that adds the most hypervolume to the verified front and the designs
-   already picked (farthest-point spread in the objectives beyond 4 objectives,
-   where the hypervolume is too costly, or when nothing adds any), never closer
+   already picked, with the reference point 1.1 times what the pool and the
+   front reach (so that the front's extremes count; farthest-point spread in
+   the objectives beyond 4 objectives, where the hypervolume is too costly, or
+   when nothing adds any), never closer
    than ``min_spacing`` on the unit cube to a design already run. The split of
    the batch between local steps and global search follows each source's
    recent hypervolume gain per design (between a quarter and three quarters);
@@ -573,8 +575,10 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         keep = np.concatenate([np.arange(n_first), keep])
         pool_X, pool_N = pool_X[keep], pool_N[keep]
     front_N = (orient(state.Y[rows], index_names, objectives) - state.lower) / to_norm
-    chosen = _choose(space.to_unit(pool_X), pool_N, first, front_N, space.to_unit(state.X), per_round,
-                     float(min_spacing))
+    # the choice scores volume up to 1.1 times what the pool and the front reach, so that their extremes count
+    reach = np.maximum(np.vstack([pool_N, front_N]).max(axis=0), 1.0)
+    chosen = _choose(space.to_unit(pool_X), pool_N / reach, first, front_N / reach, space.to_unit(state.X),
+                     per_round, float(min_spacing))
     is_local = np.array([i < len(local_X) for i in chosen], dtype=bool)
     X_new = pool_X[chosen]
     if len(X_new) < per_round:  # the pool ran out of spaced designs: fill with Sobol designs
