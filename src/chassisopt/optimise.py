@@ -418,11 +418,10 @@ def optimise(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, in
         predictions made, ``n_feasible`` the feasible ones; ``cloud_X`` and
         ``cloud_Y`` hold the last population.
 
-    Raises
-    ------
-    InfeasibleError
-        Never: when nothing is feasible the least-violating designs come back,
-        and ``n_feasible`` is 0 (the caller decides).
+    Notes
+    -----
+    When no design meets every constraint, the least-violating designs come
+    back with ``n_feasible == 0``; the caller decides what to report.
     """
     from pymoo.algorithms.moo.nsga3 import NSGA3
     from pymoo.optimize import minimize
