@@ -2,31 +2,42 @@
 
 The one-shot method fits the surrogates once and verifies a spread of their
 front. Infill rounds instead repeat, until a budget of exact runs is spent or
-the predicted and verified fronts agree:
+the predicted and verified fronts agree (:class:`StopCriterion`):
 
 1. fit the surrogates to every successful exact run so far (warm-started from
-   the previous round's hyper-parameters where the fit allows it);
-2. search them: the Sobol candidate front (:func:`chassisopt.search.search`),
-   then NSGA-III from it (:func:`chassisopt.optimise.optimise`) on the
-   predicted means and, where the surrogates give a standard deviation, on an
-   optimistic bound (each objective ``kappa`` standard deviations better), so
-   designs where the surrogates are uncertain compete with those predicted good;
-   the balanced pick of the predicted front is refined toward the front's ideal
-   point (:func:`chassisopt.optimise.refine`): where the decision would land;
-3. pick a batch: the refined pick first, then greedily the design that adds
-   the most hypervolume to the verified front and the designs already picked
-   (on their predicted, or optimistic, objectives; farthest-point spread in the
-   objectives beyond 4 objectives, where the hypervolume is too costly), never
-   closer than ``min_spacing`` on the unit cube to a design already run;
-4. run them exactly, add them, and measure the round: hypervolume of the
-   verified front and the verification error of the batch (the predictions the
-   round made for the designs it ran).
+   the previous round's hyper-parameters where the fit allows it, see
+   :func:`kriging_fit`);
+2. local steps: for a few directions of the objective space, the verified
+   design best toward that direction is moved by
+   :func:`chassisopt.optimise.refine` (achievement function, SLSQP) on the
+   predicted means, at most ``local_radius`` in every variable, since far from
+   the runs the surrogates extrapolate and an optimiser on them chases the
+   extrapolation errors to the corners of the box;
+3. global search: the Sobol candidate front (:func:`chassisopt.search.search`),
+   NSGA-III from it (:func:`chassisopt.optimise.optimise`) on the predicted
+   means and, where the surrogates give a standard deviation, on an optimistic
+   bound (each objective ``kappa`` standard deviations better), so designs where
+   the surrogates are uncertain compete with those predicted good; the balanced
+   pick of the predicted front refined toward its ideal point is where the
+   decision would land, and goes into the batch;
+4. the batch: the local steps and the pick, then greedily the global design
+   that adds the most hypervolume to the verified front and the designs
+   already picked, with the reference point 1.1 times what the pool and the
+   front reach (so that the front's extremes count; farthest-point spread in
+   the objectives beyond 4 objectives, where the hypervolume is too costly, or
+   when nothing adds any), never closer
+   than ``min_spacing`` on the unit cube to a design already run. The split of
+   the batch between local steps and global search follows each source's
+   recent hypervolume gain per design (between a quarter and three quarters);
+5. run the batch exactly, add it, and measure the round: hypervolume of the
+   verified front and the verification error of the batch (what the round's
+   surrogates predicted for the designs it ran, against the exact values).
 
 A round depends only on the data before it (:class:`InfillState`: arrays, the
-normalisation fixed at the start, the seed, the warm-start values), so a study
-can store every state and restart at the next round: :func:`infill_round` is one
-round, :func:`infill` the loop, and calling the rounds one by one gives what the
-loop gives.
+normalisation fixed at the start, the seed, the warm-start values, the sources'
+gains), so a study can store every state and restart at the next round:
+:func:`infill_round` is one round, :func:`infill` the loop, and calling the
+rounds one by one gives what the loop gives.
 """
 
 from __future__ import annotations
@@ -46,8 +57,17 @@ from .search import InfeasibleError, search
 from .space import DesignSpace
 from .verify import select_for_verification
 
-__all__ = ["StopCriterion", "InfillState", "RoundResult", "InfillResult", "start_infill", "infill_round",
-           "infill", "kriging_fit", "verified_front"]
+__all__ = [
+    "InfillResult",
+    "InfillState",
+    "RoundResult",
+    "StopCriterion",
+    "infill",
+    "infill_round",
+    "kriging_fit",
+    "start_infill",
+    "verified_front",
+]
 
 #: ``fit(X, Y, warm) -> (predictor, warm)``: ``predictor.predict(X)`` and, where it can,
 #: ``predictor.predict(X, return_std=True)``; *warm* is what the next fit starts from (None at first)
@@ -410,7 +430,7 @@ def _local_share(source_gain: tuple[float, float] | None, per_round: int) -> int
     share = 0.5
     if source_gain is not None and sum(source_gain) > 0:
         share = min(max(source_gain[0] / sum(source_gain), 0.25), 0.75)
-    return int(round(share * per_round))
+    return round(share * per_round)
 
 
 def _smoothed(previous: tuple[float, float] | None, own: np.ndarray, is_local: np.ndarray) -> tuple[float, float]:
@@ -555,8 +575,10 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         keep = np.concatenate([np.arange(n_first), keep])
         pool_X, pool_N = pool_X[keep], pool_N[keep]
     front_N = (orient(state.Y[rows], index_names, objectives) - state.lower) / to_norm
-    chosen = _choose(space.to_unit(pool_X), pool_N, first, front_N, space.to_unit(state.X), per_round,
-                     float(min_spacing))
+    # the choice scores volume up to 1.1 times what the pool and the front reach, so that their extremes count
+    reach = np.maximum(np.vstack([pool_N, front_N]).max(axis=0), 1.0)
+    chosen = _choose(space.to_unit(pool_X), pool_N / reach, first, front_N / reach, space.to_unit(state.X),
+                     per_round, float(min_spacing))
     is_local = np.array([i < len(local_X) for i in chosen], dtype=bool)
     X_new = pool_X[chosen]
     if len(X_new) < per_round:  # the pool ran out of spaced designs: fill with Sobol designs

@@ -38,10 +38,12 @@ from .search import SearchResult
 from .space import DesignSpace
 from .verify import select_for_verification
 
-__all__ = ["optimise", "refine", "Refinement", "reference_directions", "achievement"]
+__all__ = ["Refinement", "achievement", "optimise", "reference_directions", "refine"]
 
 #: the augmentation of the achievement function: keeps its minimisers Pareto-optimal, not only weakly
 _AUGMENT = 1e-4
+#: constraint margin of the refinement, in units of each constraint's spread
+_MARGIN = 1e-7
 
 
 # ----------------------------------------------------------------------------- the problem as arrays
@@ -258,7 +260,8 @@ def _refine_one(prob: _Problem, u0: np.ndarray, z: np.ndarray, scale: np.ndarray
     def cons(v: np.ndarray) -> np.ndarray:
         D, G, _, _ = values(v[:-1])
         # ρ Σ D joins every row so that the epigraph is the augmented achievement function
-        return np.concatenate([v[-1] - D - _AUGMENT * D.sum(), -G])
+        # the margin keeps SLSQP's tolerated violations (1e-10..1e-8) on the feasible side
+        return np.concatenate([v[-1] - D - _AUGMENT * D.sum(), -G - _MARGIN])
 
     def cons_jac(v: np.ndarray) -> np.ndarray:
         _, _, JD, JG = values(v[:-1])
@@ -415,11 +418,10 @@ def optimise(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, in
         predictions made, ``n_feasible`` the feasible ones; ``cloud_X`` and
         ``cloud_Y`` hold the last population.
 
-    Raises
-    ------
-    InfeasibleError
-        Never: when nothing is feasible the least-violating designs come back,
-        and ``n_feasible`` is 0 (the caller decides).
+    Notes
+    -----
+    When no design meets every constraint, the least-violating designs come
+    back with ``n_feasible == 0``; the caller decides what to report.
     """
     from pymoo.algorithms.moo.nsga3 import NSGA3
     from pymoo.optimize import minimize
@@ -445,13 +447,13 @@ def optimise(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, in
         U_init = qmc.Sobol(d, scramble=True, rng=sobol_seed).random(pop)
     if seeds is not None and len(seeds):
         Us = space.to_unit(space.validate(np.atleast_2d(np.asarray(seeds, dtype=float)), where=f"{where}: seeds"))
-        _, _, Fs, Gs = prob.evaluate(Us)
+        _, _, Fs, _ = prob.evaluate(Us)
         ok = np.isfinite(Fs).all(axis=1)
         Us, Fs = Us[ok], Fs[ok]
         if len(Us) > pop // 2:
             Us = Us[select_for_verification(Fs, pop // 2)]
         U_init = np.vstack([Us, U_init[: pop - len(Us)]])
-    _, _, F_init, G_init = prob.evaluate(U_init)
+    _, _, _, G_init = prob.evaluate(U_init)
     prob.set_scale(G_init * prob.scale)
     use_archive = M <= 3 if archive is None else bool(archive)
 
