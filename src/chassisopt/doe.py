@@ -19,7 +19,7 @@ from scipy.stats import qmc
 from .errors import ConfigError
 from .space import DesignSpace
 
-__all__ = ["sample", "Design", "design_of_experiments", "METHODS"]
+__all__ = ["sample", "Design", "design_of_experiments", "METHODS", "simplex_lattice"]
 
 METHODS = ("sobol", "lhs", "halton")
 Method = Literal["sobol", "lhs", "halton"]
@@ -122,3 +122,19 @@ def design_of_experiments(space: DesignSpace, n: int, *, validation: int = 0, me
     else:
         valid = np.empty((0, len(space)))
     return Design(train=train, validation=valid, reference=space.reference)
+
+
+def simplex_lattice(n_objectives: int, divisions: int) -> np.ndarray:
+    """The Das–Dennis lattice: the points of the simplex ``Σ w = 1, w >= 0`` whose coordinates are
+    multiples of ``1/divisions``, ``C(divisions + n_objectives - 1, n_objectives - 1)`` rows.
+
+    The reference directions of a many-objective search and the exact fronts of the known-answer
+    problems are drawn from it.
+    """
+    import itertools
+
+    rows = []
+    for bars in itertools.combinations(range(divisions + n_objectives - 1), n_objectives - 1):
+        edges = (-1, *bars, divisions + n_objectives - 1)
+        rows.append([edges[i + 1] - edges[i] - 1 for i in range(n_objectives)])
+    return np.array(rows, dtype=float) / divisions

@@ -31,6 +31,7 @@ import numpy as np
 from scipy import optimize as sp_optimize
 from scipy.stats import qmc
 
+from .doe import simplex_lattice
 from .errors import ConfigError, suggest
 from .objectives import Constraint, Objective, orient
 from .pareto import nondominated
@@ -135,7 +136,6 @@ def reference_directions(n_objectives: int, n_directions: int, *,
     W : ndarray of shape (n_dirs, n_objectives)
         Non-negative rows summing to 1.
     """
-    from .problems import _das_dennis
 
     M = int(n_objectives)
     if M < 1:
@@ -149,7 +149,7 @@ def reference_directions(n_objectives: int, n_directions: int, *,
         H = 1
         while math.comb(H + 1 + M - 1, M - 1) <= n_directions:
             H += 1
-        return _das_dennis(M, H)
+        return simplex_lattice(M, H)
     gen = np.random.default_rng(rng)
     pool = np.vstack([np.eye(M), np.full((1, M), 1.0 / M), gen.dirichlet(np.ones(M), size=30 * n_directions)])
     chosen = list(range(M + 1))

@@ -22,13 +22,13 @@ DTLZ2
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import numpy as np
 
 from .errors import ConfigError, suggest
 from .simulate.base import Condition, Index, Model
+from .doe import simplex_lattice
 from .space import DesignSpace, Variable
 from .vehicle.road import ISO8608_CLASSES, ISO8608_REFERENCE_FREQUENCY
 
@@ -387,15 +387,6 @@ class ZDT1(Model):
         return X, self._evaluate(X, self.conditions[0])
 
 
-def _das_dennis(n_objectives: int, divisions: int) -> np.ndarray:
-    """Points of the simplex ``Σ w = 1, w >= 0`` with coordinates multiple of ``1/divisions``."""
-    rows = []
-    for bars in itertools.combinations(range(divisions + n_objectives - 1), n_objectives - 1):
-        edges = (-1, *bars, divisions + n_objectives - 1)
-        rows.append([edges[i + 1] - edges[i] - 1 for i in range(n_objectives)])
-    return np.array(rows, dtype=float) / divisions
-
-
 class DTLZ2(Model):
     """DTLZ2 (Deb, Thiele, Laumanns & Zitzler 2002): a spherical front.
 
@@ -463,7 +454,7 @@ class DTLZ2(Model):
         H = 1
         while math.comb(H + 1 + M - 1, M - 1) <= n_points:
             H += 1
-        W = _das_dennis(M, H)
+        W = simplex_lattice(M, H)
         U = W / np.linalg.norm(W, axis=1, keepdims=True)
         X = np.full((U.shape[0], self.n_vars), 0.5)
         for i in range(M - 1):  # θ_{i+1} = atan2(f_{M-i}, ‖f_1..f_{M-i-1}‖)

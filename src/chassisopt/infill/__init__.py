@@ -1,0 +1,60 @@
+"""Infill rounds: spend the exact runs where the surrogates' front is wrong or uncertain.
+
+The one-shot method fits the surrogates once and verifies a spread of their
+front. Infill rounds instead repeat, until a budget of exact runs is spent or
+the predicted and verified fronts agree (:class:`StopCriterion`):
+
+1. fit the surrogates to every successful exact run so far (warm-started from
+   the previous round's hyper-parameters where the fit allows it, see
+   :func:`kriging_fit`);
+2. local steps: for a few directions of the objective space, the verified
+   design best toward that direction is moved by
+   :func:`chassisopt.optimise.refine` (achievement function, SLSQP) on the
+   predicted means, at most ``local_radius`` in every variable, since far from
+   the runs the surrogates extrapolate and an optimiser on them chases the
+   extrapolation errors to the corners of the box;
+3. global search: the Sobol candidate front (:func:`chassisopt.search.search`),
+   NSGA-III from it (:func:`chassisopt.optimise.optimise`) on the predicted
+   means and, where the surrogates give a standard deviation, on an optimistic
+   bound (each objective ``kappa`` standard deviations better), so designs where
+   the surrogates are uncertain compete with those predicted good; the balanced
+   pick of the predicted front refined toward its ideal point is where the
+   decision would land, and goes into the batch;
+4. the batch: the local steps and the pick, then greedily the global design
+   that adds the most hypervolume to the verified front and the designs
+   already picked, with the reference point 1.1 times what the pool and the
+   front reach (so that the front's extremes count; farthest-point spread in
+   the objectives beyond 4 objectives, where the hypervolume is too costly, or
+   when nothing adds any), never closer
+   than ``min_spacing`` on the unit cube to a design already run. The split of
+   the batch between local steps and global search follows each source's
+   recent hypervolume gain per design (between a quarter and three quarters);
+5. run the batch exactly, add it, and measure the round: hypervolume of the
+   verified front and the verification error of the batch (what the round's
+   surrogates predicted for the designs it ran, against the exact values).
+
+A round depends only on the data before it (:class:`InfillState`: arrays, the
+normalisation fixed at the start, the seed, the warm-start values, the sources'
+gains), so a study can store every state and restart at the next round:
+:func:`infill_round` is one round, :func:`infill` the loop, and calling the
+rounds one by one gives what the loop gives.
+"""
+
+from .batch import kriging_fit
+from .loop import infill, infill_round
+from .state import (EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult, StopCriterion, start_infill,
+                    verified_front)
+
+__all__ = [
+    "InfillResult",
+    "InfillState",
+    "RoundResult",
+    "StopCriterion",
+    "infill",
+    "infill_round",
+    "kriging_fit",
+    "start_infill",
+    "verified_front",
+    "FitFunction",
+    "EvaluateFunction",
+]

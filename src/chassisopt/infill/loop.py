@@ -1,0 +1,228 @@
+"""One infill round, and the rounds until the budget is spent or the fronts agree."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..objectives import Constraint, Objective, orient
+from ..optimise import optimise, refine
+from ..pareto import compromise
+from ..search import InfeasibleError, search
+from ..space import DesignSpace
+from ..verify import select_for_verification
+from .batch import _choose, _has_std, _local_share, _local_steps, _Optimistic, _smoothed
+from .state import (_POOL_PER_DESIGN, EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult,
+                    StopCriterion, _feasible, _normalised_hypervolume, _state_hypervolume, start_infill,
+                    verified_front)
+
+
+def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunction, space: DesignSpace,
+                 index_names: Sequence[str], objectives: Sequence[Objective],
+                 constraints: Sequence[Constraint] = (), *, per_round: int,
+                 stop: StopCriterion = StopCriterion(), kappa: float = 1.0, n_candidates: int = 2**16,
+                 n_generations: int = 100, pop_size: int | None = None, min_spacing: float = 1e-3,
+                 local_radius: float = 0.1,
+                 weights: np.ndarray | None = None) -> tuple[RoundResult, InfillState]:
+    """One infill round: fit, search, pick *per_round* designs, run them, measure.
+
+    Parameters
+    ----------
+    state : InfillState
+        From :func:`start_infill` or the previous round.
+    evaluate : callable
+        ``evaluate(X) -> (Y, ok)``, the exact model on ``X`` of shape
+        (m, n_vars): ``Y`` of shape (m, n_indexes), ``ok`` of shape (m,).
+    fit : callable
+        ``fit(X, Y, warm) -> (predictor, warm)`` on the successful runs
+        (see :func:`kriging_fit`); ``predictor.predict(X)`` gives the indexes.
+    space, index_names, objectives, constraints
+        As for :func:`chassisopt.search.search`.
+    per_round : int, keyword-only
+        Designs to run in this round.
+    stop : StopCriterion, keyword-only
+    kappa : float, keyword-only
+        Standard deviations of the optimistic bound (0: means only).
+    n_candidates : int, keyword-only
+        Sobol candidates of the search that seeds the optimiser.
+    n_generations, pop_size : keyword-only
+        Of :func:`~chassisopt.optimise.optimise`.
+    min_spacing : float, keyword-only
+        Least distance on the unit cube between a new design and any design run.
+    local_radius : float, keyword-only
+        How far (unit cube, in every variable) a local step may move from
+        the verified design it starts at.
+    weights : ndarray of shape (n_objectives,), optional, keyword-only
+        Of the balanced pick (:func:`chassisopt.pareto.compromise`).
+
+    Returns
+    -------
+    (RoundResult, InfillState)
+        The round and the state after it.
+    """
+    where = "infill.infill_round"
+    if isinstance(per_round, bool) or not isinstance(per_round, (int, np.integer)) or per_round < 1:
+        raise ConfigError(f"{where}: per_round must be a positive integer, got {per_round!r}")
+    if not (np.isfinite(kappa) and kappa >= 0):
+        raise ConfigError(f"{where}: kappa must be a non-negative number, got {kappa!r}")
+    if not (np.isfinite(local_radius) and 0 < local_radius <= 1):
+        raise ConfigError(f"{where}: local_radius must be in (0, 1] (unit cube), got {local_radius!r}")
+    start = time.perf_counter()
+    index_names = tuple(index_names)
+    objectives = tuple(objectives)
+    per_round = int(per_round)
+    gen = np.random.default_rng([state.seed, state.rounds_done])
+    search_seed, mean_seed, optimistic_seed, direction_seed = (int(s) for s in gen.integers(0, 2**31 - 1, size=4))
+    to_norm = state.upper - state.lower
+
+    Xok, Yok = state.X[state.ok], state.Y[state.ok]
+    predictor, warm = fit(Xok, Yok, state.warm)
+    fit_seconds = time.perf_counter() - start
+
+    def mean(X: np.ndarray) -> np.ndarray:
+        return np.asarray(predictor.predict(X), dtype=float)
+
+    t_search = time.perf_counter()
+    rows = verified_front(state.X, state.Y, state.ok, space, index_names, objectives, constraints)
+    n_local = _local_share(state.source_gain, per_round)
+    local_X = _local_steps(mean, space, index_names, objectives, constraints, state, rows, n_local,
+                           local_radius, direction_seed)
+    try:
+        seeds = search(mean, space, index_names, objectives, constraints, n=int(n_candidates), rng=search_seed).X
+    except InfeasibleError:
+        seeds = None
+    predicted = optimise(mean, space, index_names, objectives, constraints, seeds=seeds, pop_size=pop_size,
+                         n_generations=n_generations, rng=mean_seed)
+    pools_X = [local_X]
+    first = list(range(len(local_X)))
+    if predicted.n_feasible and len(predicted.X) and n_local < per_round:
+        # where the decision would land: the balanced pick refined toward the front's ideal point
+        lo, hi = predicted.F.min(axis=0), predicted.F.max(axis=0)
+        pick = compromise(predicted.F, weights=weights)
+        r = refine(mean, space, index_names, objectives, constraints, X0=predicted.X[pick][None],
+                   reference=lo, scale=np.where(hi > lo, hi - lo, 1.0), weights=weights)
+        pools_X.append(r.X)
+        first.append(len(local_X))
+    pools_X.append(predicted.X)
+    if kappa > 0 and _has_std(predictor, Xok):
+        bound = _Optimistic(predictor, index_names, objectives, kappa)
+        hopeful = optimise(bound, space, index_names, objectives, constraints, seeds=predicted.X,
+                           pop_size=pop_size, n_generations=n_generations, rng=optimistic_seed)
+        pools_X.append(hopeful.X)
+        pools_F_hopeful = hopeful.F
+    else:
+        pools_F_hopeful = np.empty((0, len(objectives)))
+    search_seconds = time.perf_counter() - t_search
+
+    # the local steps and the pick are scored on the means, the optimistic front on its bound
+    pool_X = np.vstack(pools_X)
+    n_mean = len(pool_X) - len(pools_F_hopeful)
+    pool_F = np.vstack([orient(mean(pool_X[:n_mean]), index_names, objectives), pools_F_hopeful])
+    pool_N = (pool_F - state.lower) / to_norm
+    n_first = len(first)
+    if len(pool_X) - n_first > _POOL_PER_DESIGN * per_round:
+        # a spread subset keeps the greedy choice cheap (each step scores every candidate)
+        keep = select_for_verification(pool_N[n_first:], _POOL_PER_DESIGN * per_round) + n_first
+        keep = np.concatenate([np.arange(n_first), keep])
+        pool_X, pool_N = pool_X[keep], pool_N[keep]
+    front_N = (orient(state.Y[rows], index_names, objectives) - state.lower) / to_norm
+    # the choice scores volume up to 1.1 times what the pool and the front reach, so that their extremes count
+    reach = np.maximum(np.vstack([pool_N, front_N]).max(axis=0), 1.0)
+    chosen = _choose(space.to_unit(pool_X), pool_N / reach, first, front_N / reach, space.to_unit(state.X),
+                     per_round, float(min_spacing))
+    is_local = np.array([i < len(local_X) for i in chosen], dtype=bool)
+    X_new = pool_X[chosen]
+    if len(X_new) < per_round:  # the pool ran out of spaced designs: fill with Sobol designs
+        from scipy.stats import qmc
+
+        U = qmc.Sobol(len(space), scramble=True, rng=gen).random(4 * per_round)
+        X_new = np.vstack([X_new, space.from_unit(U)[: per_round - len(X_new)]])
+        is_local = np.concatenate([is_local, np.zeros(per_round - len(is_local), bool)])
+    Y_pred = mean(X_new)
+    Y_new, ok_new = evaluate(X_new)
+    Y_new = np.asarray(Y_new, dtype=float).reshape(len(X_new), len(index_names))
+    ok_new = np.asarray(ok_new, dtype=bool).reshape(len(X_new)) & np.isfinite(Y_new).all(axis=1)
+
+    X_all = np.vstack([state.X, X_new])
+    Y_all = np.vstack([state.Y, np.where(ok_new[:, None], Y_new, np.nan)])
+    ok_all = np.concatenate([state.ok, ok_new])
+    span = np.ptp(Y_all[ok_all], axis=0)
+    span = np.where(span > 0, span, 1.0)
+    error = float(np.mean(np.abs(Y_pred[ok_new] - Y_new[ok_new]) / span) * 100.0) if ok_new.any() else np.inf
+    hv = _state_hypervolume(X_all, Y_all, ok_all, space, index_names, objectives, constraints, state.lower,
+                            state.upper)
+    gain = (hv - state.hypervolume) / state.hypervolume if state.hypervolume > 0 else (np.inf if hv > 0 else 0.0)
+    halt = bool(gain < stop.hypervolume_gain and error < stop.verification_error)
+    # each design's own gain over the front before the round, for the next round's split of the batch
+    feasible_new = ok_new & _feasible(X_new, np.where(ok_new[:, None], Y_new, np.nan), index_names, space,
+                                      constraints)
+    own = np.zeros(len(X_new))
+    base = _normalised_hypervolume(front_N)
+    F_new = orient(np.where(ok_new[:, None], Y_new, 0.0), index_names, objectives)
+    for i in np.flatnonzero(feasible_new):
+        own[i] = _normalised_hypervolume(np.vstack([front_N, ((F_new[i] - state.lower) / to_norm)[None]])) - base
+    source_gain = _smoothed(state.source_gain, own, is_local)
+    result = RoundResult(round=state.rounds_done, X_added=X_new, Y_added=Y_new, ok_added=ok_new,
+                         Y_predicted=Y_pred, n_runs=X_all.shape[0], hypervolume=hv, hypervolume_gain=float(gain),
+                         verification_error=error, stop=halt, n_local=int(is_local.sum()),
+                         seconds=time.perf_counter() - start, fit_seconds=fit_seconds, search_seconds=search_seconds)
+    new_state = replace(state, X=X_all, Y=Y_all, ok=ok_all, rounds_done=state.rounds_done + 1, hypervolume=hv,
+                        warm=warm, source_gain=source_gain)
+    return result, new_state
+
+
+def infill(evaluate: EvaluateFunction, X: np.ndarray, Y: np.ndarray, ok: np.ndarray, fit: FitFunction,
+           space: DesignSpace, index_names: Sequence[str], objectives: Sequence[Objective],
+           constraints: Sequence[Constraint] = (), *, budget: int, per_round: int,
+           stop: StopCriterion | None = StopCriterion(), on_round: Callable[[RoundResult], None] | None = None,
+           rng: int | np.random.Generator | None = None, **round_options: Any) -> InfillResult:
+    """Infill rounds until *budget* exact runs are spent or the stop criterion holds.
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(X) -> (Y, ok)``: the exact model.
+    X, Y, ok : ndarray
+        The exact runs so far (shapes as in :class:`InfillState`).
+    fit : callable
+        See :func:`infill_round`.
+    space, index_names, objectives, constraints
+    budget : int, keyword-only
+        Exact runs the rounds may spend (beyond *X*).
+    per_round : int, keyword-only
+        Designs per round (the last round takes what is left of the budget).
+    stop : StopCriterion or None, keyword-only
+        None: spend the whole budget.
+    on_round : callable, optional, keyword-only
+        Called with each :class:`RoundResult` as it finishes.
+    rng : None, int or Generator, keyword-only
+    **round_options
+        Passed to :func:`infill_round` (``kappa``, ``n_candidates``, ...).
+
+    Returns
+    -------
+    InfillResult
+    """
+    where = "infill"
+    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
+        raise ConfigError(f"{where}: budget must be a positive integer (exact runs), got {budget!r}")
+    state = start_infill(X, Y, ok, space, index_names, objectives, constraints, rng=rng)
+    criterion = stop if stop is not None else StopCriterion(0.0, 0.0)
+    rounds: list[RoundResult] = []
+    stopped = "budget"
+    while state.n_runs - state.n_initial < budget:
+        n = min(int(per_round), budget - (state.n_runs - state.n_initial))
+        result, state = infill_round(state, evaluate, fit, space, index_names, objectives, constraints,
+                                     per_round=n, stop=criterion, **round_options)
+        rounds.append(result)
+        if on_round is not None:
+            on_round(result)
+        if stop is not None and result.stop:
+            stopped = "criterion"
+            break
+    return InfillResult(rounds=tuple(rounds), state=state, stopped=stopped)
