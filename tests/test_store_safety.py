@@ -338,3 +338,61 @@ def test_two_concurrent_runs_the_second_refused_and_after_kill_9_a_run_resumes(t
     # the refused run computed nothing; the killed one's batch in flight (4 designs) at most ran twice
     assert len(rows) - len(set(rows)) <= 4
     assert len(set(rows)) == (512 + 8 + 1) * 2
+
+
+HANGING_MODEL = '''
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def evaluate(X):
+    Path(os.environ["CHASSISOPT_TEST_PIDS"]).joinpath(str(os.getpid())).write_text("")
+    time.sleep(1000)
+    return np.zeros((len(X), 1))
+'''
+
+
+def test_workers_die_with_a_killed_coordinator(tmp_path):
+    import time
+
+    (tmp_path / "hanging_model.py").write_text(HANGING_MODEL)
+    write_study(tmp_path, """
+[study]
+name = "hang"
+model = "python:hanging_model:evaluate"
+[variables.u]
+lower = 0.0
+upper = 1.0
+[indexes.f]
+[doe]
+n = 8
+validation = 0
+[run]
+executor = "processes"
+workers = 2
+batch_size = 2
+""")
+    pids = tmp_path / "pids"
+    pids.mkdir()
+    env = dict(os.environ, CHASSISOPT_TEST_PIDS=str(pids))
+    proc = subprocess.Popen([sys.executable, "-m", "chassisopt.cli", "run", str(tmp_path), "--until", "simulate"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(pids.iterdir())) < 2:
+        time.sleep(0.1)
+    workers = [int(p.name) for p in pids.iterdir()]
+    assert len(workers) == 2
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(10)
+    time.sleep(5)
+    alive = []
+    for pid in workers:
+        try:
+            os.kill(pid, 0)
+            alive.append(pid)
+        except ProcessLookupError:
+            pass
+    assert alive == [], f"workers {alive} outlived their coordinator"

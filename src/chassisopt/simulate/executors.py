@@ -176,7 +176,25 @@ class _SerialSession(Session):
 
 
 # -- local processes -------------------------------------------------------------------
-def _worker_main(conn, model: Model, sys_path: list[str]) -> None:  # pragma: no cover - runs in a child
+def _die_with_parent(parent: int) -> None:
+    """Ask the kernel to kill this process when its parent dies (Linux), so that a killed coordinator
+    leaves no worker computing for nobody; elsewhere the worker stops at its next message."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(0)
+
+
+def _worker_main(conn, model: Model, sys_path: list[str], parent: int | None = None
+                 ) -> None:  # pragma: no cover - runs in a child
+    if parent is not None:
+        _die_with_parent(parent)
     # the parent decides about interrupts; a worker must not die on Ctrl-C mid-batch
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for p in reversed(sys_path):
@@ -194,7 +212,10 @@ def _worker_main(conn, model: Model, sys_path: list[str]) -> None:  # pragma: no
         batch_id, X, condition = msg
         start = time.perf_counter()
         outcome = evaluate_batch(model, X, condition)
-        conn.send((batch_id, outcome, time.perf_counter() - start))
+        try:
+            conn.send((batch_id, outcome, time.perf_counter() - start))
+        except (BrokenPipeError, ConnectionResetError, EOFError):  # the coordinator is gone: stop quietly
+            return
 
 
 class ProcessExecutor(Executor):
@@ -231,7 +252,7 @@ class ProcessExecutor(Executor):
 class _Worker:
     def __init__(self, ctx, model: Model) -> None:
         parent, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker_main, args=(child, model, list(sys.path)), daemon=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child, model, list(sys.path), os.getpid()), daemon=True)
         try:
             self.proc.start()
         except (TypeError, AttributeError, pickle.PicklingError) as exc:
