@@ -150,3 +150,20 @@ def test_bad_arguments_are_named():
         start_infill(X, Y, np.zeros(len(X), bool), MODEL.space, NAMES, OBJECTIVES)
     with pytest.raises(ConfigError, match="hypervolume_gain"):
         StopCriterion(hypervolume_gain=-1.0)
+
+
+def test_a_hypervolume_that_falls_is_never_taken_for_convergence():
+    # with many objectives the Monte Carlo estimate of the verified front's hypervolume can come out
+    # below the last one; the front only grows, so such a round must not stop the rounds
+    import dataclasses
+
+    X, Y, ok = _initial()
+    state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, rng=1)
+    inflated = dataclasses.replace(state, hypervolume=1e9)
+    loose = StopCriterion(hypervolume_gain=100.0, verification_error=1e9)
+    result, _ = infill_round(inflated, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4, stop=loose,
+                             **FAST)
+    assert result.hypervolume_gain < 0 and not result.stop
+    # the same round from the true state stops on that loose criterion
+    result, _ = infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4, stop=loose, **FAST)
+    assert 0 <= result.hypervolume_gain < 100.0 and result.stop

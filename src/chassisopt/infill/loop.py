@@ -157,7 +157,9 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     hv = _state_hypervolume(X_all, Y_all, ok_all, space, index_names, objectives, constraints, state.lower,
                             state.upper)
     gain = (hv - state.hypervolume) / state.hypervolume if state.hypervolume > 0 else (np.inf if hv > 0 else 0.0)
-    halt = bool(gain < stop.hypervolume_gain and error < stop.verification_error)
+    # the verified front only grows, so its hypervolume cannot fall: a fall, or a front with no volume
+    # inside the reference box, is the many-objective Monte Carlo estimate failing, never convergence
+    halt = bool(hv > 0 and 0.0 <= gain < stop.hypervolume_gain and error < stop.verification_error)
     # each design's own gain over the front before the round, for the next round's split of the batch
     feasible_new = ok_new & _feasible(X_new, np.where(ok_new[:, None], Y_new, np.nan), index_names, space,
                                       constraints)
