@@ -410,7 +410,7 @@ def test_an_empty_feasible_set_gives_a_report_that_says_which_constraint_binds(s
     assert "This report is incomplete" in text
     for later in ("robust", "verify", "decide"):
         assert f'data-missing="{later}"' in text
-    assert "needs the candidate search (surrogate Pareto front) first" in text
+    assert "needs the search on the surrogates (surrogate Pareto front) first" in text
     assert not (study_dir / "report" / "chosen.toml").exists()
     with Store(study.db_path, readonly=True) as store:
         assert store.stage("search")[0] == "failed"
