@@ -8,7 +8,9 @@ newer version records is listed as added, and is not a difference::
 
     python scripts/stage_fingerprint.py [--out fingerprints.json] [--check fingerprints.json]
 
-``--check`` compares with a file written by ``--out`` and exits 1 on any difference.
+``--check`` compares with a file written by ``--out`` and exits 1 on any difference. Run both
+with the same BLAS threads (``OMP_NUM_THREADS=1``): the surrogates' fits are reproducible for a
+given thread count, not across thread counts.
 """
 
 from __future__ import annotations
