@@ -120,10 +120,15 @@ def test_a_study_file_without_infill_keeps_the_one_shot_path(tmp_path):
     assert study.record("infill").stopped == "off"
     assert study.record("search").method == "sample" and study.record("search").n_optimised == 0
     assert not (study.artifacts / "infill").exists()
-    # no [infill] and no method at all: the same
+    # a study file with neither an [infill] table nor a search method: the seed's procedure too
     text = (tmp_path / "study.toml").read_text()
-    assert Study.open(tmp_path).spec.infill.budget == 0
-    assert "[infill]" in text
+    head, _, tail = text.partition("[infill]\n")
+    bare = head + tail[tail.index("[search]"):].replace('method = "sample"\n', "")
+    assert "[infill]" not in bare and "method =" not in bare
+    (tmp_path / "bare").mkdir()
+    (tmp_path / "bare" / "zdt_model.py").write_text(MODEL)
+    spec = Study.open(write_study(tmp_path / "bare", bare)).spec
+    assert spec.infill.budget == 0 and spec.search.method == "sample"
 
 
 def test_bad_infill_keys_are_one_line_errors(tmp_path):
