@@ -5,6 +5,7 @@ The stages are plain functions (``design_of_experiments``, ``simulate``); a
 study database.
 """
 
+from ._version import __version__
 from .doe import Design, design_of_experiments, sample
 from .errors import (
     ChassisoptError,
@@ -36,7 +37,6 @@ from .store import Store
 from .study import Study
 from .verify import compare_verified, select_for_verification
 
-__version__ = "0.1.0"
 
 __all__ = [
     "ChassisoptError",

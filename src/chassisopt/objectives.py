@@ -148,4 +148,21 @@ def objectives_from_spec(index_names: Sequence[str], spec: Mapping, default_sens
 
 
 def constraints_from_spec(spec: Mapping) -> tuple[Constraint, ...]:
+    """The constraints of a study file's ``[constraints]`` table, one per entry, in its order.
+
+    Parameters
+    ----------
+    spec : Mapping of str to an object with ``max`` and ``min`` attributes
+        Index name -> threshold entry (``chassisopt.studyfile.ConstraintSpec``); either bound may be None.
+
+    Returns
+    -------
+    tuple of Constraint
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> constraints_from_spec({"cleat_30.travel_max": SimpleNamespace(max=0.05, min=None)})
+    (Constraint(name='cleat_30.travel_max', max=0.05, min=None),)
+    """
     return tuple(Constraint(name, entry.max, entry.min) for name, entry in spec.items())

@@ -10,9 +10,9 @@ The report, the dashboard, the layout comparison and the command line read these
 records through :meth:`chassisopt.study.Study.record`; none of them parses a stage's
 stored summary by hand.
 
-=====================  =========  =============================================
-record                 stage      arrays
-=====================  =========  =============================================
+========================  ======  =================================================
+record                    stage   arrays
+========================  ======  =================================================
 :class:`ReductionRecord`  reduce  correlation
 :class:`FitRecord`        fit     (the surrogates live in ``artifacts/surrogates``)
 :class:`InfillRecord`     infill  (each round's state in ``artifacts/infill/``)
@@ -20,7 +20,7 @@ record                 stage      arrays
 :class:`RobustRecord`     robust  index, robust, deviation
 :class:`VerifyRecord`     verify  rows, X, Y_pred, Y_exact, ok, front
 :class:`DecisionRecord`   decide  --
-=====================  =========  =============================================
+========================  ======  =================================================
 """
 
 from __future__ import annotations

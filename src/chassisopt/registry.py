@@ -138,6 +138,30 @@ def builtin_model(name: str) -> BuiltinModel:
 
 
 def build_builtin(name: str, overrides: dict | None = None) -> Model:
+    """The built-in model *name*, built with its defaults changed by *overrides*.
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`BUILTIN_MODELS` (``chassisopt models`` lists them).
+    overrides : dict, optional
+        Parameter name -> value, as a study file's ``[model.parameters]`` gives them.
+
+    Returns
+    -------
+    Model
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name, with a suggestion and the valid names.
+
+    Examples
+    --------
+    >>> model = build_builtin("quarter_car")
+    >>> len(model.space), model.space.names[0]
+    (6, 'spring_stiffness')
+    """
     return builtin_model(name).build(overrides)
 
 

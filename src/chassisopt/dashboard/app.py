@@ -5,13 +5,16 @@ takes the :class:`~chassisopt.dashboard.state.DashboardState` and plain values
 (numbers, lists, dicts) and returns plain values or components, so the logic is
 tested without a browser; :func:`create_app` wires them to the page.
 
-Monitor     stages, evaluations ok / failed / pending, rate and expected end, the latest failures
-Explore     threshold sliders counting the candidates that meet them (and which bind), parallel
-            coordinates of the Pareto designs with brushing, a scatter projection of any pair of
-            indexes (candidate cloud, surrogate front, verified designs, reference) with box / lasso
-            selection, the table of the selected designs, and the improvement table of a picked design
-Set up      a study from a built-in model or the current study file: conditions, ranges, objectives,
-            constraints and budgets, checked like ``chassisopt validate``, written as the study file
+Monitor
+    stages, evaluations ok / failed / pending, rate and expected end, the latest failures
+Explore
+    threshold sliders counting the candidates that meet them (and which bind), parallel
+    coordinates of the Pareto designs with brushing, a scatter projection of any pair of
+    indexes (candidate cloud, surrogate front, verified designs, reference) with box / lasso
+    selection, the table of the selected designs, and the improvement table of a picked design
+Set up
+    a study from a built-in model or the current study file: conditions, ranges, objectives,
+    constraints and budgets, checked like ``chassisopt validate``, written as the study file
 """
 
 from __future__ import annotations

@@ -5,16 +5,16 @@ A TeimOrbit file is a list of ``[BLOCK]`` sections; ``$`` starts a comment
 a ``(COMMENTS)`` sub-block of quoted strings, or a curve: a ``{ x y }`` column
 header followed by rows of two numbers. What chassisopt writes:
 
-=======  ==================================================================  =========================
-file     blocks                                                              curve columns
-=======  ==================================================================  =========================
-``spr``  ``[MDI_HEADER]``, ``[UNITS]``, ``[SPRING_DATA]`` ``FREE_LENGTH``,  ``{ disp force }``
+=======  ======================================================================  ============================
+file     blocks                                                                  curve columns
+=======  ======================================================================  ============================
+``spr``  ``[MDI_HEADER]``, ``[UNITS]``, ``[SPRING_DATA]`` ``FREE_LENGTH``,       ``{ disp force }``
          ``[CURVE]``: spring and bump stop (seed eq. 2) together
-``dpr``  ``[MDI_HEADER]``, ``[UNITS]``, ``[CURVE]``                          ``{ vel force }``
-``bum``  ``[MDI_HEADER]``, ``[UNITS]``, ``[CURVE]`` from the engagement on   ``{ disp force }``
-``bus``  ``[MDI_HEADER]``, ``[UNITS]``, ``[DAMPING]``, one                   ``{ x fx }``, ``{ y fy }``,
-         ``[FX_CURVE]``/``[FY_CURVE]``/``[FZ_CURVE]`` per modelled direction  ``{ z fz }``
-=======  ==================================================================  =========================
+``dpr``  ``[MDI_HEADER]``, ``[UNITS]``, ``[CURVE]``                              ``{ vel force }``
+``bum``  ``[MDI_HEADER]``, ``[UNITS]``, ``[CURVE]`` from the engagement on       ``{ disp force }``
+``bus``  ``[MDI_HEADER]``, ``[UNITS]``, ``[DAMPING]``, one                       ``{ x fx }``, ``{ y fy }``,
+         ``[FX_CURVE]``/``[FY_CURVE]``/``[FZ_CURVE]`` per modelled direction     ``{ z fz }``
+=======  ======================================================================  ============================
 
 Units: ``LENGTH = 'mm'``, ``FORCE = 'newton'``, ``TIME = 'second'`` (velocity
 mm/s), ``ANGLE = 'degrees'``, ``MASS = 'kg'``. Signs: spring and bump-stop

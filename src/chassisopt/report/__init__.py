@@ -2,12 +2,17 @@
 
 Modules
 -------
-query    the read-only query layer: plain functions over an open study returning DataFrames and
-         JSON-able dicts (the report and the dashboard both read through it)
-figures  interactive plotly figures, one function per figure
-static   the same figures with matplotlib, saved as PNG and PDF
-export   tables as CSV / Parquet (Excel with openpyxl) and the chosen design as a design file
-html     the self-contained HTML report and :func:`write_report`
+query
+    the read-only query layer: plain functions over an open study returning DataFrames and
+    JSON-able dicts (the report and the dashboard both read through it)
+figures
+    interactive plotly figures, one function per figure
+static
+    the same figures with matplotlib, saved as PNG and PDF
+export
+    tables as CSV / Parquet (Excel with openpyxl) and the chosen design as a design file
+html
+    the self-contained HTML report and :func:`write_report`
 
 From a notebook::
 

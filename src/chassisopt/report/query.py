@@ -37,6 +37,7 @@ import pandas as pd
 from ..objectives import feasible
 from ..study import STAGES
 from ..study.results import design_frame
+from .._version import __version__
 from ..errors import ConfigError
 from .reader import STAGE_LABELS, StudyReader, is_current, open_study
 
@@ -69,7 +70,7 @@ def setup(r: StudyReader) -> dict:
                     "robust.tolerance": spec.robust.tolerance, "robust.level": spec.robust.level,
                     "verify.max_designs": spec.verify.max_designs, "decide.pick": spec.decide.pick,
                     "reduce.threshold": spec.reduce.threshold},
-        "versions": {"chassisopt": _version("chassisopt"), "python": platform.python_version(),
+        "versions": {"chassisopt": __version__, "python": platform.python_version(),
                      **{d: _version(d) for d in ("numpy", "scipy", "pandas", "plotly", "matplotlib")},
                      "store schema": r.store.get_meta("schema")},
         "generated": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),

@@ -120,10 +120,13 @@ class StudyLock:
 
     Examples
     --------
-    >>> with StudyLock(folder) as lock:           # doctest: +SKIP
+    >>> import tempfile
+    >>> folder = tempfile.mkdtemp()                # a study folder
+    >>> with StudyLock(folder) as lock:
     ...     if lock.previous:
     ...         print(f"took over the lock of {lock.previous.describe()} (that run was interrupted)")
-    ...     study.run()
+    ...     print(lock.path.name, lock.holder is not None)   # study.run() goes here
+    study.lock True
     """
 
     def __init__(self, path: str | Path, *, wait: float = 0.5) -> None:

@@ -36,6 +36,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from .._version import __version__
 from ..errors import StoreError
 from .base import (
     ROLE_ORDER,
@@ -298,6 +299,9 @@ class SQLiteStore(BaseStore):
             with self._conn:
                 self._conn.executescript(_SCHEMA)
                 self._conn.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)", (SCHEMA_VERSION,))
+                # the version of chassisopt that created the store, kept when a later version writes to it
+                self._conn.execute("INSERT OR IGNORE INTO meta VALUES ('chassisopt_version', ?)",
+                                   (json.dumps(__version__),))
         indexes = {r[0] for r in self._conn.execute("SELECT name FROM sqlite_master WHERE type = 'index'")}
         # a store written by an earlier version, opened read-only, has no status index
         self._by_status = ("evaluations INDEXED BY evaluations_status" if "evaluations_status" in indexes
@@ -307,8 +311,10 @@ class SQLiteStore(BaseStore):
                                     "anything, or another program's file); run the study to create it")
         schema = self._get_meta("schema", None)
         if str(schema) != SCHEMA_VERSION:
-            raise StoreError(f"{self.path}: store schema {schema!r}, this version reads {SCHEMA_VERSION!r}; use "
-                             "the chassisopt version that wrote it, or run with --restart")
+            written = self._get_meta("chassisopt_version", "an earlier version")
+            raise StoreError(f"{self.path}: store schema {schema!r} (written by chassisopt {written}), chassisopt "
+                             f"{__version__} reads {SCHEMA_VERSION!r}; use the chassisopt version that wrote it, "
+                             "or run with --restart")
 
     @property
     def conn(self) -> sqlite3.Connection:

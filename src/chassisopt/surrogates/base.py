@@ -95,12 +95,9 @@ def read_header(path: Path, where: str, tag: str, version: object, what: str, wr
 
 
 def _package_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    from .._version import __version__
 
-    try:
-        return version("chassisopt")
-    except PackageNotFoundError:  # running from a source tree that was never installed
-        return "unknown"
+    return __version__
 
 
 # --------------------------------------------------------------------------- checks
@@ -475,7 +472,8 @@ def make_surrogate(kind: str, **params: Any) -> Surrogate:
 
     Examples
     --------
-    >>> make_surrogate("kriging", kernel="matern52", nugget=1e-8)  # doctest: +SKIP
+    >>> make_surrogate("kriging", kernel="matern52", nugget=1e-8)
+    KrigingSurrogate(nugget=1e-08)
     """
     klass = surrogate_class(kind)
     names = klass._param_names()

@@ -11,14 +11,14 @@ solvers and no such path. Validation mean |%err| on the benchmark problem
 (``benchmarks/bench_surrogates.py``, 8 outputs, 1000 validation designs, one
 core):
 
-==================  ===========================  ============================
-d, runs             sklearn Adam + early stop /  this module, default
-                    sklearn L-BFGS (64, 64)      (128,), alpha="auto"
-==================  ===========================  ============================
-6, 256              0.96 % / 0.24 %  (1-2 s)     0.10 %  (5 s)
-6, 1024             0.92 % / 0.16 %  (1-2 s)     0.07 %  (13 s)
-36, 1024            5.2 % / 7.1 %    (0.4-2.5 s) 0.93 %  (11 s)
-==================  ===========================  ============================
+==================  ============================  ============================
+d, runs             sklearn Adam + early stop /   this module, default
+                    sklearn L-BFGS (64, 64)       (128,), alpha="auto"
+==================  ============================  ============================
+6, 256              0.96 % / 0.24 %  (1-2 s)      0.10 %  (5 s)
+6, 1024             0.92 % / 0.16 %  (1-2 s)      0.07 %  (13 s)
+36, 1024            5.2 % / 7.1 %    (0.4-2.5 s)  0.93 %  (11 s)
+==================  ============================  ============================
 
 (with one fixed penalty, 1e-4, our own L-BFGS + early stopping also stalls at
 5.2 % for d = 36.) The weights are plain arrays (saved to ``.npz``) and fit and

@@ -24,7 +24,9 @@ __all__ = ["Handling", "JTurnResponse", "LinearGains"]
 class LinearGains:
     """Steady-state gains of the linear bicycle model built from the model's own parameters.
 
-    Attributes (each an ndarray of shape (n_designs,))
+    Each attribute is an ndarray of shape (n_designs,).
+
+    Attributes
     ----------
     yaw_rate : 1/s
         r / δ_H (per radian of handwheel).

@@ -2,13 +2,13 @@
 
 Inertial loads are ``-m a`` at the CG, on top of gravity:
 
-==================  ===============================================================
-``gravity``         F_z = -m g
-``braking``         a_x = -d g:  F_x = +m d g
-``cornering_right`` a_y = -c g (turning right): F_y = +m c g
-``cornering_left``  a_y = +c g:  F_y = -m c g
-``third_gear``      M_y = -T_e i_3 i_final η (drive-shaft reaction), F_x = -m a_x
-==================  ===============================================================
+===================  ===============================================================
+``gravity``          F_z = -m g
+``braking``          a_x = -d g:  F_x = +m d g
+``cornering_right``  a_y = -c g (turning right): F_y = +m c g
+``cornering_left``   a_y = +c g:  F_y = -m c g
+``third_gear``       M_y = -T_e i_3 i_final η (drive-shaft reaction), F_x = -m a_x
+===================  ===============================================================
 
 The sign of ``M_y`` makes forward drive rotate the engine top rearwards
 (θ_y < 0 moves a point above the CG towards -x), as docs/physics.md §4.3 asks.
