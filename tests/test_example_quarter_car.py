@@ -27,7 +27,7 @@ def test_quarter_car_example_meets_the_targets(tmp_path):
     ver = report.stages["verify"].value
     assert ver.overall_mean_error <= 2.0
     # the max is not asserted: a verified design at the soft, short-travel corner engages the bump stop
-    # on pothole_40, a kink the surrogates miss (29 % on one design with these settings; README)
+    # on pothole_40, a kink the surrogates miss (29 % on one design with these settings; docs/guide/quarter_car.md)
     assert np.median(ver.max_error) <= 5.0
     decide = report.stages["decide"].value
     assert decide.balanced_average_improvement > 0

@@ -1,6 +1,6 @@
 """The package's layering: no module imports one of a higher layer, none forms an import cycle.
 
-Layers from the ground up (README, "Architecture"): the contracts (errors, space,
+Layers from the ground up (docs/guide/architecture.md): the contracts (errors, space,
 objectives), the numerical kernels (designs of experiments, Pareto, surrogates, the
 store), the simulation layer, the physical models, the method's stages, the study
 file and the study, and at the top the readers (report, compare, dashboard) and the

@@ -410,20 +410,19 @@ def test_examples_are_the_init_templates_and_validate(name, n_constraints):
     from chassisopt.templates import study_template
 
     path = Path(__file__).resolve().parents[1] / "examples" / f"{name}.toml"
-    # the layout comparison of the README was measured with the seed's one-shot procedure
+    # the layout comparison of the user guide was measured with the seed's one-shot procedure
     assert path.read_text() == study_template(name, name=name, infill=0, method="sample")
     spec = load_study_file(path)
     assert len(spec.constraints) == n_constraints and len(spec.objectives) == 3
     assert spec.reduce.threshold == 1.0 and spec.doe.n == 1024 and spec.verify.max_designs == 200
 
 
-def test_readme_engine_example_runs(capsys):
-    from test_readme import _python_blocks
+def test_guide_engine_example_runs(capsys):
+    from test_readme import _python_blocks, guide_page
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    blocks = _python_blocks(readme, "## The engine suspension")
+    blocks = _python_blocks(guide_page("engine"), "# The engine suspension")
     assert len(blocks) == 1
-    exec(compile(blocks[0], "README.md", "exec"), {})
+    exec(compile(blocks[0], "docs/guide/engine.md", "exec"), {})
     out = capsys.readouterr().out
     assert "tra_roll_pct" in out and "third_gear" in out and "run_up.spl_mean" in out
 

@@ -476,14 +476,13 @@ def test_export_all_writes_every_table_and_the_chosen_design(qc, tmp_path):
     assert bad.exit_code == 2 and "'json' is not one of csv, parquet, xlsx" in bad.output
 
 
-def test_the_readme_report_example_runs(qc, tmp_path, monkeypatch, capsys):
+def test_the_guide_report_example_runs(qc, tmp_path, monkeypatch, capsys):
     study, _ = qc
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("## The report"):text.index("\n## ", text.index("## The report") + 5)]
+    section = (Path(__file__).resolve().parents[1] / "docs" / "guide" / "report.md").read_text(encoding="utf-8")
     code = section[section.index("```python") + 9:]
     code = code[:code.index("```")].replace('"studies/qc"', repr(str(study.folder)))
     monkeypatch.chdir(tmp_path)
-    exec(compile(code, "README.md", "exec"), {})
+    exec(compile(code, "docs/guide/report.md", "exec"), {})
     assert "[]" in capsys.readouterr().out  # nothing missing
     assert (tmp_path / "front.html").exists() and (tmp_path / "front.pdf").exists()
 

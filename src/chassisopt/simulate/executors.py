@@ -6,13 +6,13 @@ An executor opens a *session* for one model; the caller submits
 failed as a whole) while it iterates. Workers only compute; the coordinator
 (the caller) alone writes the store.
 
-=================  ==================================================================
+===================  ==================================================================
 ``SerialExecutor``   in this process; the time limit uses ``SIGALRM`` (main thread only)
 ``ProcessExecutor``  local worker processes, one per core by default; a batch past its
                      time limit has its worker killed and replaced
 ``DaskExecutor``     a Dask cluster: an embedded ``LocalCluster`` on 127.0.0.1 (dashboard
                      off) or an existing scheduler's address
-=================  ==================================================================
+===================  ==================================================================
 """
 
 from __future__ import annotations
