@@ -414,3 +414,84 @@ def test_a_parser_that_fails_is_a_failed_row(tmp_path):
     ev = study.model.evaluate(study.model.space.reference, condition="ok")
     assert ev.status.tolist() == ["failed"]
     assert "output file summary.txt cannot be read: bad_parser:parse: returned list" in ev.message[0]
+
+
+# -- process trees: children in a new group, a new session, orphaned --------------------------------
+ESCAPING_SOLVER = r'''
+import os, subprocess, sys, time
+
+def record():
+    with open("pids.txt", "a") as fh:
+        fh.write(f"{os.getpid()}\n")
+
+record()
+if os.fork() == 0:                      # a new process group
+    os.setpgid(0, 0); record(); time.sleep(600); os._exit(0)
+if os.fork() == 0:                      # a new session
+    os.setsid(); record(); time.sleep(600); os._exit(0)
+if os.fork() == 0:                      # a new session, then a double fork: an orphan
+    os.setsid()
+    if os.fork() == 0:
+        record(); time.sleep(600); os._exit(0)
+    os._exit(0)
+subprocess.Popen([sys.executable, "-c", "import os, time; open('pids.txt', 'a').write(f'{os.getpid()}\\n'); "
+                  "time.sleep(600)"], process_group=0)
+while len(open("pids.txt").read().split()) < 5:
+    time.sleep(0.01)
+print("children started", flush=True)
+if sys.argv[1] == "hang":
+    time.sleep(600)
+'''
+
+
+def write_escaping(folder: Path, *, modes=("hang", "exit"), timeout=3.0, executor="serial") -> Path:
+    """The fake study with a solver whose four children leave its group or session (one an orphan)."""
+    path = write(folder, modes=modes, timeout=timeout)
+    (folder / "escaping_solver.py").write_text(ESCAPING_SOLVER)
+    text = path.read_text().replace('"fake_solver.py", "input.txt"]', '"escaping_solver.py", "{{ mode }}"]')
+    text = text.replace('files = ["fake_solver.py"]', 'files = ["escaping_solver.py"]')
+    path.write_text(text.replace('executor = "serial"', f'executor = "{executor}"'))
+    return path
+
+
+def _none_left(pids: list[int], wait: float = 5.0) -> list[int]:
+    deadline = time.monotonic() + wait
+    while any(_alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return [p for p in pids if _alive(p)]
+
+
+@pytest.mark.parametrize("mode, status", [("hang", "timeout"), ("exit", "failed")])
+def test_children_in_a_new_group_or_session_do_not_outlive_the_run(tmp_path, mode, status):
+    # at the solver's time limit (hang) and when it exits leaving its children behind (exit)
+    study = Study.open(write_escaping(tmp_path, modes=(mode,)))
+    ev = study.model.evaluate(study.model.space.reference, condition=mode)
+    assert ev.status.tolist() == [status]
+    pids = _pids(tmp_path / "runs")
+    assert len(pids) == 5  # the solver and its four children really ran
+    assert _none_left(pids) == []
+
+
+@pytest.mark.parametrize("executor", ["serial", "processes"])
+def test_an_interrupted_run_leaves_no_process_of_the_solver(tmp_path, executor):
+    import signal
+    import subprocess
+
+    write_escaping(tmp_path, modes=("hang",), timeout=300.0, executor=executor)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+    proc = subprocess.Popen([sys.executable, "-c", "from chassisopt.cli import main; main()", "run",
+                             str(tmp_path), "--until", "simulate"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env)
+    try:
+        deadline = time.monotonic() + 60
+        while len(_pids(tmp_path / "runs")) < 5 and time.monotonic() < deadline:  # the first run's tree is up
+            time.sleep(0.05)
+        assert len(_pids(tmp_path / "runs")) >= 5, proc.stdout.read().decode() if proc.poll() is not None else ""
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    pids = _pids(tmp_path / "runs")
+    assert _none_left(pids) == [], out.decode()
+    assert "Traceback" not in out.decode()

@@ -12,7 +12,7 @@ are driven in batch: for every design and running condition,
    placeholder is an error when the model is built;
 3. the command runs as an argument list (never through a shell) in that
    folder, in a session of its own, its output to ``solver.out`` and
-   ``solver.err``;
+   ``solver.err``, a marker of the run in its environment;
 4. failure is read from the exit code, from declared log patterns (regular
    expressions searched in ``solver.out``, ``solver.err`` and declared log
    files) and from missing or empty output files;
@@ -21,12 +21,18 @@ are driven in batch: for every design and running condition,
    user's Python function) and the indexes computed from them
    (:mod:`chassisopt.simulate.signals`).
 
-Past the per-evaluation time limit the whole process group is killed
-(``SIGKILL`` to the group), the solver's children too; the group is also
-swept when the solver exits, so nothing it started outlives its evaluation. A
-process that starts a session of its own escapes any group and is not tracked.
-The executor's time limit (``[run] timeout``) kills a worker process, not the
-solver it waits on: keep the model's own ``timeout`` the one that fires (a study
+When the run ends (exit, the per-evaluation time limit, an interrupt or the
+executor's alarm) its whole process tree is killed: the solver and every
+process it started, whatever process group or session they went to, found by
+parent links, by the run's marker in their environment and by watching the tree
+while the solver runs (:mod:`chassisopt.simulate._proctree`); the process that
+runs solvers is their child subreaper, so a double-forked orphan stays below it.
+Only a process that both leaves its parentage and clears its environment within
+one watch interval (at most 0.5 s) escapes.
+
+The process executor's time limit (``[run] timeout``) kills a worker process
+with every process below it, the solver's tree included, but then the whole
+batch is lost: keep the model's own ``timeout`` the one that fires (a study
 file whose ``[run] timeout`` is not above it is refused).
 """
 
@@ -37,7 +43,6 @@ import math
 import os
 import re
 import shutil
-import signal
 import subprocess
 import tempfile
 import time as _time
@@ -50,6 +55,7 @@ import numpy as np
 
 from ..errors import ConfigError, suggest
 from ..space import DesignSpace
+from ._proctree import MARKER, ProcessTree, become_subreaper, new_marker
 from .base import FAILED, OK, TIMEOUT
 from .external import SAFE_VALUE, ExternalCondition, ExternalModel, RunResult, VariableLink, format_number
 
@@ -233,14 +239,6 @@ class OutputFile:
         return out, (None if t is None else np.asarray(t, dtype=float))
 
 
-# -- process groups -------------------------------------------------------------------------
-def _kill_group(pgid: int) -> None:
-    try:
-        os.killpg(pgid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        pass
-
-
 def _tail(path: Path, n: int = 3) -> str:
     try:
         lines = [ln.strip() for ln in path.read_text(encoding="utf-8", errors="replace").splitlines() if ln.strip()]
@@ -417,6 +415,19 @@ class BatchModel(ExternalModel):
                 result.message += f" (work folder {folder.relative_to(self.folder)})"
         return result
 
+    def _wait(self, proc: subprocess.Popen, tree: ProcessTree, started: float) -> int | None:
+        """The solver's exit code, or None past the time limit; the tree is watched meanwhile."""
+        pause = 0.02
+        while True:
+            left = None if self.timeout is None else started + self.timeout - _time.monotonic()
+            if left is not None and left <= 0:
+                return None
+            try:
+                return proc.wait(pause if left is None else min(pause, left))
+            except subprocess.TimeoutExpired:
+                tree.watch()
+                pause = min(2 * pause, 0.5)
+
     def _run_in(self, folder: Path, values: dict[str, float], condition: ExternalCondition) -> RunResult:
         fill: dict[str, float | int | str | bool] = {**condition.parameters, **values, "condition": condition.name}
         for dest, template in self.templates.items():
@@ -425,19 +436,21 @@ class BatchModel(ExternalModel):
             shutil.copyfile(source, folder / dest)
         argv = [self.executable, *(a.render(fill) for a in self.arguments)]
         with open(folder / _STDOUT, "wb") as out, open(folder / _STDERR, "wb") as err:
+            become_subreaper()  # orphans of the solver's children come back to this process, not to init
+            marker = new_marker()
             started = _time.monotonic()
             proc = subprocess.Popen(argv, cwd=folder, stdin=subprocess.DEVNULL, stdout=out, stderr=err,
-                                    start_new_session=True, close_fds=True)
+                                    start_new_session=True, close_fds=True, env={**os.environ, MARKER: marker})
+            tree = ProcessTree(proc.pid, marker)
             try:
-                code = proc.wait(self.timeout)
-            except subprocess.TimeoutExpired:
-                _kill_group(proc.pid)
-                proc.wait()
-                return RunResult(TIMEOUT, f"exceeded the solver time limit of {self.timeout:g} s; process group "
-                                          f"{proc.pid} killed")
+                code = self._wait(proc, tree, started)
+                if code is None:
+                    return RunResult(TIMEOUT, f"exceeded the solver time limit of {self.timeout:g} s; process group "
+                                              f"{proc.pid} and every process it started killed")
             finally:
-                # whatever happened (an alarm, a normal exit), nothing the solver started outlives the run
-                _kill_group(proc.pid)
+                # whatever happened (an alarm, an interrupt, a normal exit), nothing the solver started outlives
+                # the run, in whatever group or session it went
+                tree.end()
                 if proc.returncode is None:
                     proc.wait()
             seconds = _time.monotonic() - started

@@ -9,7 +9,8 @@ failed as a whole) while it iterates. Workers only compute; the coordinator
 =================  ==================================================================
 ``SerialExecutor``   in this process; the time limit uses ``SIGALRM`` (main thread only)
 ``ProcessExecutor``  local worker processes, one per core by default; a batch past its
-                     time limit has its worker killed and replaced
+                     time limit, or an interrupted run, has its worker killed with every
+                     process below it (a batch solver's tree too) and replaced
 ``DaskExecutor``     a Dask cluster: an embedded ``LocalCluster`` on 127.0.0.1 (dashboard
                      off) or an existing scheduler's address
 =================  ==================================================================
@@ -34,6 +35,7 @@ from multiprocessing.connection import wait as wait_connections
 import numpy as np
 
 from ..errors import ConfigError, SimulationError
+from ._proctree import end_descendants
 from .base import FAILED, TIMEOUT, Evaluation, Model
 
 __all__ = [
@@ -266,7 +268,10 @@ class _Worker:
         self.started = 0.0
 
     def kill(self) -> None:
+        """Kill the worker and every process below it (a solver's tree, wherever its session went)."""
         try:
+            if self.proc.pid is not None:
+                end_descendants(self.proc.pid)
             self.proc.kill()
         finally:
             self.proc.join(5)
