@@ -46,7 +46,51 @@ unit = "N/mm"
 n = 16
 """
 
-# (case, text, field named in the message, value or hint in the message)
+BATCH = f"""
+[study]
+name = "b"
+model = "batch"
+
+[variables.u]
+lower = 0.0
+upper = 1.0
+
+[model.batch]
+command = [{sys.executable!r}, "solver.py", "{{{{ u }}}}"]
+templates = {{ "in.txt" = "in.tpl" }}
+files = ["solver.py"]
+timeout = 5.0
+error_patterns = ["ERROR"]
+
+[model.batch.outputs.out]
+file = "out.txt"
+format = "key_value"
+
+[model.batch.conditions.a]
+parameters = {{ mass = 400.0 }}
+
+[model.batch.indexes.f]
+signal = "f"
+function = "value"
+
+[doe]
+n = 16
+"""
+#: the files beside a batch study: its input template and its solver
+BATCH_FILES = {"in.tpl": "u = {{ u }}\nmass = {{ mass:.3f }}\n", "solver.py": "print('done')\n"}
+
+
+def _batch(old: str, new: str, template: str | None = None) -> tuple[str, dict[str, str]]:
+    """The batch study with *old* replaced by *new*, and its files (the template replaced by *template*)."""
+    assert old in BATCH, old
+    return BATCH.replace(old, new, 1), {**BATCH_FILES, **({"in.tpl": template} if template is not None else {})}
+
+
+def _nested_arrays(depth: int) -> str:
+    return "[study]\nname = \"deep\"\nmodel = \"quarter_car\"\ndescription = " + "[" * depth + "]" * depth + "\n"
+
+
+# (case, text or (text, files beside it), field named in the message, value or hint in the message)
 CASES = [
     ("unknown top-level key", GOOD + "\n[serach]\nn = 3\n", "serach", "unknown key"),
     ("misspelt key gets a suggestion", GOOD.replace("seed = 1", "sed = 1"), "study.sed", "did you mean 'seed'"),
@@ -101,12 +145,96 @@ CASES = [
      "'N/m'"),
     ("built-in: unknown parameter", QUARTER + "\n[model.parameters]\nsprung_mas = 300.0\n",
      "model.parameters.sprung_mas", "did you mean 'sprung_mass'"),
+    # strict types: no text read as a number, no boolean as a number, no float as an integer
+    ("text for a number", GOOD.replace("lower = 0.0", 'lower = "18"'), "variables.u.lower",
+     "must be a number, got '18' (a text); write it without quotes"),
+    ("boolean for a number", GOOD.replace("lower = 0.0", "lower = true"), "variables.u.lower",
+     "must be a number, got True (a boolean)"),
+    ("float for an integer", GOOD.replace("n = 16", "n = 16.0"), "doe.n", "must be an integer, got 16"),
+    ("text for an integer", GOOD.replace("n = 16", 'n = "16"'), "doe.n", "write it without quotes"),
+    ("boolean for an integer", GOOD.replace("seed = 1", "seed = true"), "study.seed", "(a boolean)"),
+    ("text for a boolean", GOOD.replace("n = 16", 'n = 16\nscramble = "yes"'), "doe.scramble",
+     "must be true or false, got 'yes'"),
+    ("number for a text", GOOD.replace("seed = 1", "seed = 1\ndescription = 3"), "study.description",
+     "must be a text, got 3"),
+    ("number for a unit", GOOD.replace("upper = 2.0", "upper = 2.0\nunit = 5"), "variables.u.unit", "a text"),
+    ("text for a list", GOOD.replace('conditions = ["a"]', 'conditions = "a"'), "model.conditions",
+     "must be an array, got 'a'"),
+    ("text for a timeout", GOOD + '\n[run]\ntimeout = "10"\n', "run.timeout", "without quotes"),
+    ("text for workers", GOOD + '\n[run]\nworkers = "2"\n', "run.workers", "without quotes"),
+    ("zero workers", GOOD + "\n[run]\nworkers = 0\n", "run.workers", "0"),
+    ("boolean target", GOOD + '\n[objectives]\n"a.f1" = { target = true }\n', "objectives.a.f1.target",
+     "a boolean"),
+    ("text constraint", GOOD + '\n[constraints]\n"a.f1" = { max = "1" }\n', "constraints.a.f1.max",
+     "without quotes"),
+    ("float validation count", GOOD.replace("n = 16", "n = 16\nvalidation = 1.5"), "doe.validation",
+     "an integer"),
+    # every section's values, checked before anything runs
+    ("empty study name", GOOD.replace('name = "ok"', 'name = ""'), "study.name", "at least 1 character"),
+    ("study name with a space", GOOD.replace('name = "ok"', 'name = "o k"'), "study.name",
+     "^[A-Za-z_][A-Za-z0-9_\\-]*$"),
+    ("unknown index sense", GOOD.replace("[indexes.f1]", '[indexes.f1]\nsense = "minimise"'),
+     "indexes.f1.sense", "'minimise'"),
+    ("search n as a float", GOOD + "\n[search]\nn = 1.5\n", "search.n", "an integer"),
+    ("unknown search method", GOOD + '\n[search]\nmethod = "grid"\n', "search.method", "'grid'"),
+    ("zero verified designs", GOOD + "\n[verify]\nmax_designs = 0\n", "verify.max_designs", "0"),
+    ("threshold above one", GOOD + "\n[reduce]\nthreshold = 1.5\n", "reduce.threshold", "1.5"),
+    ("zero robustness tolerance", GOOD + "\n[robust]\ntolerance = 0\n", "robust.tolerance", "0"),
+    ("unknown decision", GOOD + '\n[decide]\npick = "best"\n', "decide.pick", "'best'"),
+    ("index pick without index", GOOD + '\n[decide]\npick = "index"\n', "decide", "needs index"),
+    ("negative cloud", GOOD + "\n[report]\ncloud = -1\n", "report.cloud", "-1"),
+    ("pair of one", GOOD + '\n[report]\npairs = [["a.f1"]]\n', "report.pairs.0.1", "missing"),
+    ("negative infill budget", GOOD + "\n[infill]\nbudget = -1\n", "infill.budget", "-1"),
+    ("infill stop above one", GOOD + "\n[infill.stop]\nhypervolume_gain = 2.0\n",
+     "infill.stop.hypervolume_gain", "2"),
+    ("too many folds", GOOD + "\n[fit]\nfolds = 50\n", "fit.folds", "50"),
+    ("unknown surrogate kind", GOOD + '\n[fit]\nkinds = ["krigin"]\n', "fit.kinds.0", "'krigin'"),
+    # [fit.params]: checked at validate, not after the simulation
+    ("params of a kind not compared", GOOD + '\n[fit]\nkinds = ["linear"]\n[fit.params.kriging]\n'
+     'kernel = "matern52"\n', "fit.params.kriging", "'kriging' is not in fit.kinds (linear)"),
+    ("unknown surrogate parameter", GOOD + "\n[fit.params.linear]\nfoo = 1.0\n", "fit.params.linear.foo",
+     "unknown parameter of the linear surrogate; parameters: ridge"),
+    ("misspelt surrogate parameter", GOOD + "\n[fit.params.kriging]\nkernal = 'matern52'\n",
+     "fit.params.kriging.kernal", "did you mean 'kernel'"),
+    ("text for a surrogate number", GOOD + '\n[fit.params.linear]\nridge = "big"\n',
+     "fit.params.linear.ridge", "must be float, got 'big'"),
+    ("boolean for a surrogate integer", GOOD + "\n[fit.params.kriging]\nn_restarts = true\n",
+     "fit.params.kriging.n_restarts", "must be int, got True"),
+    ("unknown kernel", GOOD + '\n[fit.params.kriging]\nkernel = "gauss"\n', "fit.params.kriging",
+     "kernel must be one of"),
+    ("bad layer sizes", GOOD + "\n[fit.params.neural]\nhidden_layer_sizes = [0]\n", "fit.params.neural",
+     "hidden_layer_sizes"),
+    # nesting: one line, never a RecursionError
+    ("arrays nested 5000 deep", _nested_arrays(5000), "", "nested"),
+    ("arrays nested 40 deep", _nested_arrays(40), "study.description", "nested more than 32 levels"),
+    # batch templates: every {{ opens a placeholder
+    ("placeholder of two words", _batch("", "", "u = {{ two words }}\n"), "model.batch",
+     "template in.tpl: line 1: '{{ two words }}' is not a placeholder"),
+    ("unclosed placeholder", _batch("", "", "u = {{ u }}\nmass = {{ mass\n"), "model.batch",
+     "line 2: '{{ mass' is not a placeholder"),
+    ("undefined placeholder", _batch("", "", "u = {{ v }}\n"), "model.batch",
+     "placeholder '{{ v }}' is not a design variable or a parameter of every condition; defined: condition, mass, u"),
+    ("placeholder format", _batch("", "", "u = {{ u:x }}\n"), "model.batch", "has format 'x'"),
+    ("bad placeholder in the command", _batch('"{{ u }}"]', '"{{ u u }}"]'), "model.batch",
+     "command argument '{{ u u }}'"),
+    ("error pattern not a regex", _batch('["ERROR"]', '["[unclosed"]'), "model.batch",
+     "error pattern is not a regular expression"),
+    ("text return code", _batch('timeout = 5.0', 'timeout = 5.0\nreturn_codes = ["0"]'),
+     "model.batch.return_codes.0", "an integer"),
+    ("text solver timeout", _batch('timeout = 5.0', 'timeout = "5"'), "model.batch.timeout", "without quotes"),
+    ("unknown keep", _batch('timeout = 5.0', 'timeout = 5.0\nkeep = "some"'), "model.batch.keep", "'some'"),
+    ("unknown output format", _batch('format = "key_value"', 'format = "xml"'), "model.batch.outputs.out.format",
+     "'xml'"),
 ]
 
 
 @pytest.mark.parametrize("case,text,field,hint", CASES, ids=[c[0] for c in CASES])
 def test_bad_study_file_exits_2_with_one_line(study_dir, case, text, field, hint):
     path = study_dir / "study.toml"
+    if isinstance(text, tuple):
+        text, files = text
+        for name, content in files.items():
+            (study_dir / name).write_text(content)
     path.write_text(text)
     result = CliRunner().invoke(app, ["validate", str(path)])
     out = result.output.strip()
@@ -119,8 +247,8 @@ def test_bad_study_file_exits_2_with_one_line(study_dir, case, text, field, hint
         assert hint in out, out
 
 
-def test_at_least_twenty_cases():
-    assert len(CASES) >= 20
+def test_at_least_sixty_cases():
+    assert len(CASES) >= 60
 
 
 def test_good_file_validates(study_dir):
@@ -150,3 +278,83 @@ def test_bad_cli_arguments_exit_2(study_dir):
         result = CliRunner().invoke(app, args)
         assert result.exit_code == 2, (args, result.output)
         assert "Traceback" not in result.output
+
+
+# -- what only a run finds: a model that exits, designs that all fail; warnings ------------------------
+EXITING_MODEL = '''
+import os, sys
+import numpy as np
+
+def evaluate(X, condition):
+    if X[0, 0] > 1.5:
+        sys.exit(5)
+    if X[0, 0] < 0.5:
+        os._exit(6)
+    return np.column_stack([X[:, 0], X[:, 1]])
+'''
+
+
+def _run(study_dir, text: str, *extra: str):
+    path = study_dir / "study.toml"
+    path.write_text(text)
+    return CliRunner().invoke(app, ["run", str(path), "--executor", "serial", "--until", "simulate", *extra])
+
+
+def test_a_model_module_that_exits_on_import_is_one_line(study_dir):
+    (study_dir / "exits_on_import.py").write_text("import sys\nsys.exit(3)\n")
+    result = _run(study_dir, GOOD.replace("counting_model", "exits_on_import"))
+    out = result.output.strip().splitlines()
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    assert out[-1].endswith("study.model: importing exits_on_import:evaluate called sys.exit(3); a model module "
+                            "must not exit the interpreter"), out
+
+
+@pytest.mark.parametrize("executor", ["serial", "processes"])
+def test_a_model_that_exits_the_interpreter_is_a_failed_row(study_dir, executor):
+    from chassisopt import Study
+
+    (study_dir / f"exiting_{executor}.py").write_text(EXITING_MODEL)
+    path = study_dir / "study.toml"
+    path.write_text(GOOD.replace("counting_model", f"exiting_{executor}").replace("n = 16", "n = 8\nvalidation = 0")
+                    + f'\n[run]\nexecutor = "{executor}"\nbatch_size = 1\nworkers = 1\n')
+    result = CliRunner().invoke(app, ["run", str(path), "--until", "simulate"])
+    assert result.exit_code == 0, result.output
+    study = Study.open(path)
+    with study.store(readonly=True) as store:
+        rows = {r.design: r for r in store.evaluations()}
+        _, keys, X = store.designs()
+    by_design = dict(zip(keys, X[:, 0]))
+    messages = {("sys" if by_design[k] > 1.5 else "os" if by_design[k] < 0.5 else "ok"): r.message
+                for k, r in rows.items()}
+    assert set(messages) == {"sys", "os", "ok"}  # the Sobol designs reach all three ranges
+    assert all(r.status == ("ok" if 0.5 <= by_design[k] <= 1.5 else "failed") for k, r in rows.items())
+    assert messages["sys"] == "the model called sys.exit(5), which would end the run"
+    assert messages["os"] == "the model called os._exit(6), which would end the run"
+
+
+def test_all_designs_failed_is_its_own_message_with_exit_1(study_dir):
+    (study_dir / "always_fails.py").write_text("def evaluate(X, condition):\n    raise RuntimeError('licence "
+                                               "server unreachable')\n")
+    path = study_dir / "study.toml"
+    path.write_text(GOOD.replace("counting_model", "always_fails").replace("n = 16", "n = 4\nvalidation = 0"))
+    result = CliRunner().invoke(app, ["run", str(path), "--executor", "serial"])
+    lines = [ln for ln in result.output.splitlines() if ln.startswith("error:")]
+    assert result.exit_code == 1, result.output
+    assert "Traceback" not in result.output
+    assert len(lines) == 1 and lines[0].startswith("error: simulate: all 5 designs failed (none ran ok in every "
+                                                   "condition); the first failure: design "), result.output
+    assert lines[0].endswith("in a: failed: RuntimeError: licence server unreachable (at always_fails.py:2)"), lines
+
+
+def test_n_not_a_power_of_two_is_a_warning_of_validate_and_run(study_dir):
+    path = study_dir / "study.toml"
+    path.write_text(GOOD.replace("n = 16", "n = 7\nvalidation = 0"))
+    warning = (f"warning: {path}: doe.n = 7 is not a power of two: Sobol points keep their balance only at 2^m "
+               "designs; use 4 or 8")
+    result = CliRunner().invoke(app, ["validate", str(path)])
+    assert result.exit_code == 0 and warning in result.output.splitlines(), result.output
+    result = CliRunner().invoke(app, ["run", str(path), "--executor", "serial", "--until", "doe"])
+    assert result.exit_code == 0 and warning in result.output.splitlines(), result.output
+    path.write_text(GOOD)
+    assert "warning" not in CliRunner().invoke(app, ["validate", str(path)]).output

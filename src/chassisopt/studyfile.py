@@ -16,7 +16,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import StudyFileError, suggest
 
@@ -44,13 +44,15 @@ __all__ = [
     "DecideSpec",
     "ReportSpec",
     "load_study_file",
+    "parse_toml",
     "read_design_file",
     "parse_study",
 ]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True, strict=False)
+    # strict: "18" is not a number and true is not 1; an integer is still a valid float
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True, strict=True)
 
 
 Identifier = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$", min_length=1, max_length=100)]
@@ -376,6 +378,14 @@ class ReportSpec(_Strict):
 
     pairs: list[tuple[str, str]] = Field(default_factory=list, description="pairs of objectives for the Pareto "
                                          "projections; default: the most conflicting pairs")
+
+    @field_validator("pairs", mode="before")
+    @classmethod
+    def _pairs_from_lists(cls, value: object) -> object:
+        # TOML has arrays, not tuples: a pair is written ["a.f1", "a.f2"]
+        if isinstance(value, list):
+            return [tuple(v) if isinstance(v, list) else v for v in value]
+        return value
     cloud: int = Field(5_000, ge=0, le=200_000, description="candidates drawn per projection (decimated)")
     front_points: int = Field(30_000, ge=100, le=1_000_000, description="fronts with more designs are drawn "
                               "as densities in the page (every design counted) instead of one mark each")
@@ -438,6 +448,21 @@ def _fmt(value: object) -> str:
     return repr(value)
 
 
+_TYPE_WORDS = {
+    "float_type": "a number", "int_type": "an integer", "bool_type": "true or false", "string_type": "a text",
+    "list_type": "an array", "dict_type": "a table", "model_type": "a table", "tuple_type": "an array",
+}
+
+
+def _toml_type(value: object) -> str:
+    """The TOML name of a parsed value's type."""
+    for types, name in ((bool, "a boolean"), ((int, float), "a number"), (str, "a text"), (list, "an array"),
+                        (dict, "a table")):
+        if isinstance(value, types):
+            return name
+    return type(value).__name__
+
+
 def _format(path: str, exc: ValidationError) -> StudyFileError:
     errors = exc.errors(include_url=False)
     # a misspelt key also makes its correct spelling "missing": report the misspelling
@@ -458,8 +483,14 @@ def _format(path: str, exc: ValidationError) -> StudyFileError:
         msg = f"must be a finite number, got {_fmt(value)}"
     elif kind == "literal_error":
         msg = f"{err['msg']}, got {_fmt(value)}"
+    elif kind in _TYPE_WORDS:
+        msg = f"must be {_TYPE_WORDS[kind]}, got {_fmt(value)} ({_toml_type(value)})"
+        if isinstance(value, str) and kind in ("float_type", "int_type", "bool_type"):
+            msg += "; write it without quotes"
     else:
-        msg = f"{str(err['msg']).lower()}, got {_fmt(value)}"
+        text = str(err["msg"])
+        # lower the first word only: a pattern quoted in the message keeps its case
+        msg = f"{text[:1].lower()}{text[1:]}, got {_fmt(value)}"
     return StudyFileError(path, field, msg)
 
 
@@ -488,11 +519,46 @@ def load_study_file(path: str | Path) -> StudySpec:
         raise StudyFileError(str(path), "", "no such study file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise StudyFileError(str(path), "", f"cannot be read ({exc})") from None
+    return parse_study(parse_toml(text, path=str(path)), path=str(path))
+
+
+#: deepest nesting of tables and arrays a study file may have (a real one has 5)
+MAX_DEPTH = 32
+
+
+def parse_toml(text: str, *, path: str = "study.toml") -> dict:
+    """The TOML *text* as a dict, nested at most :data:`MAX_DEPTH` deep.
+
+    Raises
+    ------
+    StudyFileError
+        Not valid TOML, or nested deeper than :data:`MAX_DEPTH`.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise StudyFileError(str(path), "", f"not valid TOML: {exc}") from None
-    return parse_study(data, path=str(path))
+        raise StudyFileError(path, "", f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise StudyFileError(path, "", f"nested deeper than Python can read; a study file nests at most "
+                             f"{MAX_DEPTH} levels") from None
+    field = _too_deep(data)
+    if field is not None:
+        raise StudyFileError(path, field, f"nested more than {MAX_DEPTH} levels deep; a study file needs at most 5")
+    return data
+
+
+def _too_deep(data: object) -> str | None:
+    """The dotted path where *data* passes :data:`MAX_DEPTH` levels, or None (iterative: no recursion limit)."""
+    stack: list[tuple[object, tuple[str, ...]]] = [(data, ())]
+    while stack:
+        value, where = stack.pop()
+        if len(where) > MAX_DEPTH:
+            return ".".join(where[:3]) + "..."
+        if isinstance(value, dict):
+            stack.extend((v, (*where, str(k))) for k, v in value.items())
+        elif isinstance(value, list):
+            stack.extend((v, (*where, f"[{i}]")) for i, v in enumerate(value))
+    return None
 
 
 def read_design_file(path: str | Path, *, where: str = "study.reference_from") -> tuple[str, dict[str, float]]:

@@ -91,6 +91,15 @@ class Template:
     where: str = "template"
 
     def __post_init__(self) -> None:
+        # every "{{" opens a placeholder: one the pattern does not read ("{{ two words }}", "{{ x") would
+        # otherwise reach the solver verbatim
+        valid = {m.start() for m in PLACEHOLDER.finditer(self.text)}
+        for m in re.finditer(r"\{\{", self.text):
+            if m.start() not in valid:
+                line = self.text.count("\n", 0, m.start()) + 1
+                bad = self.text[m.start():].split("\n", 1)[0][:40]
+                raise ConfigError(f"{self.where}: line {line}: {bad!r} is not a placeholder; write {{{{ name }}}} "
+                                  "or {{ name:.6f }} with a design variable or condition parameter")
         for m in PLACEHOLDER.finditer(self.text):
             name, spec = m.group(1), m.group(2)
             if not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", name):

@@ -19,6 +19,7 @@ failed as a whole) while it iterates. Workers only compute; the coordinator
 from __future__ import annotations
 
 import collections
+import contextlib
 import multiprocessing as mp
 import os
 import pickle
@@ -91,10 +92,44 @@ def _short_traceback(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}{where}"
 
 
+class _InterpreterExit(BaseException):
+    """``os._exit`` called by a model while :func:`_exits_as_failures` guards it."""
+
+    def __init__(self, code: int) -> None:
+        super().__init__(code)
+        self.code = code
+
+
+@contextlib.contextmanager
+def _exits_as_failures() -> Iterator[None]:
+    """Within it, ``os._exit`` in this process raises :class:`_InterpreterExit` instead of ending it.
+
+    For the executors that run a model in one thread of their own (serial, a worker
+    process): a model that ends the interpreter is a failed row, not a run that
+    vanishes. A child forked meanwhile still exits for real.
+    """
+    real, owner = os._exit, os.getpid()
+
+    def guarded(code: int) -> None:
+        if os.getpid() != owner:
+            real(code)
+        raise _InterpreterExit(code)
+
+    os._exit = guarded  # type: ignore[assignment]
+    try:
+        yield
+    finally:
+        os._exit = real
+
+
 def evaluate_batch(model: Model, X: np.ndarray, condition: str) -> Evaluation | BatchFailure:
-    """Evaluate one batch, turning any exception into a :class:`BatchFailure`."""
+    """Evaluate one batch, turning any exception into a :class:`BatchFailure`, ``sys.exit`` included."""
     try:
         return model.evaluate(X, condition=condition)
+    except SystemExit as exc:
+        return BatchFailure(FAILED, f"the model called sys.exit({exc.code!r}), which would end the run")
+    except _InterpreterExit as exc:
+        return BatchFailure(FAILED, f"the model called os._exit({exc.code!r}), which would end the run")
     except Exception as exc:  # a user's model may raise anything: it becomes data
         return BatchFailure(FAILED, _short_traceback(exc))
 
@@ -167,7 +202,8 @@ class _SerialSession(Session):
                 previous = signal.signal(signal.SIGALRM, _raise)
                 signal.setitimer(signal.ITIMER_REAL, float(self.timeout))
             try:
-                outcome: Evaluation | BatchFailure = evaluate_batch(self.model, batch.X, batch.condition)
+                with _exits_as_failures():
+                    outcome: Evaluation | BatchFailure = evaluate_batch(self.model, batch.X, batch.condition)
             except _Alarm:
                 outcome = BatchFailure(TIMEOUT, f"exceeded the time limit of {self.timeout:g} s")
             finally:
@@ -213,7 +249,8 @@ def _worker_main(conn, model: Model, sys_path: list[str], parent: int | None = N
             return
         batch_id, X, condition = msg
         start = time.perf_counter()
-        outcome = evaluate_batch(model, X, condition)
+        with _exits_as_failures():
+            outcome = evaluate_batch(model, X, condition)
         try:
             conn.send((batch_id, outcome, time.perf_counter() - start))
         except (BrokenPipeError, ConnectionResetError, EOFError):  # the coordinator is gone: stop quietly

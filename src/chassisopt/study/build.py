@@ -22,7 +22,8 @@ from ..simulate.signals import signal_index_from_spec
 from ..space import DesignSpace, Variable
 from ..studyfile import StudySpec, read_design_file
 
-__all__ = ["build_model", "build_external_model", "code_of", "code_digest", "DeferredCode"]
+__all__ = ["build_model", "build_external_model", "check_fit_params", "code_of", "code_digest", "study_warnings",
+           "DeferredCode"]
 
 
 def _study_error(path: str, field: str, exc: Exception) -> StudyFileError:
@@ -169,6 +170,9 @@ def code_digest(spec: StudySpec, folder: Path) -> str | None:
 def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml", execute: bool = True) -> Model:
     """The model a study file describes, restricted to its variables and conditions.
 
+    The ``[fit.params]`` tables are checked here too, so that a study with a bad
+    one is refused before anything is simulated.
+
     Parameters
     ----------
     execute : bool
@@ -182,6 +186,12 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml", exec
         model admits; a Python model that cannot be imported; with *execute* False, a
         ``python:`` Model class (whose indexes only its code knows).
     """
+    model = _build_model(spec, folder=folder, path=path, execute=execute)
+    check_fit_params(spec, len(model.space), path=path)
+    return model
+
+
+def _build_model(spec: StudySpec, *, folder: Path, path: str, execute: bool) -> Model:
     name = spec.study.model
     chosen = _reference_design(spec, folder, path)
     if name in ("fmu", "batch"):
@@ -189,7 +199,12 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml", exec
     if name.startswith("python:"):
         try:
             if execute:
-                obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve()))
+                try:
+                    obj = load_object(name.removeprefix("python:"), search_path=str(folder.resolve()))
+                except SystemExit as exc:  # the module ended the interpreter while it was imported
+                    raise StudyFileError(path, "study.model", f"importing {name.removeprefix('python:')} "
+                                         f"called sys.exit({exc.code!r}); a model module must not exit "
+                                         "the interpreter") from None
             else:
                 kind = check_code_without_running(name.removeprefix("python:"), folder)
                 obj = DeferredCode(name.removeprefix("python:"))
@@ -435,3 +450,73 @@ def _inside_folder(folder: Path, relative: str, field_name: str, path: str, *, e
     if not escape and target != root and root not in target.parents:
         raise StudyFileError(path, field_name, f"{relative!r} leaves the study folder")
     return target
+
+
+# -- checks that need more than one section ----------------------------------------------------------
+def _accepts(annotation: str, value: object) -> bool:
+    """Whether a TOML *value* fits a constructor parameter annotated *annotation* (as text)."""
+    words = set(annotation.replace("|", " ").replace("[", " ").replace("]", " ").replace(",", " ").split())
+    if isinstance(value, bool):
+        return "bool" in words
+    if isinstance(value, int):
+        return bool(words & {"int", "float"})
+    if isinstance(value, float):
+        return "float" in words
+    if isinstance(value, str):
+        return "str" in words
+    if isinstance(value, list):
+        return bool(words & {"Sequence", "tuple", "list"})
+    return False
+
+
+def check_fit_params(spec: StudySpec, n_vars: int, *, path: str = "study.toml") -> None:
+    """Check ``[fit.params.KIND]``: the kind is compared, every key is a parameter of its surrogate with a
+    value of the parameter's type, and the surrogate's own checks of its parameters pass.
+
+    Raises
+    ------
+    StudyFileError
+        Naming ``fit.params.KIND`` or ``fit.params.KIND.KEY``.
+    """
+    import inspect
+
+    from ..surrogates import surrogate_class
+
+    for kind, params in spec.fit.params.items():
+        where = f"fit.params.{kind}"
+        if kind not in spec.fit.kinds:
+            raise StudyFileError(path, where, f"{kind!r} is not in fit.kinds ({', '.join(spec.fit.kinds)}): "
+                                 f"add it there or remove [{where}]")
+        klass = surrogate_class(kind)
+        signature = inspect.signature(klass.__init__).parameters
+        names = klass._param_names()
+        for key, value in params.items():
+            if key not in names:
+                raise StudyFileError(path, f"{where}.{key}", f"unknown parameter of the {kind} surrogate"
+                                     f"{suggest(key, names)}; parameters: {', '.join(names)}")
+            annotation = signature[key].annotation
+            text = annotation if isinstance(annotation, str) else getattr(annotation, "__name__", str(annotation))
+            if not _accepts(text, value):
+                raise StudyFileError(path, f"{where}.{key}", f"must be {text}, got {value!r}")
+        surrogate = klass(**{k: tuple(v) if isinstance(v, list) else v for k, v in params.items()})
+        check = getattr(surrogate, "_check_params", None)
+        if check is None:
+            continue
+        try:
+            if len(inspect.signature(check).parameters) == 2:
+                check(n_vars, n_vars)
+            else:
+                check()
+        except ConfigError as exc:
+            raise StudyFileError(path, where, str(exc)) from None
+
+
+def study_warnings(spec: StudySpec) -> list[str]:
+    """What in a valid study file deserves a warning (printed by ``validate`` and ``run``)."""
+    out = []
+    n = spec.doe.n
+    if spec.doe.method == "sobol" and n & (n - 1):
+        low = 1 << (n.bit_length() - 1)
+        out.append(f"doe.n = {n} is not a power of two: Sobol points keep their balance only at 2^m designs; "
+                   f"use {low} or {2 * low}")
+    return out

@@ -24,7 +24,7 @@ import dataclasses
 import hashlib
 import importlib.metadata
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -33,7 +33,7 @@ import numpy as np
 
 from ..decide import decide
 from ..doe import Design
-from ..errors import ConfigError
+from ..errors import ConfigError, SimulationError
 from ..objectives import orient
 from ..records import (DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
                        StageRecord, VerifyRecord)
@@ -119,7 +119,27 @@ def simulate_stored(study: "Study", store: Store, executor: Executor, batch_size
                        timeout=timeout if timeout is not None else study.spec.run.timeout,
                        on_batch=record)
     store.set_stage(name, "done", total=total, **{f"n_{k}": v for k, v in store.status_counts().items()})
+    if role is None and unique:
+        _check_some_design_complete(store, unique, conditions)
     return summary, skipped
+
+
+def _check_some_design_complete(store: Store, keys: Mapping[str, None], conditions: list[str]) -> None:
+    """Raise SimulationError, naming the first failure, when no design ran ok in every condition."""
+    ok: dict[str, int] = {}
+    first = None
+    for row in store.evaluations():
+        if row.design not in keys:
+            continue
+        if row.status == "ok":
+            ok[row.design] = ok.get(row.design, 0) + 1
+        elif first is None:
+            first = row
+    if first is None or any(n == len(conditions) for n in ok.values()):
+        return
+    raise SimulationError(f"simulate: all {len(keys)} designs failed (none ran ok in every condition); the "
+                          f"first failure: design {first.design} in {first.condition or 'its condition'}: "
+                          f"{first.status}: {first.message}")
 
 
 def _reduce(study: "Study", store: Store, **_: object) -> ReductionRecord:
