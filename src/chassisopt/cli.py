@@ -261,6 +261,31 @@ def validate_cmd(study: Path = typer.Argument(..., help="study file or folder"))
     typer.echo(f"{s.path}: ok - model {s.model.name}, {len(s.space)} variables, "
                f"{len(s.model.conditions)} running conditions, {len(s.model.index_names)} indexes, "
                f"{s.spec.doe.n} + {s.spec.doe.validation} designs")
+    _warn(s)
+
+
+def _forget_failures(s) -> None:
+    """``run --retry-failed``: forget the failed and timed-out rows, so that this run computes them again,
+    and mark the first stage after the simulation stale, so that every later stage runs again on them."""
+    from .store import StudyLock
+
+    if not s.db_path.exists():
+        return
+    with StudyLock(s.folder), s.store() as store:
+        forgotten = store.forget_failures(("failed", "timeout"))
+        st = store.stage("reduce")
+        if forgotten and st is not None:
+            store.set_stage("reduce", "stale", **{**st[1], "digest": ""})
+    counts = {k: sum(f.status == k for f in forgotten) for k in ("failed", "timeout")}
+    typer.echo(f"retrying {len(forgotten)} evaluations ({counts['failed']} failed, {counts['timeout']} timed out)")
+
+
+def _warn(s) -> None:
+    """Print what deserves a warning in a valid study file, one line each, on stderr."""
+    from .study.build import study_warnings
+
+    for line in study_warnings(s.spec):
+        typer.echo(f"warning: {s.path}: {line}", err=True)
 
 
 @app.command("run")
@@ -272,6 +297,8 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
             batch_size: Optional[int] = typer.Option(None, min=1, help="designs per batch"),
             timeout: Optional[float] = typer.Option(None, min=0.001, help="seconds per batch"),
             restart: bool = typer.Option(False, "--restart", help="move the old study.db aside and start again"),
+            retry_failed: bool = typer.Option(False, "--retry-failed", help="compute the failed and timed-out "
+                                              "evaluations again (the later stages follow)"),
             until: Optional[str] = typer.Option(None, help="last stage to run (doe, simulate, reduce, fit, "
                                                            "search, robust, verify, decide, report)"),
             ) -> None:
@@ -279,6 +306,9 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     s = _open(study)
     if executor is not None and executor not in ("serial", "processes", "dask"):
         raise ConfigError(f"--executor: {executor!r} is not one of serial, processes, dask")
+    _warn(s)
+    if retry_failed and not restart:
+        _forget_failures(s)
     _announce_code(s, restart=restart)
     ex = s.executor(kind=executor, workers=workers, scheduler=scheduler)
     with _Progress("simulate") as progress:

@@ -154,7 +154,8 @@ class BaseStore(abc.ABC):
 
     1. **Atomic batches.** :meth:`put_evaluations` stores a batch whole or not at
        all; a finished evaluation is never overwritten (the first one stored wins),
-       so a resumed run computes only what :meth:`done` does not list.
+       so a resumed run computes only what :meth:`done` does not list. Only
+       :meth:`forget_failures` removes rows: failed ones, to be computed again.
     2. **Durable after return.** When a write method returns, what it wrote
        survives the end of the process (``kill -9`` included), and a reader that
        opens the store afterwards sees it (:meth:`checkpoint` is the explicit hook).
@@ -175,7 +176,7 @@ class BaseStore(abc.ABC):
     Implement the private hooks, each called after the public method checked its
     arguments: ``_close``, ``_get_meta``, ``_set_meta``, ``_put_designs``,
     ``_designs``, ``_put_evaluations``, ``_done``, ``_evaluations``,
-    ``_status_counts``, ``_failures``, ``_set_stage``, ``_stage``, ``_stages``,
+    ``_status_counts``, ``_failures``, ``_forget``, ``_set_stage``, ``_stage``, ``_stages``,
     ``_backup``. ``_table``, ``_last_failure`` and ``_checkpoint`` have generic
     implementations here (a full scan and a no-op) that a backend overrides with
     indexed queries. Run :func:`chassisopt.store.testing.check_store` on a factory
@@ -298,6 +299,18 @@ class BaseStore(abc.ABC):
         """The most recently stored failure, or None."""
         return self._last_failure()
 
+    def forget_failures(self, statuses: Sequence[str] = ("failed", "timeout")) -> list[FailureRow]:
+        """Remove, in one transaction, the evaluations whose status is one of *statuses*, so that the next
+        run computes them again (a licence server that was down, a full disk); return them in stored order.
+
+        ``invalid`` rows (designs the model rejects) are kept by default: computing them again gives the same.
+        """
+        self._writable("forget failures")
+        rows = [f for f in self._failures() if f.status in set(statuses)]
+        if rows:
+            self._forget([(f.design, f.condition) for f in rows])
+        return rows
+
     def table(self, conditions: Sequence[tuple[str, int]] | None = None, role: str | None = None) -> Table:
         """Designs joined with their evaluations.
 
@@ -403,6 +416,10 @@ class BaseStore(abc.ABC):
 
     @abc.abstractmethod
     def _failures(self) -> list[FailureRow]: ...
+
+    @abc.abstractmethod
+    def _forget(self, pairs: list[tuple[str, str]]) -> None:
+        """Delete the evaluations of these (design, condition) pairs, all or none."""
 
     @abc.abstractmethod
     def _set_stage(self, name: str, status: str, info: dict) -> None: ...

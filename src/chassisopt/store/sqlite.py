@@ -423,6 +423,10 @@ class SQLiteStore(BaseStore):
         return self._failed()
 
     @_translated
+    def _forget(self, pairs: list[tuple[str, str]]) -> None:
+        self._write("DELETE FROM evaluations WHERE design = ? AND condition = ?", pairs)
+
+    @_translated
     def _last_failure(self) -> FailureRow | None:
         # without INDEXED BY, max(rowid) walks the table back from its end until a row matches
         row = self.conn.execute(

@@ -112,6 +112,13 @@ def check_evaluations(factory: StoreFactory) -> None:
         assert store.last_failure() == FailureRow("a", "c2", "timeout", "over 5 s"), "last_failure"
         store.put_evaluations("c3", [], np.empty((0, 2)), [], [], 0.0)
         assert len(store.evaluations()) == 5, "put_evaluations: an empty batch stores nothing"
+        assert store.forget_failures(("failed",)) == [FailureRow("b", "c1", "failed", "diverged at 1.2 s")], \
+            "forget_failures: returns the rows it removed"
+        assert ("b", "c1") not in store.done() and store.status_counts() == {"ok": 3, "timeout": 1}, \
+            "forget_failures: only the rows of the statuses named"
+        store.put_evaluations("c1", ["b"], [[7.0, 8.0]], ["ok"], [""], 1.0)
+        assert store.evaluations()[-1] == EvaluationRow("b", "c1", "ok", "", [7.0, 8.0]), \
+            "forget_failures: a forgotten row can be stored again"
 
 
 def check_table(factory: StoreFactory) -> None:
