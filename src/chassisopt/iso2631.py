@@ -241,14 +241,9 @@ def weighted_rms(acc: ArrayLike, fs: float, kind: str, axis: int = -1, discard: 
 
     Parameters
     ----------
-    acc : array_like of shape (n_designs, n_samples), m/s²
-        Unweighted acceleration, time along ``axis``.
-    fs : float, Hz
-        Sampling rate (>= 1000 Hz).
-    kind : {"Wk", "Wd"}
-        Weighting.
-    axis : int, optional
-        Time axis, default last.
+    acc, fs, kind, axis
+        As in :func:`weighted_signal` (m/s², Hz, ``"Wk"`` or ``"Wd"``, the time axis);
+        ``acc`` of shape (n_designs, n_samples).
     discard : float, s, optional
         Duration dropped at the start (after filtering) so the filter transient
         does not count; 3–5 s suffices for the 0.4 Hz band limit.
@@ -272,16 +267,8 @@ def vibration_dose_value(
 
     Parameters
     ----------
-    acc : array_like of shape (n_designs, n_samples), m/s²
-        Unweighted acceleration, time along ``axis``.
-    fs : float, Hz
-        Sampling rate (>= 1000 Hz).
-    kind : {"Wk", "Wd"}
-        Weighting.
-    axis : int, optional
-        Time axis, default last.
-    discard : float, s, optional
-        Duration dropped at the start (filter transient).
+    acc, fs, kind, axis, discard
+        As in :func:`weighted_rms`.
 
     Returns
     -------
@@ -305,12 +292,8 @@ def discomfort(
         Longitudinal seat acceleration.
     acc_z : array_like of shape (n_designs, n_samples), m/s²
         Vertical seat acceleration; same shape as ``acc_x``.
-    fs : float, Hz
-        Sampling rate (>= 1000 Hz).
-    axis : int, optional
-        Time axis, default last.
-    discard : float, s, optional
-        Duration dropped at the start (filter transient).
+    fs, axis, discard
+        As in :func:`weighted_rms`.
 
     Returns
     -------

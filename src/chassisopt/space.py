@@ -17,9 +17,17 @@ import numpy as np
 
 from .errors import ConfigError, suggest
 
-__all__ = ["Variable", "DesignSpace"]
+__all__ = ["Variable", "DesignSpace", "is_identifier"]
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def is_identifier(name: str) -> bool:
+    """Whether *name* is an identifier: an ASCII letter or underscore, then letters, digits, underscores.
+
+    Design variables, indexes and running conditions are all named so.
+    """
+    return _NAME.match(name) is not None
 
 
 @dataclass(frozen=True)
@@ -51,7 +59,7 @@ class Variable:
     scale: float = 1.0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not _NAME.match(self.name):
+        if not isinstance(self.name, str) or not is_identifier(self.name):
             raise ConfigError(
                 f"Variable: name {self.name!r} must be an identifier (letters, digits, underscore)"
             )

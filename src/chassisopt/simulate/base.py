@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import re
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -27,7 +26,7 @@ from typing import Literal
 import numpy as np
 
 from ..errors import ConfigError, SimulationError, suggest
-from ..space import DesignSpace
+from ..space import DesignSpace, is_identifier
 
 __all__ = [
     "Index",
@@ -50,7 +49,6 @@ INVALID = "invalid"  # returned NaN, inf or a wrong shape
 STATUSES = (OK, FAILED, TIMEOUT, INVALID)
 
 Sense = Literal["min", "max", "target"]
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 @dataclass(frozen=True)
@@ -75,7 +73,7 @@ class Index:
     description: str = ""
 
     def __post_init__(self) -> None:
-        if not _NAME.match(self.name):
+        if not is_identifier(self.name):
             raise ConfigError(f"Index: name {self.name!r} must be an identifier")
         if self.sense not in ("min", "max", "target"):
             raise ConfigError(f"Index {self.name}: sense must be 'min', 'max' or 'target', got {self.sense!r}")
@@ -96,7 +94,7 @@ class Condition:
     parameters: dict = field(default_factory=dict, compare=False, hash=False)
 
     def __post_init__(self) -> None:
-        if self.name and not _NAME.match(self.name):
+        if self.name and not is_identifier(self.name):
             raise ConfigError(f"Condition: name {self.name!r} must be an identifier")
         object.__setattr__(self, "indexes", tuple(self.indexes))
         if not self.indexes:

@@ -90,12 +90,15 @@ class ExternalCondition:
     Parameters
     ----------
     name : str
+        The condition's identifier, e.g. ``cleat_30``: the prefix of its indexes' full
+        names (``cleat_30.body_acc_pp``); empty for a model's single unnamed condition.
     indexes : sequence of SignalIndex
         What is computed from the run's outputs, in column order.
     parameters : mapping of str to float, int, str or bool
         Fixed values of this condition handed to the simulator (FMU start values,
         template placeholders), e.g. ``speed_kmh = 30``.
     description : str
+        One line for tables and reports.
     stop_time : float, s, optional
         End of the simulated time (FMU models).
     inputs : ndarray, optional

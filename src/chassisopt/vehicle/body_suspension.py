@@ -25,6 +25,7 @@ from ..errors import ConfigError, suggest
 from ..simulate.composite import Combined
 from .full_car.model import FullCarParameters, FullCarRide
 from .handling import Handling, HandlingParameters
+from .parameter import check_instance, parameters_or_default
 from .reference_car import vehicle_parameter_hint
 
 __all__ = ["FullCar", "BodySuspensionParameters", "reference_constraints"]
@@ -61,10 +62,8 @@ class BodySuspensionParameters:
 
     def __post_init__(self) -> None:
         where = "BodySuspensionParameters"
-        if not isinstance(self.ride, FullCarParameters):
-            raise ConfigError(f"{where}: ride must be FullCarParameters, got {type(self.ride).__name__}")
-        if not isinstance(self.handling, HandlingParameters):
-            raise ConfigError(f"{where}: handling must be HandlingParameters, got {type(self.handling).__name__}")
+        check_instance(where, "ride", self.ride, FullCarParameters)
+        check_instance(where, "handling", self.handling, HandlingParameters)
         if not isinstance(self.car_file, str):
             raise ConfigError(f"{where}: car_file must be a file path string, got {self.car_file!r}")
         if self.car_file:
@@ -124,12 +123,7 @@ class FullCar(Combined):
     """
 
     def __init__(self, parameters: BodySuspensionParameters | None = None) -> None:
-        if parameters is None:
-            parameters = BodySuspensionParameters()
-        if not isinstance(parameters, BodySuspensionParameters):
-            raise ConfigError(f"FullCar: parameters must be BodySuspensionParameters, "
-                              f"got {type(parameters).__name__}")
-        self.parameter_set = parameters
+        self.parameter_set = parameters = parameters_or_default("FullCar", parameters, BodySuspensionParameters)
         super().__init__((FullCarRide(parameters.ride), Handling(parameters.handling)), name="full_car")
 
     @property

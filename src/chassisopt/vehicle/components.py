@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigError
 from . import laws
+from .laws import FloatArray
 
 __all__ = [
     "progressive_spring_force",
@@ -35,8 +36,6 @@ __all__ = [
     "regularised_coulomb",
     "rubber_damping_coefficient",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 def _as_float(where: str, name: str, value: ArrayLike) -> FloatArray:

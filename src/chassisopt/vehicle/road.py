@@ -14,15 +14,17 @@ period ``L``, with a left/right coherence ``γ(n)`` (isotropic by default).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import k1e
 
 from ..errors import ConfigError, suggest
+from .laws import FloatArray
 
 __all__ = [
     "Obstacle",
@@ -35,9 +37,13 @@ __all__ = [
     "iso8608_band_variance",
     "isotropic_coherence",
     "iso8608_profile",
+    "RoadEvent",
+    "SEED_EVENT_SPEEDS",
+    "event_conditions",
+    "cleat_event",
+    "pothole_event",
+    "rough_road_event",
 ]
-
-FloatArray = NDArray[np.float64]
 
 #: Reference spatial frequency ``n0`` of ISO 8608, cycles/m.
 ISO8608_REFERENCE_FREQUENCY = 0.1
@@ -459,3 +465,78 @@ def _sum_direct(x: FloatArray, k: NDArray[np.int64], c: NDArray[np.complex128], 
             np.cumprod(block, axis=1, out=block)
         out[start : start + chunk] = (phasor @ c).real
     return out
+
+
+# --------------------------------------------------------------------------- running conditions on the road
+
+
+#: The seed paper's road events and their speeds, km/h: the cleat at 30 and 50,
+#: the pothole at 40, 80 and 120, the rough road at 60.
+SEED_EVENT_SPEEDS: tuple[tuple[str, tuple[float, ...]], ...] = (
+    ("cleat", (30.0, 50.0)),
+    ("pothole", (40.0, 80.0, 120.0)),
+    ("rough", (60.0,)),
+)
+
+
+def event_conditions(events: Sequence[tuple[str, Sequence[float]]]) -> tuple[tuple[str, str, float], ...]:
+    """``(name, kind, speed)`` of every running condition of *events*, named ``{kind}_{speed}``.
+
+    Parameters
+    ----------
+    events : sequence of (str, sequence of float)
+        Each event kind with its speeds in km/h, e.g. :data:`SEED_EVENT_SPEEDS`.
+
+    Returns
+    -------
+    tuple of (str, str, float)
+        In the order of *events* and of their speeds, e.g. ``("cleat_30", "cleat", 30.0)``.
+    """
+    return tuple((f"{kind}_{speed:g}", kind, float(speed)) for kind, speeds in events for speed in speeds)
+
+
+class RoadEvent(NamedTuple):
+    """What a running condition on the road records: its parameters and one line for people.
+
+    Attributes
+    ----------
+    parameters : dict
+        The event's data in SI units (m, s) and its ``duration``, s.
+    description : str
+        E.g. ``"100 x 25 mm cleat at 30 km/h"``.
+    """
+
+    parameters: dict[str, object]
+    description: str
+
+
+def cleat_event(speed_kmh: float, *, length: float, height: float, duration: float) -> RoadEvent:
+    """The cleat event at *speed_kmh*: *length* and *height* in m, simulated for *duration* s."""
+    return RoadEvent(
+        {"length": length, "height": height, "duration": duration},
+        f"{length * 1e3:g} x {height * 1e3:g} mm cleat at {speed_kmh:g} km/h",
+    )
+
+
+def pothole_event(
+    speed_kmh: float, *, length: float, depth: float, duration: float, track: str = ""
+) -> RoadEvent:
+    """The pothole event at *speed_kmh*: *length* and *depth* in m, simulated for *duration* s.
+
+    *track* (e.g. ``"left track"``), when given, is named in the description.
+    """
+    where = f", {track}," if track else ""
+    return RoadEvent(
+        {"length": length, "depth": depth, "duration": duration},
+        f"{length:g} m x {depth * 1e3:g} mm pothole{where} at {speed_kmh:g} km/h",
+    )
+
+
+def rough_road_event(
+    speed_kmh: float, *, road_class: str, road_seed: int, duration: float, discard: float
+) -> RoadEvent:
+    """The ISO 8608 rough road at *speed_kmh*: simulated for *duration* s, the first *discard* s left out."""
+    return RoadEvent(
+        {"road_class": road_class, "road_seed": road_seed, "duration": duration, "discard": discard},
+        f"ISO 8608 class {road_class} road at {speed_kmh:g} km/h (seed {road_seed})",
+    )

@@ -32,6 +32,7 @@ import numpy as np
 from ...errors import ConfigError
 from ...simulate.base import FAILED, OK, Condition, Evaluation, Index, Model
 from ...space import DesignSpace, Variable
+from ..parameter import parameters_or_default
 from .assembly import local_stiffness, stiffness_matrix
 from .modes import COORDINATES, RigidBodyModes, mode_table, rigid_body_modes
 from .noise import AcousticTransfer, load_acoustic_transfer, run_up_response
@@ -81,11 +82,7 @@ class EngineSuspension(Model):
     preferred_batch_size = 512
 
     def __init__(self, parameters: EngineSuspensionParameters | None = None) -> None:
-        if parameters is None:
-            parameters = EngineSuspensionParameters()
-        if not isinstance(parameters, EngineSuspensionParameters):
-            raise ConfigError(f"{type(self).__name__}: parameters must be EngineSuspensionParameters, got "
-                              f"{type(parameters).__name__}")
+        parameters = parameters_or_default(type(self).__name__, parameters, EngineSuspensionParameters)
         self.parameter_set = parameters.resolved(self.reference_layout_name)
         self.layout: Layout = self.parameter_set.layout  # type: ignore[assignment]
         self.powertrain = self.parameter_set.powertrain

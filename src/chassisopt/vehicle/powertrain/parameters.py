@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import ConfigError, suggest
+from ..parameter import check_instance
 from ..parameter import parameter as _p
 
 __all__ = [
@@ -146,9 +147,14 @@ class Layout:
     Parameters
     ----------
     name : str
+        The layout's name: its key in ``data/engine_layouts.toml`` (:data:`LAYOUT_NAMES`) or in
+        a layout file, or the file's stem.
     mounts : tuple of Mount
         At least two; unique names.
-    description, source : str
+    description : str
+        One line that names the layout in the model's tables; empty: the name.
+    source : str
+        Where the layout's data come from (a source tag of docs/physics.md), default ``"E"``.
     """
 
     name: str
@@ -379,14 +385,19 @@ class Powertrain:
         return asdict(self)
 
 
-def load_powertrain(path: str | Path) -> Powertrain:
-    """A :class:`Powertrain` from a TOML file: one key per field (SI units, see the class)."""
-    path = Path(path)
-    data = _read_toml(path, "powertrain file")
-    names = [f.name for f in fields(Powertrain)]
+def _read_fields(path: Path, what: str, cls: type) -> dict:
+    """The TOML file at *path* as keyword arguments of the dataclass *cls*: one key per field."""
+    data = _read_toml(path, what)
+    names = [f.name for f in fields(cls)]
     for key in data:
         if key not in names:
-            raise ConfigError(f"powertrain file {path}: unknown key {key!r}{suggest(key, names)}")
+            raise ConfigError(f"{what} {path}: unknown key {key!r}{suggest(key, names)}")
+    return data
+
+
+def load_powertrain(path: str | Path) -> Powertrain:
+    """A :class:`Powertrain` from a TOML file: one key per field (SI units, see the class)."""
+    data = _read_fields(Path(path), "powertrain file", Powertrain)
     if "inertia" in data:
         data["inertia"] = tuple(tuple(row) for row in data["inertia"])
     return Powertrain(**data)
@@ -453,13 +464,7 @@ class LinearVehicle:
 
 def load_vehicle(path: str | Path) -> LinearVehicle:
     """A :class:`LinearVehicle` from a TOML file: one key per field (SI units, see the class)."""
-    path = Path(path)
-    data = _read_toml(path, "vehicle file")
-    names = [f.name for f in fields(LinearVehicle)]
-    for key in data:
-        if key not in names:
-            raise ConfigError(f"vehicle file {path}: unknown key {key!r}{suggest(key, names)}")
-    return LinearVehicle(**data)
+    return LinearVehicle(**_read_fields(Path(path), "vehicle file", LinearVehicle))
 
 
 @dataclass(frozen=True)
@@ -537,12 +542,10 @@ class EngineSuspensionParameters:
 
     def __post_init__(self) -> None:
         where = "EngineSuspensionParameters"
-        if not isinstance(self.powertrain, Powertrain):
-            raise ConfigError(f"{where}: powertrain must be a Powertrain, got {type(self.powertrain).__name__}")
-        if self.layout is not None and not isinstance(self.layout, Layout):
-            raise ConfigError(f"{where}: layout must be a Layout or None, got {type(self.layout).__name__}")
-        if not isinstance(self.vehicle, LinearVehicle):
-            raise ConfigError(f"{where}: vehicle must be a LinearVehicle, got {type(self.vehicle).__name__}")
+        check_instance(where, "powertrain", self.powertrain, Powertrain, "a Powertrain")
+        if self.layout is not None:
+            check_instance(where, "layout", self.layout, Layout, "a Layout or None")
+        check_instance(where, "vehicle", self.vehicle, LinearVehicle, "a LinearVehicle")
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name in ("powertrain", "layout", "vehicle"):

@@ -15,13 +15,14 @@ import numpy as np
 
 from ..components import progressive_spring_force, progressive_spring_stiffness
 from ..laws import dahl_rate, damper_force, spring_force, tyre_contact_force
+from ..parameter import DesignArrays
 from .parameters import QuarterCarParameters
 
 __all__ = ["Designs", "RoadTable", "QuarterCarRHS", "QuarterCarProblem", "elastic_force", "static_travel"]
 
 
 @dataclass(frozen=True)
-class Designs:
+class Designs(DesignArrays):
     """Per-design SI arrays of shape (n_designs,)."""
 
     stiffness: np.ndarray
@@ -30,14 +31,6 @@ class Designs:
     bump_low_speed: np.ndarray
     rebound_low_speed: np.ndarray
     high_speed_ratio: np.ndarray
-
-    @property
-    def n(self) -> int:
-        return self.stiffness.shape[0]
-
-    def take(self, i: int) -> "Designs":
-        """Design ``i`` as a batch of one."""
-        return Designs(*(np.asarray(getattr(self, f.name))[i:i + 1] for f in fields(self)))
 
 
 @dataclass(frozen=True)

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import ConfigError
 from ...simulate.base import FAILED, OK, Condition, Evaluation, Index, Model
 from ...space import DesignSpace, Variable
 from ..comfort import weighted_rms
 from ..integrate import integrate
+from ..parameter import parameters_or_default
+from ..road import SEED_EVENT_SPEEDS, cleat_event, event_conditions, pothole_event, rough_road_event
 from ..road_cache import RoadTableCache
 from .equations import Designs, QuarterCarProblem, QuarterCarRHS, RoadTable, static_travel
 from .modes import QuarterCarModes, linearised_modes
@@ -28,14 +29,7 @@ _ROUGH_INDEXES = (
     Index("tyre_force_rms", "N", "min", "RMS of the dynamic tyre force F_z - F_z,static (road holding)"),
     Index("travel_max", "m", "min", "maximum |suspension travel| from static (working space)"),
 )
-_CONDITIONS = (
-    ("cleat_30", "cleat", 30.0),
-    ("cleat_50", "cleat", 50.0),
-    ("pothole_40", "pothole", 40.0),
-    ("pothole_80", "pothole", 80.0),
-    ("pothole_120", "pothole", 120.0),
-    ("rough_60", "rough", 60.0),
-)
+_CONDITIONS = event_conditions(SEED_EVENT_SPEEDS)
 
 
 def _variables() -> tuple[Variable, ...]:
@@ -97,11 +91,7 @@ class QuarterCar(Model):
     preferred_batch_size = 1000
 
     def __init__(self, parameters: QuarterCarParameters | None = None) -> None:
-        if parameters is None:
-            parameters = QuarterCarParameters()
-        if not isinstance(parameters, QuarterCarParameters):
-            raise ConfigError(f"QuarterCar: parameters must be QuarterCarParameters, got {type(parameters).__name__}")
-        self.parameter_set = parameters
+        self.parameter_set = parameters_or_default("QuarterCar", parameters, QuarterCarParameters)
         self.space = DesignSpace(_variables())
         self.conditions = tuple(self._condition(name, kind, speed) for name, kind, speed in _CONDITIONS)
         self._roads: RoadTableCache[RoadTable] = RoadTableCache()
@@ -109,15 +99,14 @@ class QuarterCar(Model):
     def _condition(self, name: str, kind: str, speed: float) -> Condition:
         p = self.parameter_set
         if kind == "cleat":
-            extra = {"length": p.cleat_length, "height": p.cleat_height, "duration": p.obstacle_duration}
-            text = f"{p.cleat_length * 1e3:g} x {p.cleat_height * 1e3:g} mm cleat at {speed:g} km/h"
+            extra, text = cleat_event(speed, length=p.cleat_length, height=p.cleat_height,
+                                      duration=p.obstacle_duration)
         elif kind == "pothole":
-            extra = {"length": p.pothole_length, "depth": p.pothole_depth, "duration": p.obstacle_duration}
-            text = f"{p.pothole_length:g} m x {p.pothole_depth * 1e3:g} mm pothole at {speed:g} km/h"
+            extra, text = pothole_event(speed, length=p.pothole_length, depth=p.pothole_depth,
+                                        duration=p.obstacle_duration)
         else:
-            extra = {"road_class": p.road_class, "road_seed": p.road_seed, "duration": p.rough_road_duration,
-                     "discard": p.rough_road_discard}
-            text = f"ISO 8608 class {p.road_class} road at {speed:g} km/h (seed {p.road_seed})"
+            extra, text = rough_road_event(speed, road_class=p.road_class, road_seed=p.road_seed,
+                                           duration=p.rough_road_duration, discard=p.rough_road_discard)
         indexes = _ROUGH_INDEXES if kind == "rough" else _OBSTACLE_INDEXES
         return Condition(name, indexes, text, {"kind": kind, "speed_kmh": speed, **extra})
 

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass, fields, replace
 import numpy as np
 
 from ...errors import ConfigError
+from ..parameter import check_instance
 from ..parameter import parameter as _p
 from ..tyre import TyreVertical
 
@@ -150,8 +151,7 @@ class QuarterCarParameters:
 
     def __post_init__(self) -> None:
         where = "QuarterCarParameters"
-        if not isinstance(self.tyre, TyreVertical):
-            raise ConfigError(f"{where}: tyre must be a TyreVertical, got {type(self.tyre).__name__}")
+        check_instance(where, "tyre", self.tyre, TyreVertical, "a TyreVertical")
         if not isinstance(self.road_class, str):
             raise ConfigError(f"{where}: road_class must be an ISO 8608 class letter, got {self.road_class!r}")
         if isinstance(self.road_seed, bool) or not isinstance(self.road_seed, (int, np.integer)):
