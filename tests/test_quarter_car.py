@@ -295,3 +295,17 @@ def test_road_table_ships_without_its_derived_segments(model):
         np.testing.assert_allclose([w, w_dot, cos_beta],
                                    [np.interp(ti, grid, road.height), np.interp(ti, grid, road.rate),
                                     np.interp(ti, grid, road.cos_beta)], rtol=1e-12, atol=1e-15)
+
+
+def test_condition_descriptions_and_parameters() -> None:
+    model = QuarterCar()
+    cleat = model.condition("cleat_50")
+    assert cleat.description == "100 x 25 mm cleat at 50 km/h"
+    assert cleat.parameters == {"kind": "cleat", "speed_kmh": 50.0, "length": 0.1, "height": 0.025, "duration": 1.5}
+    pothole = model.condition("pothole_120")
+    assert pothole.description == "0.5 m x 60 mm pothole at 120 km/h"
+    assert list(pothole.parameters) == ["kind", "speed_kmh", "length", "depth", "duration"]
+    rough = model.condition("rough_60")
+    assert rough.description == "ISO 8608 class C road at 60 km/h (seed 0)"
+    assert rough.parameters == {"kind": "rough", "speed_kmh": 60.0, "road_class": "C", "road_seed": 0,
+                                "duration": 30.0, "discard": 3.0}

@@ -7,13 +7,18 @@ import pytest
 
 from chassisopt.vehicle.road import (
     ISO8608_CLASSES,
+    SEED_EVENT_SPEEDS,
     Obstacle,
     cleat,
+    cleat_event,
+    event_conditions,
     isotropic_coherence,
     iso8608_band_variance,
     iso8608_profile,
     iso8608_psd,
     pothole,
+    pothole_event,
+    rough_road_event,
 )
 
 B = 1.5  # m, track width of the docs/physics.md §1.5 coherence table
@@ -168,3 +173,28 @@ def test_profile_rejects_bad_input() -> None:
         iso8608_profile(x[::-1], "A", track_width=B, rng=0)
     with pytest.raises(ValueError, match="valid|A, B"):
         iso8608_profile(x, "class C", track_width=B, rng=0)
+
+
+def test_seed_event_conditions() -> None:
+    assert event_conditions(SEED_EVENT_SPEEDS) == (
+        ("cleat_30", "cleat", 30.0),
+        ("cleat_50", "cleat", 50.0),
+        ("pothole_40", "pothole", 40.0),
+        ("pothole_80", "pothole", 80.0),
+        ("pothole_120", "pothole", 120.0),
+        ("rough_60", "rough", 60.0),
+    )
+    assert event_conditions([("one_sided_pothole", [40])]) == (("one_sided_pothole_40", "one_sided_pothole", 40.0),)
+
+
+def test_road_event_parameters_and_descriptions() -> None:
+    parameters, text = cleat_event(30.0, length=0.1, height=0.025, duration=1.5)
+    assert parameters == {"length": 0.1, "height": 0.025, "duration": 1.5}
+    assert text == "100 x 25 mm cleat at 30 km/h"
+    assert pothole_event(80.0, length=0.5, depth=0.06, duration=2.0) == (
+        {"length": 0.5, "depth": 0.06, "duration": 2.0}, "0.5 m x 60 mm pothole at 80 km/h")
+    assert pothole_event(40.0, length=0.5, depth=0.06, duration=2.0, track="left track").description == \
+        "0.5 m x 60 mm pothole, left track, at 40 km/h"
+    rough = rough_road_event(60.0, road_class="C", road_seed=0, duration=30.0, discard=3.0)
+    assert list(rough.parameters) == ["road_class", "road_seed", "duration", "discard"]
+    assert rough.description == "ISO 8608 class C road at 60 km/h (seed 0)"

@@ -139,6 +139,7 @@ class PropertyFile:
     Attributes
     ----------
     path : str
+        The file, as given to :func:`read_property_file`.
     file_type : str
         ``FILE_TYPE`` of ``[MDI_HEADER]`` (``spr``, ``dpr``, ``bum``, ``bus``, ...).
     values : dict of str to float or str

@@ -4,6 +4,11 @@ Every parameter set of the built-in models (the quarter car, the reference car, 
 ride model, the powertrain) declares its fields with :func:`parameter`, so tables, templates
 and reports read the unit and the source (docs/physics.md tags [S], [C], [E], [M], calibration)
 from the field's metadata in one format.
+
+The helpers below are the other pieces every model's data shares: the type check of a
+nested parameter object (:func:`check_instance`), a model's parameters or their defaults
+(:func:`parameters_or_default`), and the per-design arrays a model's equations take
+(:class:`DesignArrays`).
 """
 
 from __future__ import annotations
@@ -103,5 +108,5 @@ class DesignArrays:
         """The designs of *rows* (a slice, an index array, or an int for a batch of one)."""
         if isinstance(rows, (int, np.integer)):
             rows = slice(int(rows), int(rows) + 1)
-        arrays = (np.ascontiguousarray(np.asarray(getattr(self, f.name))[rows]) for f in fields(self))  # type: ignore[arg-type]
-        return type(self)(*arrays)
+        names = [f.name for f in fields(self)]  # type: ignore[arg-type]
+        return type(self)(*(np.ascontiguousarray(np.asarray(getattr(self, name))[rows]) for name in names))
