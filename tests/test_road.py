@@ -176,14 +176,10 @@ def test_profile_rejects_bad_input() -> None:
 
 
 def test_seed_event_conditions() -> None:
-    assert event_conditions(SEED_EVENT_SPEEDS) == (
-        ("cleat_30", "cleat", 30.0),
-        ("cleat_50", "cleat", 50.0),
-        ("pothole_40", "pothole", 40.0),
-        ("pothole_80", "pothole", 80.0),
-        ("pothole_120", "pothole", 120.0),
-        ("rough_60", "rough", 60.0),
-    )
+    names, kinds, speeds = zip(*event_conditions(SEED_EVENT_SPEEDS))
+    assert names == ("cleat_30", "cleat_50", "pothole_40", "pothole_80", "pothole_120", "rough_60")
+    assert kinds == ("cleat",) * 2 + ("pothole",) * 3 + ("rough",)
+    assert speeds == (30.0, 50.0, 40.0, 80.0, 120.0, 60.0)
     assert event_conditions([("one_sided_pothole", [40])]) == (("one_sided_pothole_40", "one_sided_pothole", 40.0),)
 
 
