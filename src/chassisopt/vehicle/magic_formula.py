@@ -242,9 +242,15 @@ class MagicFormulaTyre:
     def longitudinal_slip_stiffness(self, vertical_load: ArrayLike) -> FloatArray:
         """``K_xκ = dF_x0/dκ`` at ``κ_x = 0``, N."""
         (fz,) = self._check("longitudinal_slip_stiffness", vertical_load=vertical_load)
-        fz = np.maximum(fz, 0.0)
-        dfz = fz / self.nominal_load - 1.0
-        return fz * (self["PKX1"] + self["PKX2"] * dfz) * np.exp(self["PKX3"] * dfz) * self["LKX"]
+        return self._longitudinal_slip_stiffness(np.maximum(fz, 0.0))
+
+    def longitudinal_friction(self, vertical_load: ArrayLike, camber: ArrayLike = 0.0) -> FloatArray:
+        """Peak longitudinal friction coefficient ``μ_x = (pDx1 + pDx2 dfz)(1 - pDx3 γ²) λ_μx``, -.
+
+        ``D_x = μ_x F_z`` is the largest longitudinal force at that load (the friction limit).
+        """
+        fz, g = self._check("longitudinal_friction", vertical_load=vertical_load, camber=camber)
+        return self._longitudinal_friction(np.maximum(fz, 0.0), g)
 
     def relaxation_length(self, vertical_load: ArrayLike, camber: ArrayLike = 0.0) -> FloatArray:
         """Lateral relaxation length ``σ_α`` (MF 5.2), m."""
@@ -266,6 +272,14 @@ class MagicFormulaTyre:
         """:meth:`relaxation_length` without the checks, for ``F_z >= 0`` (N), m."""
         return self._relaxation_length(fz, g)
 
+    def longitudinal_slip_stiffness_unchecked(self, fz: FloatArray) -> FloatArray:
+        """:meth:`longitudinal_slip_stiffness` without the checks, for ``F_z >= 0`` (N), N."""
+        return self._longitudinal_slip_stiffness(fz)
+
+    def longitudinal_friction_unchecked(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        """:meth:`longitudinal_friction` without the checks, for ``F_z >= 0`` (N), -."""
+        return self._longitudinal_friction(fz, g)
+
     # -- kernels (unchecked) --------------------------------------------------------
     def _relaxation_length(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
         c = self._c  # type: ignore[attr-defined]
@@ -276,6 +290,16 @@ class MagicFormulaTyre:
                               f"got {pty2!r}")
         return (c["PTY1"] * np.sin(2.0 * np.arctan(fz / (pty2 * fz0))) * (1.0 - c["PKY3"] * np.abs(g))
                 * self.unloaded_radius * c["LFZO"] * c["LSGAL"])
+
+    def _longitudinal_slip_stiffness(self, fz: FloatArray) -> FloatArray:
+        c = self._c  # type: ignore[attr-defined]
+        dfz = fz / self.nominal_load - 1.0
+        return fz * (c["PKX1"] + c["PKX2"] * dfz) * np.exp(c["PKX3"] * dfz) * c["LKX"]
+
+    def _longitudinal_friction(self, fz: FloatArray, g: FloatArray | float = 0.0) -> FloatArray:
+        c = self._c  # type: ignore[attr-defined]
+        dfz = fz / self.nominal_load - 1.0
+        return (c["PDX1"] + c["PDX2"] * dfz) * (1.0 - c["PDX3"] * g * g) * c["LMUX"]
 
     def _cornering_stiffness(self, fz: FloatArray, g: FloatArray | float) -> FloatArray:
         c = self._c  # type: ignore[attr-defined]
@@ -315,12 +339,10 @@ class MagicFormulaTyre:
         s_vx = fz * (c["PVX1"] + c["PVX2"] * dfz) * c["LVX"] * c["LMUX"]
         kappa_x = kappa + s_hx
         c_x = c["PCX1"] * c["LCX"]
-        mu_x = (c["PDX1"] + c["PDX2"] * dfz) * (1.0 - c["PDX3"] * g * g) * c["LMUX"]
-        d_x = mu_x * fz
+        d_x = self._longitudinal_friction(fz, g) * fz
         e_x = np.minimum((c["PEX1"] + c["PEX2"] * dfz + c["PEX3"] * dfz * dfz)
                          * (1.0 - c["PEX4"] * np.sign(kappa_x)) * c["LEX"], 1.0)
-        k_x = fz * (c["PKX1"] + c["PKX2"] * dfz) * np.exp(c["PKX3"] * dfz) * c["LKX"]
-        b_x = k_x / (c_x * d_x)
+        b_x = self._longitudinal_slip_stiffness(fz) / (c_x * d_x)
         bk = b_x * kappa_x
         fx = d_x * np.sin(c_x * np.arctan(bk - e_x * (bk - np.arctan(bk)))) + s_vx
         return np.where(loaded, fx, 0.0)

@@ -188,10 +188,16 @@ class ReferenceCar:
     rim_radius: float = _p(0.2032, "m", "C", "rim radius, 16 in / 2")
     bottoming_offset: float = _p(0.01, "m", "S", "MF6.1 BOTTOM_OFFST")
     bottoming_stiffness: float = _p(2e6, "N/m", "S", "MF6.1 BOTTOM_STIFF, rim contact")
-    longitudinal_slip_stiffness: float = _p(86.0e3, "N", "C", "C_kappa at 4 kN, Pacejka 2006 set")
+    longitudinal_slip_stiffness: float = _p(86.0e3, "N", "C", "C_kappa at 4 kN, Pacejka 2006 set (the ride "
+                                            "model's load dependence and friction limit: that set's PKX and PDX)")
     longitudinal_relaxation_length: float = _p(0.25, "m", "E", "sigma_kappa (0.2-0.3)")
     cornering_stiffness: float = _p(60.0e3, "N/rad", "E", "C_alpha per tyre, straight running")
     lateral_relaxation_length: float = _p(0.40, "m", "E", "sigma_alpha")
+
+    # -- brakes -----------------------------------------------------------------------------------
+    front_brake_torque_share: float = _p(0.70, "-", "E", "front axle's share of the brake torque, fixed "
+                                         "distribution (0.65-0.75; above the ideal (l_r + z h)/L = 0.68 at 0.4 g, "
+                                         "so the front axle locks first)")
 
     def __post_init__(self) -> None:
         where = "ReferenceCar"
@@ -220,6 +226,9 @@ class ReferenceCar:
         if not self.ball_joint_height < w_height < self.strut_top_height:
             raise ConfigError(f"{where}: the wheel centre ({w_height:g} m) must lie between ball_joint_height "
                               f"({self.ball_joint_height:g}) and strut_top_height ({self.strut_top_height:g})")
+        if not 0 < self.front_brake_torque_share <= 1.0:
+            raise ConfigError(f"{where}: front_brake_torque_share must be in (0, 1], "
+                              f"got {self.front_brake_torque_share!r}")
         if not 0 < self.rear_spring_lever_ratio <= 1.0:
             raise ConfigError(f"{where}: rear_spring_lever_ratio must be in (0, 1], got {self.rear_spring_lever_ratio!r}")
         if self.unsprung_total + self.subframe_mass >= self.total_mass:

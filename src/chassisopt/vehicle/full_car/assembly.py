@@ -107,6 +107,14 @@ class Assembly:
         Body CG in the car frame (x from the front axle, z from the ground), m.
     lever_ratio : float
         ``λ_L`` of the McPherson knuckle, -.
+    longitudinal : ndarray of shape (22,)
+        1 on the fore-aft coordinates (body, wheel centres, subframe), 0 elsewhere: where a
+        d'Alembert force ``m a`` of a decelerating frame acts.
+    brake_reaction : ndarray of shape (22, 4)
+        Generalised force per N·m of brake torque on each wheel (FL, FR, RL, RR): the
+        reaction on the McPherson knuckle, which turns in side view about the strut top T
+        (``-T / (h_T - h_W)`` on the wheel centre, ``+T / (h_T - h_W)`` on the body at T),
+        and on the trailing arm's pitch.
     """
 
     B: np.ndarray
@@ -122,6 +130,8 @@ class Assembly:
     subframe_cg: np.ndarray
     wheel_centres: np.ndarray
     lever_ratio: float
+    longitudinal: np.ndarray
+    brake_reaction: np.ndarray
 
 
 def _col(name: str) -> int:
@@ -320,7 +330,16 @@ def assemble(car: ReferenceCar) -> Assembly:
         else:
             P[ELEMENTS.index(path), j] = 1.0
     seat = np.array([total_cg[0] - car.seat_behind_cg, car.seat_lateral, car.seat_height]) - body_cg
+    longitudinal = np.zeros(N_Q)
+    longitudinal[[_col(c) for c in ("body_x", "fl_x", "fr_x", "rl_x", "rr_x", "subframe_x")]] = 1.0
+    brake = np.zeros((N_Q, 4))
+    for k, side in enumerate(SIDES):
+        top = tops_left if side == "left" else _mirror(tops_left)
+        brake[:, k] = (kin.body(top)[0] - kin.front_wheel(side)[0])[:N_Q] / (car.strut_top_height - hw[k])
+    brake[_col("rl_pitch"), 2] = 1.0
+    brake[_col("rr_pitch"), 3] = 1.0
     return Assembly(B=B, mass=mass, gravity_force=gravity, preload=preload, static_wheel_load=load,
                     static_tyre_deflection=deflection, arm_yaw=B[BUSHING, 22:24].copy(), noise_paths=P,
                     seat=seat, body_cg=body_cg, subframe_cg=subframe_cg,
-                    wheel_centres=np.array([centres[w] for w in WHEELS]), lever_ratio=float(lever))
+                    wheel_centres=np.array([centres[w] for w in WHEELS]), lever_ratio=float(lever),
+                    longitudinal=longitudinal, brake_reaction=brake)

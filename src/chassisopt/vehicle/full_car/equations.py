@@ -25,14 +25,24 @@ Element forces ``f`` (compression or deflection sense, 38 of them in the rows of
 - LCA yaw: the massless arm's moment balance ``Σ ∂δ/∂ψ (F_el + c δ̇) = 0`` solved for ψ̇;
 - tyres: ``F_n = max(0, C_z ρ + c_z ρ̇)`` with lift-off and rim contact, on the
   effective road plane (tandem cams): ``F_z = F_n cos β``, ``F_x,env = -F_n sin β``;
-  slip ``σ_κ Ḟ_x + V F_x = -C_κ V_sx`` with ``V_sx = ẋ_wc - r_e0 ω + V Δρ / (3 r_e0)``
-  (rolling radius ``R0 - ρ/3``), spin ``I_w ω̇ = -r_l F_x``; cornering
-  ``σ_α Ḟ_y + V F_y = -C_α (ẏ_wc - V ψ_body)``.
+  relaxed slip ``σ_κ Ḟ_x + V F_x = V D_x tanh(C_κ κ / D_x)`` with ``κ = -V_sx / V``,
+  ``V_sx = ẋ_wc - r_e0 ω + V Δρ / (3 r_e0)`` (rolling radius ``R0 - ρ/3``, the term zero
+  while the tyre is off the road), the slip stiffness ``C_κ(F_n)`` and the friction limit
+  ``D_x = μ_x(F_n) F_n`` from the Magic Formula set's longitudinal coefficients
+  (:func:`longitudinal_tyre_data`); the force on the wheel is ``F_x`` clipped to ``±D_x``,
+  so a wheel in the air (``F_n = 0``) carries none; spin ``I_w ω̇ = -r_l F_x - T_b + I_w a / r_e0``;
+  cornering ``σ_α Ḟ_y + V F_y = -C_α (ẏ_wc - V ψ_body)``, zero on the wheel while it is in the air;
+- braking (:class:`Braking`): the events run in a frame that decelerates with the car at
+  ``a``, so every mass carries the d'Alembert force ``m a`` forward, each wheel the brake
+  torque ``T_b`` of the car's front/rear split (reacted on the McPherson knuckle about its
+  strut top and on the trailing arm), reduced linearly to zero between the braking slips
+  ``slip_limit`` and ``slip_release`` (an ideal anti-lock limit instead of a locked wheel).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from functools import lru_cache
 
 import numpy as np
 
@@ -40,10 +50,12 @@ from scipy.sparse import csr_matrix
 
 from ...errors import ConfigError
 from ..laws import dahl_rate, damper_force, spring_force
+from ..magic_formula import MagicFormulaTyre
 from ..reference_car import ReferenceCar
 from .assembly import ANTI_ROLL_BAR, BUSHING, N_Q, PIVOT, SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z, Assembly
 
-__all__ = ["Designs", "RoadTable", "FullCarRHS", "STATE_NAMES", "N_STATES", "static_equilibrium", "static_residual"]
+__all__ = ["Designs", "RoadTable", "Braking", "FullCarRHS", "STATE_NAMES", "N_STATES", "static_equilibrium",
+           "static_residual", "braking_equilibrium", "longitudinal_tyre_data"]
 
 N_POS = N_Q + 2
 V0 = N_POS  # first velocity column
@@ -123,6 +135,47 @@ class RoadTable:
         return row + f * (self.values[i + 1] - row)
 
 
+@lru_cache(maxsize=1)
+def longitudinal_tyre_data() -> MagicFormulaTyre:
+    """The Magic Formula set whose longitudinal coefficients give ``C_κ(F_z)`` and ``μ_x(F_z)``.
+
+    The shipped Pacejka (2006) set (:meth:`MagicFormulaTyre.shipped`): ``K_xκ = F_z (pKx1 +
+    pKx2 dfz) exp(pKx3 dfz)`` (86 kN at its nominal 4 kN) and ``μ_x = pDx1 + pDx2 dfz``
+    (1.21 at 4 kN). The ride model scales ``K_xκ`` so that it equals the car's
+    ``longitudinal_slip_stiffness`` at the set's nominal load.
+    """
+    return MagicFormulaTyre.shipped()
+
+
+@dataclass(frozen=True)
+class Braking:
+    """Steady braking of an event: deceleration and the anti-lock slip limit.
+
+    Parameters
+    ----------
+    deceleration : float, m/s²
+        ``a`` of the car (> 0).
+    slip_limit : float, -
+        Braking slip ``V_sx / V`` up to which the full brake torque acts.
+    slip_release : float, -
+        Braking slip at which the torque has fallen (linearly) to zero; above ``slip_limit``.
+    """
+
+    deceleration: float
+    slip_limit: float = 0.10
+    slip_release: float = 0.15
+
+    def __post_init__(self) -> None:
+        for name in ("deceleration", "slip_limit", "slip_release"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                    or not np.isfinite(value) or value <= 0:
+                raise ConfigError(f"Braking: {name} must be a finite number > 0, got {value!r}")
+        if self.slip_release <= self.slip_limit:
+            raise ConfigError(f"Braking: slip_release ({self.slip_release!r}) must exceed slip_limit "
+                              f"({self.slip_limit!r})")
+
+
 class FullCarRHS:
     """Batched right-hand side ``rhs(t, y) -> dy`` of one event for a batch of designs.
 
@@ -135,12 +188,16 @@ class FullCarRHS:
     sense), ``vertical_tyre_force`` (4, n, N) and ``normal_tyre_force`` (4, n, N)
     hold that call's values, for the output callback.
 
+    With *braking*, ``brake_torque`` (4, 1, N·m) is the torque of each wheel in steady
+    braking and ``steady_slip_force`` (4, 1, N) its longitudinal tyre force then.
+
     The parameters were checked when the car and designs were set up, so the
     force laws are called through their unchecked kernels; a diverging row gives
     NaN or huge values in that row only, which the integrator flags.
     """
 
-    def __init__(self, car: ReferenceCar, asm: Assembly, d: Designs, road: RoadTable) -> None:
+    def __init__(self, car: ReferenceCar, asm: Assembly, d: Designs, road: RoadTable,
+                 braking: Braking | None = None) -> None:
         from ..reference_car import BUSHINGS
 
         self.n = d.n
@@ -203,10 +260,26 @@ class FullCarRHS:
         self.r_e0 = tyre.unloaded_radius - self.rho_s / 3.0
         self.r_l = tyre.unloaded_radius - self.rho_s
         self.inv_iw = 1.0 / car.wheel_spin_inertia
-        self.c_kappa = car.longitudinal_slip_stiffness
+        mf = self.mf = longitudinal_tyre_data()
+        self.c_kappa_scale = car.longitudinal_slip_stiffness / float(mf.longitudinal_slip_stiffness(mf.nominal_load))
         self.sigma_x = car.longitudinal_relaxation_length
         self.c_alpha = car.cornering_stiffness
         self.sigma_y = car.lateral_relaxation_length
+        self.braking = braking
+        if braking is not None:
+            a = braking.deceleration
+            # d'Alembert force of the decelerating frame: m a forward on every x coordinate
+            self._G = self._G + (asm.mass * a * asm.longitudinal)[:, None]
+            share = car.front_brake_torque_share
+            shares = np.array([share / 2, share / 2, (1 - share) / 2, (1 - share) / 2])[:, None]
+            # Σ F_x = -m a with F_x = -(T_b - I_w a / r_e0) / r_l at steady spin: the torque total
+            iw = car.wheel_spin_inertia
+            total = (car.total_mass * a + np.sum(iw * a / (self.r_e0 * self.r_l))) / np.sum(shares / self.r_l)
+            self.brake_torque = shares * total
+            self.steady_slip_force = -(self.brake_torque - iw * a / self.r_e0) / self.r_l
+            self.spin_deceleration = a / self.r_e0  # ω̇ of free rolling falls by this: the deviation gains it
+            self.brake_reaction = csr_matrix(asm.brake_reaction)  # (22, 4)
+            self.slip_gain = 1.0 / (braking.slip_release - braking.slip_limit)
         self.element_force = np.zeros((B.shape[0], self.n))
         self.vertical_tyre_force = np.zeros((4, self.n))
         self.normal_tyre_force = np.zeros((4, self.n))
@@ -278,13 +351,26 @@ class FullCarRHS:
         if self._largest(rho, axis=None) > self.rho_bottom:
             f_n += self.k_bottom * np.maximum(rho - self.rho_bottom, 0.0)
         self.normal_tyre_force = f_n
+        on_road = f_n > 0.0
         f_z = f_n * cos_b
         self.vertical_tyre_force = f_z
         np.negative(f_z, out=f[TYRE_Z])
-        fx = yt[FX]
+        # longitudinal: slip stiffness and friction limit at the instantaneous load; the force
+        # on the wheel is the relaxed force within the friction limit (none off the road)
+        limit = self.mf.longitudinal_friction_unchecked(f_n)
+        limit *= f_n
+        fx_state = yt[FX]
+        fx = np.minimum(np.maximum(fx_state, -limit), limit)
         np.multiply(f_n, sin_b, out=f[TYRE_X])
         f[TYRE_X] -= fx
-        np.negative(yt[FY], out=f[TYRE_Y])
+        np.multiply(yt[FY], -1.0, out=f[TYRE_Y])
+        f[TYRE_Y] *= on_road
+        # slip velocity V_sx (m/s): the rolling-radius term only while the tyre is on the road
+        slip = rho - self.rho_s
+        slip *= on_road
+        slip *= self.V / 3.0 / self.r_e0
+        slip += rate[TYRE_X]
+        slip -= self.r_e0 * yt[OMEGA]
 
         dy = np.empty_like(y)
         dyt = dy.T
@@ -294,15 +380,28 @@ class FullCarRHS:
         acc[...] = self.B_qT @ f
         acc *= -1.0
         acc += self._G
+        spin = dyt[OMEGA]
+        np.multiply(fx, -self.inv_iw * self.r_l, out=spin)
+        if self.braking is not None:
+            # anti-lock limit: full torque up to slip_limit, none from slip_release (braking slip V_sx / V)
+            gain = self.braking.slip_release - slip / self.V
+            gain *= self.slip_gain
+            np.clip(gain, 0.0, 1.0, out=gain)
+            torque = gain * self.brake_torque
+            acc += self.brake_reaction @ torque
+            spin -= self.inv_iw * torque
+            spin += self.spin_deceleration
         acc *= self._inv_m
-        np.multiply(fx, -self.inv_iw * self.r_l, out=dyt[OMEGA])
-        slip = rho - self.rho_s
-        slip *= self.V / 3.0 / self.r_e0
-        slip += rate[TYRE_X]
-        slip -= self.r_e0 * yt[OMEGA]
-        slip *= self.c_kappa
-        slip += self.V * fx
-        np.multiply(slip, -1.0 / self.sigma_x, out=dyt[FX])
+        # relaxed slip force towards D_x tanh(C_κ κ / D_x), κ = -V_sx / V
+        stiffness = self.mf.longitudinal_slip_stiffness_unchecked(f_n)
+        stiffness *= self.c_kappa_scale
+        scale = np.maximum(limit, 1.0)
+        target = stiffness * slip
+        target /= -self.V * scale
+        np.tanh(target, out=target)
+        target *= scale
+        target -= fx_state
+        np.multiply(target, self.V / self.sigma_x, out=dyt[FX])
         lateral = rate[TYRE_Y] - self.V * yt[5]
         lateral *= self.c_alpha
         lateral += self.V * yt[FY]
@@ -316,9 +415,13 @@ class FullCarRHS:
 STATIC_UNKNOWNS = np.array([j for j in range(N_POS) if j not in (0, 1, 5)])
 
 
-def static_residual(rhs: FullCarRHS, pos: np.ndarray, unknowns: np.ndarray = STATIC_UNKNOWNS) -> np.ndarray:
-    """Generalised force (N, N·m) on the *unknowns* at positions ``pos`` (n, 24), at rest."""
-    y = np.zeros((pos.shape[0], N_STATES))
+def static_residual(rhs: FullCarRHS, pos: np.ndarray, unknowns: np.ndarray = STATIC_UNKNOWNS,
+                    base: np.ndarray | None = None) -> np.ndarray:
+    """Generalised force (N, N·m) on the *unknowns* at positions ``pos`` (n, 24), at rest.
+
+    *base* (n, 62), if given, holds the other states (the tyre forces of steady braking).
+    """
+    y = np.zeros((pos.shape[0], N_STATES)) if base is None else np.array(base, dtype=float)
     y[:, :N_POS] = pos
     dy = rhs(0.0, y)
     q_rows = unknowns[unknowns < N_Q]
@@ -329,7 +432,8 @@ def static_residual(rhs: FullCarRHS, pos: np.ndarray, unknowns: np.ndarray = STA
     return r
 
 
-def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40) -> tuple[np.ndarray, np.ndarray]:
+def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40,
+                       base: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Static equilibrium under gravity of every design by a row-wise Newton solve.
 
     The residual is the generalised force at rest on a flat road (``rhs`` at
@@ -343,6 +447,8 @@ def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40
     rhs : FullCarRHS
     tol : float, N
     max_iter : int
+    base : ndarray of shape (n_designs, 62), optional
+        The states other than the positions, held fixed (default zero: at rest).
 
     Returns
     -------
@@ -357,7 +463,7 @@ def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40
     k = STATIC_UNKNOWNS.size
     step = 1e-7
     for _ in range(max_iter):
-        r = static_residual(rhs, pos)
+        r = static_residual(rhs, pos, base=base)
         done |= np.all(np.abs(r) < tol, axis=1)
         done &= np.isfinite(r).all(axis=1)
         if done.all():
@@ -366,7 +472,7 @@ def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40
         for j, c in enumerate(STATIC_UNKNOWNS):
             shifted = pos.copy()
             shifted[:, c] += step
-            J[:, :, j] = (static_residual(rhs, shifted) - r) / step
+            J[:, :, j] = (static_residual(rhs, shifted, base=base) - r) / step
         todo = ~done
         with np.errstate(all="ignore"):
             try:
@@ -376,6 +482,44 @@ def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40
         update = pos[todo]
         update[:, STATIC_UNKNOWNS] += dx
         pos[todo] = update
-    r = static_residual(rhs, pos)
+    r = static_residual(rhs, pos, base=base)
     done = np.all(np.abs(r) < tol, axis=1) & np.isfinite(pos).all(axis=1)
     return pos, done
+
+
+def braking_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """Steady braking of every design on a flat road: the initial state of a braking event.
+
+    Each tyre carries ``rhs.steady_slip_force`` (its share of ``-m a`` after the wheel's own
+    spin deceleration), the positions balance it with the d'Alembert forces and the brake
+    reactions (:func:`static_equilibrium` with those tyre forces held), and each wheel spins
+    at the slip that keeps its relaxed force steady: ``κ = (D_x / C_κ) artanh(F_x / D_x)``.
+
+    Returns
+    -------
+    y0 : ndarray of shape (n_designs, 62)
+    ok : ndarray of shape (n_designs,) of bool
+        False where no equilibrium was found or a tyre would need more than its friction limit.
+    """
+    if rhs.braking is None:
+        raise ConfigError("braking_equilibrium: the right-hand side has no braking (FullCarRHS(..., braking=))")
+    y = np.zeros((rhs.n, N_STATES))
+    y[:, FX] = rhs.steady_slip_force.T
+    pos, ok = static_equilibrium(rhs, tol=tol, base=y)
+    y[:, :N_POS] = np.where(ok[:, None], pos, 0.0)
+    rhs(0.0, y)
+    f_n = rhs.normal_tyre_force  # (4, n)
+    limit = rhs.mf.longitudinal_friction_unchecked(f_n) * f_n
+    stiffness = rhs.mf.longitudinal_slip_stiffness_unchecked(f_n) * rhs.c_kappa_scale
+    force = np.broadcast_to(rhs.steady_slip_force, f_n.shape)
+    with np.errstate(all="ignore"):
+        ratio = force / np.maximum(limit, 1.0)
+        kappa = np.maximum(limit, 1.0) / stiffness * np.arctanh(ratio)
+    ok &= np.all(np.abs(ratio) < 1.0, axis=0) & np.all(np.isfinite(kappa), axis=0)
+    delta = rhs.B @ y[:, :N_POS].T
+    rho = -delta[TYRE_Z] + rhs.rho_s  # flat road: w = 0
+    rolling = (rho - rhs.rho_s) * (rho > 0) * rhs.V / 3.0 / rhs.r_e0
+    # V_sx = rolling - r_e0 ω = -κ V at rest in the decelerating frame
+    omega = (rolling + kappa * rhs.V) / rhs.r_e0
+    y[:, OMEGA] = np.where(ok[None, :], omega, 0.0).T
+    return y, ok

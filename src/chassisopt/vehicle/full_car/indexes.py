@@ -11,9 +11,14 @@ Signals are sampled at ``fs`` (1 kHz by default) while the batch integrates:
 - body pitch and roll accelerations, same filter, peak-to-peak and RMS;
 - the dynamic vertical tyre force ``F_z - F_z,static`` of each wheel: RMS over
   the event window, the largest of the four wheels reported;
-- interior sound pressure by transfer-path synthesis ``p = Σ_j NTF_j * F_j`` of
-  the 22 body attachment forces (:data:`~.assembly.NOISE_PATHS`), RMS; the
-  anti-roll bars' body reactions are not a noise path;
+- the interior-noise index by transfer-path synthesis ``p = Σ_j NTF_j * F_j`` of
+  the 22 body attachment forces (:data:`~.assembly.NOISE_PATHS`), RMS, divided by the
+  set's reference level (its largest flat level, Pa/N): a weighted attachment force in N
+  (:func:`noise_force_index`), not a sound pressure. The rigid-body model judges the
+  attachment forces up to about 30 Hz (its fore-aft modes, 27-31 Hz, are the highest it
+  resolves; it has no body flexibility and no tyre-belt modes), so the index ranks designs
+  by their force input below that band and predicts no dB; the anti-roll bars' body reactions
+  are not a noise path;
 - rough road: ISO 2631-1 discomfort ``(a_wx² + a_wz²)^½`` (Wd on x, Wk on z),
   filtered chunk by chunk while integrating, so 30 s of 1000 designs need no
   stored history.
@@ -32,10 +37,10 @@ from scipy.sparse import csr_matrix
 
 from ...errors import ConfigError
 from ..comfort import weighting_sos
-from .assembly import NOISE_PATHS
+from .assembly import BUSHING, NOISE_PATHS, TYRE_X
 
-__all__ = ["NoiseTransferFunctions", "load_noise_transfer_functions", "sound_pressure", "lowpass_sos",
-           "EventRecorder"]
+__all__ = ["NoiseTransferFunctions", "load_noise_transfer_functions", "sound_pressure", "noise_force_index",
+           "lowpass_sos", "EventRecorder"]
 
 
 @dataclass(frozen=True)
@@ -74,6 +79,11 @@ class NoiseTransferFunctions:
             b, a = signal.butter(self.highpass_order, 2 * np.pi * self.highpass_frequency, "highpass", analog=True)
             out *= signal.freqs(b, a, 2 * np.pi * f)[1][None, :]
         return out
+
+    @property
+    def reference_level(self) -> float:
+        """The largest flat level of the paths, Pa/N: the divisor of :func:`noise_force_index`."""
+        return float(np.max(self.levels))
 
     def digest(self) -> dict:
         return {"levels": [float(v) for v in self.levels], "modes": [list(map(list, m)) for m in self.modes],
@@ -181,6 +191,29 @@ def sound_pressure(forces: np.ndarray, fs: float, ntf: NoiseTransferFunctions, *
     return out
 
 
+def noise_force_index(forces: np.ndarray, fs: float, ntf: NoiseTransferFunctions, *, taper: float = 0.1
+                      ) -> np.ndarray:
+    """Interior-noise index in N: :func:`sound_pressure` over ``ntf.reference_level``.
+
+    The RMS of ``Σ_j (NTF_j / NTF_ref) F_j``: an attachment force weighted by each path's
+    transfer function relative to the most sensitive path's flat level. It keeps the
+    ranking of the synthesised pressure and makes no claim to be one: the NTFs are
+    estimates and the rigid-body forces are meaningful up to about 30 Hz only.
+
+    Parameters
+    ----------
+    forces : ndarray of shape (n_designs, 22, n_samples), N
+    fs : float, Hz
+    ntf : NoiseTransferFunctions
+    taper : float, -
+
+    Returns
+    -------
+    ndarray of shape (n_designs,), N
+    """
+    return sound_pressure(forces, fs, ntf, taper=taper) / ntf.reference_level
+
+
 def lowpass_sos(cutoff: float, fs: float, order: int) -> np.ndarray:
     """Butterworth low-pass as second-order sections (applied forward and backward: zero phase)."""
     return signal.butter(order, cutoff, fs=fs, output="sos")
@@ -213,6 +246,9 @@ class EventRecorder:
         Attachment forces as combinations of the element forces.
     discard : float, s
         Start left out of the RMS values (rough road).
+    peaks : bool
+        Keep the peak longitudinal wheel-centre force and the peak resultant force of the
+        lower-control-arm bushings (braking events).
     chunk : int
         Samples filtered at a time on the rough road.
 
@@ -222,7 +258,7 @@ class EventRecorder:
 
     def __init__(self, n: int, n_records: int, fs: float, seat: np.ndarray, gravity: float,
                  static_wheel_load: np.ndarray, *, rough: bool, noise: bool, noise_paths: np.ndarray,
-                 discard: float = 0.0, chunk: int = 1000) -> None:
+                 discard: float = 0.0, peaks: bool = False, chunk: int = 1000) -> None:
         self.n, self.fs, self.g = n, fs, gravity
         self.x_s, self.y_s, self.z_s = (float(v) for v in seat)
         self.f_static = static_wheel_load
@@ -248,6 +284,9 @@ class EventRecorder:
         else:
             self.history = np.empty((4, n, n_records))  # a_x, a_z, pitch acc, roll acc
         self.forces = np.empty((n, noise_paths.shape[1], n_records), dtype=np.float32) if noise else None
+        self.peaks = peaks
+        self.peak_long_force = np.zeros(n)
+        self.peak_lca_force = np.zeros(n)
 
     def __call__(self, t: float, y: np.ndarray, dy: np.ndarray, rhs) -> None:
         acc = dy[:, 24:46]
@@ -269,6 +308,13 @@ class EventRecorder:
             df = rhs.vertical_tyre_force.T - self.f_static
             self.sumsq += df * df
             self.count += 1
+        if self.peaks:
+            f = rhs.element_force
+            np.maximum(self.peak_long_force, np.abs(f[TYRE_X]).max(axis=0), out=self.peak_long_force)
+            b = f[BUSHING]
+            # the LCA bushings, x and y rows of the front and rear bushing, left then right
+            lca = np.hypot(b[[0, 2, 8, 10]], b[[1, 3, 9, 11]])
+            np.maximum(self.peak_lca_force, lca.max(axis=0), out=self.peak_lca_force)
         off = rhs.normal_tyre_force.T <= 0.0
         self.airborne = np.where(off, self.airborne + self.dt, 0.0)
         np.maximum(self.longest_airborne, self.airborne, out=self.longest_airborne)

@@ -20,9 +20,10 @@ from ..integrate import integrate
 from ..reference_car import BUSHINGS, ReferenceCar
 from ..road_cache import RoadTableCache
 from .assembly import COORDINATES, NOISE_PATHS, WHEELS, Assembly, assemble
-from .equations import N_POS, N_STATES, STATE_NAMES, Designs, FullCarRHS, RoadTable, static_equilibrium
+from .equations import (N_POS, N_STATES, STATE_NAMES, Braking, Designs, FullCarRHS, RoadTable, braking_equilibrium,
+                        static_equilibrium)
 from .events import road_table
-from .indexes import EventRecorder, NoiseTransferFunctions, load_noise_transfer_functions, sound_pressure
+from .indexes import EventRecorder, NoiseTransferFunctions, load_noise_transfer_functions, noise_force_index
 from ..parameter import parameter as _p
 
 __all__ = ["FullCarRide", "FullCarParameters", "FullCarProblem", "variables", "CONDITIONS"]
@@ -31,7 +32,8 @@ __all__ = ["FullCarRide", "FullCarParameters", "FullCarProblem", "variables", "C
 _FREE = ("body_x", "body_y", "body_yaw", "fl_x", "fl_y", "fr_x", "fr_y", "rl_x", "rr_x", "subframe_x")
 
 #: Bumped when the equations change, so a study store never mixes results of two versions.
-EQUATIONS_VERSION = 2  # 2: front and rear anti-roll bars (ReferenceCar.front_anti_roll_bar)
+EQUATIONS_VERSION = 3  # 2: front and rear anti-roll bars (ReferenceCar.front_anti_roll_bar); 3: load-dependent,
+#                         friction-limited longitudinal tyre force, braking events, potholes per speed
 
 
 
@@ -48,12 +50,20 @@ class FullCarParameters:
     car_file: str = _p("", "-", "-", "TOML vehicle file replacing `car` (empty: the reference car)")
     cleat_length: float = _p(0.100, "m", "S", "cleat length along the track (seed paper)")
     cleat_height: float = _p(0.025, "m", "S", "cleat height (seed paper)")
-    pothole_length: float = _p(0.5, "m", "E", "pothole length (docs/physics.md §2.3; not given by the paper)")
+    pothole_length: float = _p(0.5, "m", "E", "pothole length at 40 km/h, braking pothole included (docs/physics.md "
+                               "§2.3; not given by the paper)")
+    pothole_length_80: float = _p(1.0, "m", "E", "pothole length at 80 km/h (docs/physics.md §2.3: long enough "
+                                  "that the wheels drop into it)")
+    pothole_length_120: float = _p(1.0, "m", "E", "pothole length at 120 km/h (docs/physics.md §2.3)")
     pothole_depth: float = _p(0.06, "m", "E", "pothole depth (docs/physics.md §2.3: 0.05-0.08)")
     one_sided_pothole_side: str = _p("left", "-", "E", "track of the one-sided pothole: left or right")
     road_class: str = _p("C", "-", "E", "ISO 8608 class of the rough road (docs/physics.md §2.3: B/C; paper: unknown)")
     road_seed: int = _p(0, "-", "E", "seed of the rough road's random phases, the same road for every design")
     road_fade_in: float = _p(10.0, "m", "E", "raised-cosine fade-in of the random profile")
+    braking_deceleration: float = _p(3.924, "m/s^2", "E", "deceleration of the braking events, 0.4 g "
+                                     "(docs/physics.md §2.3: 0.3-0.5 g)")
+    brake_slip_limit: float = _p(0.10, "-", "E", "braking slip up to which the full brake torque acts (anti-lock)")
+    brake_slip_release: float = _p(0.15, "-", "E", "braking slip at which the brake torque has fallen to zero")
     obstacle_lead_time: float = _p(0.2, "s", "E", "time before the front cams touch the obstacle")
     obstacle_duration: float = _p(2.0, "s", "E", "simulated time of an obstacle event (index window)")
     rough_road_duration: float = _p(30.0, "s", "E", "simulated time on the rough road (500 m at 60 km/h)")
@@ -97,11 +107,15 @@ class FullCarParameters:
             if not math.isfinite(value) or value < 0:
                 raise ConfigError(f"{where}: {f.name} must be finite and >= 0 {f.metadata['unit']}, got {value!r}")
             object.__setattr__(self, f.name, float(value))
-        for name in ("cleat_length", "pothole_length", "obstacle_duration", "rough_road_duration", "time_step",
+        for name in ("cleat_length", "pothole_length", "pothole_length_80", "pothole_length_120",
+                     "braking_deceleration", "brake_slip_limit", "brake_slip_release", "obstacle_duration", "rough_road_duration", "time_step",
                      "road_grid_spacing", "seat_lowpass_frequency", "max_lift_off_time", "position_bound",
                      "velocity_bound", "force_bound"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{where}: {name} must be > 0, got {getattr(self, name)!r}")
+        if self.brake_slip_release <= self.brake_slip_limit:
+            raise ConfigError(f"{where}: brake_slip_release ({self.brake_slip_release:g}) must exceed "
+                              f"brake_slip_limit ({self.brake_slip_limit:g})")
         if self.rough_road_discard >= self.rough_road_duration:
             raise ConfigError(f"{where}: rough_road_discard ({self.rough_road_discard:g} s) must be shorter "
                               f"than rough_road_duration ({self.rough_road_duration:g} s)")
@@ -194,12 +208,21 @@ CONDITIONS = (
     ("one_sided_pothole_80", "one_sided_pothole", 80.0),
     ("one_sided_pothole_120", "one_sided_pothole", 120.0),
     ("rough_60", "rough", 60.0),
+    ("braking_pothole_40", "braking_pothole", 40.0),
+    ("braking_cleat_50", "braking_cleat", 50.0),
 )
+_SEAT_X = Index("seat_long_acc_pp", "m/s^2", "min", "seat longitudinal acceleration with g*pitch, peak to peak (30 Hz)")
+_WHEEL_X = Index("wheel_long_force_peak", "N", "min",
+                 "largest longitudinal force at a wheel centre (tyre on wheel, steady braking included)")
+_LCA = Index("lca_bushing_force_peak", "N", "min",
+             "largest resultant (x, y) force in a lower-control-arm bushing, elastic and damping")
 _INDEXES = {
     "cleat": (
-        Index("seat_long_acc_pp", "m/s^2", "min", "seat longitudinal acceleration with g*pitch, peak to peak (30 Hz)"),
+        _SEAT_X,
         _WHEEL_FORCE,
-        Index("interior_noise_rms", "Pa", "min", "RMS interior sound pressure, transfer-path synthesis"),
+        Index("interior_noise_force_rms", "N", "min", "interior-noise index: RMS of the NTF-weighted body "
+              "attachment forces over the largest NTF level (a force, not a sound pressure; was "
+              "interior_noise_rms in Pa)"),
     ),
     "pothole": (_SEAT_Z, _WHEEL_FORCE),
     "one_sided_pothole": (
@@ -213,7 +236,12 @@ _INDEXES = {
         Index("discomfort", "m/s^2", "min", "ISO 2631-1 discomfort at the seat, (a_wx^2 + a_wz^2)^0.5, Wd/Wk"),
         _WHEEL_FORCE,
     ),
+    "braking_pothole": (_SEAT_Z, _SEAT_X, _WHEEL_X, _LCA),
+    "braking_cleat": (_SEAT_X, _WHEEL_X, _LCA),
 }
+#: The road of each event kind (a braking event runs over the obstacle of its constant-speed twin).
+_ROAD_KIND = {"cleat": "cleat", "pothole": "pothole", "one_sided_pothole": "one_sided_pothole", "rough": "rough",
+              "braking_pothole": "pothole", "braking_cleat": "cleat"}
 
 
 @dataclass
@@ -249,7 +277,7 @@ class FullCarProblem:
         The batched right-hand side on a batch of one: the same equations, never a
         second copy. ``f.batch`` is that batch right-hand side.
         """
-        one = FullCarRHS(self.car, self.assembly, self.designs.take(i), self.road)
+        one = FullCarRHS(self.car, self.assembly, self.designs.take(i), self.road, self.rhs.braking)
 
         def f(t: float, y: np.ndarray) -> np.ndarray:
             return one(t, np.asarray(y, dtype=float).reshape(1, -1))[0]
@@ -259,7 +287,7 @@ class FullCarProblem:
 
 
 class FullCarRide(Model):
-    """Full-vehicle ride model: 36 design variables, 9 running conditions (seed Tab. 5-7).
+    """Full-vehicle ride model: 36 design variables, 11 running conditions (seed Tab. 5-7, and braking).
 
     Parameters
     ----------
@@ -269,12 +297,18 @@ class FullCarRide(Model):
     Notes
     -----
     Conditions: ``cleat_30``, ``cleat_50`` (100 × 25 mm cleat across both tracks:
-    ``seat_long_acc_pp``, ``wheel_force_rms_max``, ``interior_noise_rms``);
-    ``pothole_40/80/120`` (0.5 m × 60 mm across both tracks: ``seat_vert_acc_pp``,
-    ``wheel_force_rms_max``); ``one_sided_pothole_40/80/120`` (left track: the same
-    plus ``pitch_acc_pp``, ``pitch_acc_rms``, ``roll_acc_pp``, ``roll_acc_rms``);
-    ``rough_60`` (ISO 8608 class C, 30 s: ``discomfort``, ``wheel_force_rms_max``).
-    All minimised, SI units. A row fails (status ``failed``, a message naming
+    ``seat_long_acc_pp``, ``wheel_force_rms_max``, ``interior_noise_force_rms`` in N);
+    ``pothole_40/80/120`` (60 mm deep across both tracks, 0.5 m long at 40 km/h and 1.0 m
+    at 80 and 120: ``seat_vert_acc_pp``, ``wheel_force_rms_max``);
+    ``one_sided_pothole_40/80/120`` (left track: the same plus ``pitch_acc_pp``,
+    ``pitch_acc_rms``, ``roll_acc_pp``, ``roll_acc_rms``); ``rough_60`` (ISO 8608 class C,
+    30 s: ``discomfort``, ``wheel_force_rms_max``); ``braking_pothole_40`` (braking at
+    ``braking_deceleration`` over the 40 km/h pothole: ``seat_vert_acc_pp``,
+    ``seat_long_acc_pp``, ``wheel_long_force_peak``, ``lca_bushing_force_peak``) and
+    ``braking_cleat_50`` (over the cleat: the last three). All minimised, SI units. A
+    braking event starts in steady braking (pitched, bushings preloaded) and keeps the
+    event's speed: it runs in a frame decelerating with the car, where the road passes at
+    that speed (over the 0.3 s the obstacle takes, a car at 0.4 g loses 1.2 m/s). A row fails (status ``failed``, a message naming
     the condition) when no static equilibrium is found, the integration diverges,
     or a wheel stays off the road longer than ``max_lift_off_time``.
     """
@@ -302,20 +336,32 @@ class FullCarRide(Model):
 
     def _condition(self, name: str, kind: str, speed: float) -> Condition:
         p = self.parameter_set
-        if kind == "cleat":
+        road = _ROAD_KIND[kind]
+        if road == "cleat":
             extra = {"length": p.cleat_length, "height": p.cleat_height, "duration": p.obstacle_duration}
             text = f"{p.cleat_length * 1e3:g} x {p.cleat_height * 1e3:g} mm cleat at {speed:g} km/h"
-        elif kind in ("pothole", "one_sided_pothole"):
-            extra = {"length": p.pothole_length, "depth": p.pothole_depth, "duration": p.obstacle_duration}
+        elif road in ("pothole", "one_sided_pothole"):
+            length = self.pothole_length(speed)
+            extra = {"length": length, "depth": p.pothole_depth, "duration": p.obstacle_duration}
             where = f"{p.one_sided_pothole_side} track" if kind == "one_sided_pothole" else "both tracks"
-            text = f"{p.pothole_length:g} m x {p.pothole_depth * 1e3:g} mm pothole, {where}, at {speed:g} km/h"
+            text = f"{length:g} m x {p.pothole_depth * 1e3:g} mm pothole, {where}, at {speed:g} km/h"
             if kind == "one_sided_pothole":
                 extra["side"] = p.one_sided_pothole_side
         else:
             extra = {"road_class": p.road_class, "road_seed": p.road_seed, "duration": p.rough_road_duration,
                      "discard": p.rough_road_discard}
             text = f"ISO 8608 class {p.road_class} road at {speed:g} km/h (seed {p.road_seed})"
+        if kind.startswith("braking_"):
+            extra.update(deceleration=p.braking_deceleration, slip_limit=p.brake_slip_limit,
+                         slip_release=p.brake_slip_release)
+            text = f"braking at {p.braking_deceleration / self.car.gravity:.2g} g over a " + text
         return Condition(name, _INDEXES[kind], text, {"kind": kind, "speed_kmh": speed, **extra})
+
+    def pothole_length(self, speed_kmh: float) -> float:
+        """Pothole length (m) of the events at *speed_kmh*: ``pothole_length_80`` / ``_120`` there, else
+        ``pothole_length``."""
+        p = self.parameter_set
+        return {80.0: p.pothole_length_80, 120.0: p.pothole_length_120}.get(float(speed_kmh), p.pothole_length)
 
     def parameters(self) -> dict:
         return {"equations": EQUATIONS_VERSION, **self.parameter_set.to_dict(), "ntf": self.ntf.digest()}
@@ -364,9 +410,10 @@ class FullCarRide(Model):
         p = self.parameter_set
         c = cond.parameters
         return road_table(
-            self.car, kind=c["kind"], speed_kmh=c["speed_kmh"], duration=c["duration"], time_step=p.time_step,
-            grid_spacing=p.road_grid_spacing, lead_time=p.obstacle_lead_time, cleat_length=p.cleat_length,
-            cleat_height=p.cleat_height, pothole_length=p.pothole_length, pothole_depth=p.pothole_depth,
+            self.car, kind=_ROAD_KIND[c["kind"]], speed_kmh=c["speed_kmh"], duration=c["duration"],
+            time_step=p.time_step, grid_spacing=p.road_grid_spacing, lead_time=p.obstacle_lead_time,
+            cleat_length=p.cleat_length, cleat_height=p.cleat_height,
+            pothole_length=self.pothole_length(c["speed_kmh"]), pothole_depth=p.pothole_depth,
             side=p.one_sided_pothole_side, road_class=p.road_class, road_seed=p.road_seed, fade_in=p.road_fade_in)
 
     def problem(self, X: np.ndarray, condition: str) -> FullCarProblem:
@@ -377,10 +424,16 @@ class FullCarRide(Model):
     def _problem(self, d: Designs, condition: str) -> FullCarProblem:
         p = self.parameter_set
         road = self.road(condition)
-        rhs = FullCarRHS(self.car, self.assembly, d, road)
-        pos, ok = static_equilibrium(rhs)
-        y0 = np.zeros((d.n, N_STATES))
-        y0[:, :N_POS] = np.where(ok[:, None], pos, 0.0)
+        c = self.condition(condition).parameters
+        braking = (Braking(c["deceleration"], c["slip_limit"], c["slip_release"])
+                   if c["kind"].startswith("braking_") else None)
+        rhs = FullCarRHS(self.car, self.assembly, d, road, braking)
+        if braking is None:
+            pos, ok = static_equilibrium(rhs)
+            y0 = np.zeros((d.n, N_STATES))
+            y0[:, :N_POS] = np.where(ok[:, None], pos, 0.0)
+        else:
+            y0, ok = braking_equilibrium(rhs)
         bound = np.full(N_STATES, p.velocity_bound)
         bound[:N_POS] = p.position_bound
         # no stiffness holds the car's fore-aft and lateral position or its heading: a car that
@@ -403,7 +456,8 @@ class FullCarRide(Model):
         return EventRecorder(prob.designs.n, n_records, p.sample_rate, self.assembly.seat, self.car.gravity,
                              np.tile(self.assembly.static_wheel_load, (prob.designs.n, 1)),
                              rough=kind == "rough", noise=kind == "cleat", noise_paths=self.assembly.noise_paths,
-                             discard=p.rough_road_discard if kind == "rough" else 0.0)
+                             discard=p.rough_road_discard if kind == "rough" else 0.0,
+                             peaks=kind.startswith("braking_"))
 
     def reduce_indexes(self, rec: EventRecorder, condition: str) -> np.ndarray:
         """Index values (n_designs, n_indexes) of *condition* from a filled recorder."""
@@ -416,14 +470,30 @@ class FullCarRide(Model):
         pp = lambda s: s.max(axis=1) - s.min(axis=1)  # noqa: E731
         rms = lambda s: np.sqrt(np.mean(s * s, axis=1))  # noqa: E731
         if kind == "cleat":
-            noise = sound_pressure(rec.forces[:, :, :rec.k], p.sample_rate, self.ntf, taper=p.noise_taper)
+            noise = noise_force_index(rec.forces[:, :, :rec.k], p.sample_rate, self.ntf, taper=p.noise_taper)
             return np.column_stack([pp(a_x), wheel, noise])
         if kind == "pothole":
             return np.column_stack([pp(a_z), wheel])
+        if kind == "braking_pothole":
+            return np.column_stack([pp(a_z), pp(a_x), rec.peak_long_force, rec.peak_lca_force])
+        if kind == "braking_cleat":
+            return np.column_stack([pp(a_x), rec.peak_long_force, rec.peak_lca_force])
         return np.column_stack([pp(a_z), wheel, pp(pitch), rms(pitch), pp(roll), rms(roll)])
 
     # -- simulation --------------------------------------------------------------------
     def _evaluate(self, X: np.ndarray, condition: Condition) -> Evaluation:
+        return self._simulate(X, condition)[0]
+
+    def simulate(self, X: np.ndarray, condition: str) -> tuple[Evaluation, EventRecorder]:
+        """:meth:`evaluate` of designs ``X`` (n_designs, 36) in *condition*, with its filled recorder.
+
+        The recorder holds what the indexes were reduced from, e.g. ``longest_airborne``
+        (n_designs, 4), the longest time in s each wheel spent off the road.
+        """
+        X = self.space.validate(X)
+        return self._simulate(X, self.condition(condition))
+
+    def _simulate(self, X: np.ndarray, condition: Condition) -> tuple[Evaluation, EventRecorder]:
         p = self.parameter_set
         d = self.designs(X)
         prob = self._problem(d, condition.name)
@@ -437,7 +507,7 @@ class FullCarRide(Model):
         res = integrate(rhs, prob.y0, dt=p.time_step, n_steps=prob.n_steps, outputs=outputs, record_every=every,
                         state_bound=prob.state_bound, check_every=10, state_names=STATE_NAMES)
         Y = self.reduce_indexes(rec, condition.name)
-        return self._rows(Y, prob, rec, res.messages(), condition.name)
+        return self._rows(Y, prob, rec, res.messages(), condition.name), rec
 
     def _rows(self, Y: np.ndarray, prob: FullCarProblem, rec: EventRecorder, messages: list[str],
               condition: str) -> Evaluation:
