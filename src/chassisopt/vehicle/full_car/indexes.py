@@ -200,16 +200,7 @@ def noise_force_index(forces: np.ndarray, fs: float, ntf: NoiseTransferFunctions
     ranking of the synthesised pressure and makes no claim to be one: the NTFs are
     estimates and the rigid-body forces are meaningful up to about 30 Hz only.
 
-    Parameters
-    ----------
-    forces : ndarray of shape (n_designs, 22, n_samples), N
-    fs : float, Hz
-    ntf : NoiseTransferFunctions
-    taper : float, -
-
-    Returns
-    -------
-    ndarray of shape (n_designs,), N
+    The parameters are those of :func:`sound_pressure`; the result has shape (n_designs,), in N.
     """
     return sound_pressure(forces, fs, ntf, taper=taper) / ntf.reference_level
 
