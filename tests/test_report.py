@@ -106,14 +106,30 @@ def test_run_ends_with_the_report_and_every_part_is_written(qc):
     assert "Every stage of the method is done" in text
     for name in ("designs", "indexes", "failures", "pareto", "verified"):
         assert (out / "tables" / f"{name}.csv").exists() and (out / "tables" / f"{name}.parquet").exists()
-    for name in ("coverage", "correlation", "parity", "pareto_1", "parallel", "robustness", "verification",
-                 "improvement"):
+    for name in ("coverage", "correlation", "parity", "pareto_1", "parallel", "robustness", "robust_share",
+                 "verification", "improvement"):
         for fmt in ("png", "pdf"):
             assert (out / "figures" / f"{name}.{fmt}").stat().st_size > 5_000
     with study.store(readonly=True) as store:
         assert store.stage("report")[0] == "done"
     again = study.run()  # nothing changed: the report is kept, not written again
     assert not again.stages["report"].computed and again.stages["report"].info["html"] == str(page)
+
+
+def test_the_report_says_what_the_robustness_level_means(qc):
+    """The default level is the front's median: the share is informative, and the page says what the level means."""
+    study, _ = qc
+    rec = study.record("robust")
+    assert rec.level_rule == "auto" and 0 < rec.n_robust < rec.n_front
+    text = (study.folder / "report" / "report.html").read_text(encoding="utf-8")
+    assert html.escape(f"Level {rec.level:.3g} means: production tolerances of \u00b1{100 * rec.tolerance:g} % "
+                       "of each variable's range move a robust design") in text
+    with query.StudyReader(study) as r:
+        curve = query.robust_share(r)
+    assert curve["share_pct"].is_monotonic_increasing and curve["share_pct"].iloc[-1] == 100.0
+    assert curve.loc[curve["level"] == float(f"{rec.level:g}"), "robust designs"].tolist() == [rec.n_robust]
+    table = _tables(study.folder / "report" / "report.html")["robust_levels"]
+    assert table["robust designs"].tolist() == curve["robust designs"].tolist()
 
 
 def _open_in_chromium(page_path: Path, tmp_path: Path, name: str) -> dict:

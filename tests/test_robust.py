@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 
@@ -10,6 +12,8 @@ from chassisopt.problems import LinearQuarterCar
 from chassisopt.robust import (
     MonteCarloCheck,
     Robustness,
+    auto_level,
+    check_front,
     monte_carlo_check,
     robust_levels,
     robustness,
@@ -239,3 +243,61 @@ def test_monte_carlo_and_levels_errors():
         monte_carlo_check(lambda X: X, [[1.0, 0.0]], 0.1, n_samples=1)
     with pytest.raises(ConfigError, match=r"sensitivity must have shape \(2,\)"):
         robust_levels([[1.0, 2.0], [2.0, 1.0]], [0.1, 0.2, 0.3], 0.5)
+
+
+# ----------------------------------------------------------------------------- the study's stage
+def _stage_front(n: int = 300):
+    """A linear two-objective problem on [0, 1]^3 whose front designs differ in sensitivity."""
+    def f(X: np.ndarray) -> np.ndarray:
+        # the second objective grows steeper in x2 as x0 grows: sensitivity varies over the front
+        return np.c_[X[:, 0], 1.0 - X[:, 0] + (0.2 + 2.0 * X[:, 0]) * X[:, 2] + 0.1 * X[:, 1]]
+
+    X = np.random.default_rng(3).uniform(0.0, 1.0, (n, 3))
+    return f, X, f(X)
+
+
+def test_check_front_auto_level_makes_the_share_informative():
+    f, X, F = _stage_front()
+    lower, upper = np.zeros(3), np.ones(3)
+    rec = check_front(f, X, F, tolerance=0.02, level="auto", lower=lower, upper=upper, rng=0)
+    assert rec.level_rule == "auto"
+    assert rec.level == auto_level(rec.index)
+    # the less sensitive half of the front (designs tied at the median all count)
+    assert (rec.index < rec.level).sum() <= rec.n_front // 2 <= rec.n_robust < rec.n_front
+    np.testing.assert_array_equal(rec.robust, rec.index <= rec.level)
+    # the curve: ascending levels, counts that never fall, every design robust at the top, the level on it
+    levels = [float(k) for k in rec.front_per_level]
+    counts = list(rec.front_per_level.values())
+    assert levels == sorted(levels) and counts == sorted(counts)
+    assert counts[-1] == rec.n_front and len(levels) >= 20
+    assert rec.front_per_level[f"{rec.level:g}"] == rec.n_robust
+    # a level from the study file is used as given
+    fixed = check_front(f, X, F, tolerance=0.02, level=0.05, lower=lower, upper=upper, rng=0)
+    assert fixed.level == 0.05 and fixed.level_rule == "study file"
+    assert fixed.n_robust == int((fixed.index <= 0.05).sum())
+    with pytest.raises(ConfigError, match="robust.level: must be a number > 0 or 'auto', got 'median'"):
+        check_front(f, X, F, tolerance=0.02, level="median", lower=lower, upper=upper)
+
+
+def test_check_front_in_chunks_equals_one_call(monkeypatch):
+    """The front is differenced in chunks, normalised by the whole front's spread: same index as in one call."""
+    import chassisopt.robust as robust_module
+
+    f, X, F = _stage_front(250)
+    lower, upper = np.zeros(3), np.ones(3)
+    whole = check_front(f, X, F, tolerance=0.02, lower=lower, upper=upper, rng=0)
+    monkeypatch.setattr(robust_module, "_FRONT_CHUNK", 64)
+    chunked = check_front(f, X, F, tolerance=0.02, lower=lower, upper=upper, rng=0)
+    np.testing.assert_allclose(chunked.index, whole.index, rtol=1e-12)
+    one_call = robustness(f, X, 0.02 * (upper - lower), lower=lower, upper=upper)
+    np.testing.assert_allclose(whole.index, one_call.index, rtol=1e-12)
+
+
+def test_check_front_reports_progress():
+    from chassisopt.progress import Reporter
+
+    f, X, F = _stage_front(50)
+    out = io.StringIO()
+    with Reporter(out, rich=False, interval=0.0):
+        check_front(f, X, F, tolerance=0.02, lower=np.zeros(3), upper=np.ones(3), rng=0)
+    assert out.getvalue().strip().splitlines()[-1].startswith("robust: 50/50 designs (100 %), done in ")

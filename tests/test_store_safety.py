@@ -262,13 +262,13 @@ def test_a_second_writer_is_refused_naming_the_holder_and_a_stale_lock_is_taken_
         with pytest.raises(StoreBusyError, match=f"another run is writing this study \\(pid {proc.pid} on "):
             StudyLock(stored_study).acquire()
         out = CliRunner().invoke(app, ["status", str(stored_study)]).output
-        assert f"'simulate': 'running (pid {proc.pid})'" in out, out
+        assert f"simulate running (pid {proc.pid})" in out and "{'" not in out, out
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
     assert lock_holder(stored_study) is None  # the OS released it with the process
     out = CliRunner().invoke(app, ["status", str(stored_study)]).output
-    assert "'simulate': 'interrupted'" in out, out
+    assert "simulate interrupted" in out and "running" not in out, out
     with StudyLock(stored_study) as lock:
         assert lock.previous is not None and lock.previous.pid == proc.pid
         assert lock_holder(stored_study).pid == os.getpid()

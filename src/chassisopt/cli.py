@@ -77,45 +77,43 @@ def _announce_code(s, *, restart: bool = False) -> None:
                        "kept (run with --restart to compute them again)", err=True)
 
 
-class _Progress:
-    """Rich progress bar on a terminal, plain lines otherwise."""
+def _Progress(label: str):
+    """The progress of every stage of a command, with the time left: rich bars on a terminal, plain lines
+    otherwise (:class:`chassisopt.progress.Reporter`, also the ``on_batch`` callback)."""
+    from .progress import Reporter
 
-    def __init__(self, label: str) -> None:
-        self.label = label
-        self.tty = sys.stderr.isatty()
-        self._bar = None
-        self._task = None
-        self._last = 0.0
-        self._start = time.perf_counter()
-        self.failed = 0
+    return Reporter(sys.stderr)
 
-    def __enter__(self) -> "_Progress":
-        if self.tty:
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-            self._bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                 TextColumn("failed {task.fields[failed]}"), TimeRemainingColumn(),
-                                 transient=False)
-            self._bar.__enter__()
-        return self
+def _print_stage_times(study, computed: list[str] | None = None) -> None:
+    """The table of each stage's wall time (the last time it computed); *computed*: the stages of this run."""
+    from rich.console import Console
+    from rich.table import Table
 
-    def __call__(self, record, finished: int, total: int) -> None:
-        self.failed += record.evaluation.n_failed
-        if self._bar is not None:
-            if self._task is None:
-                self._task = self._bar.add_task(self.label, total=total, failed=0)
-            self._bar.update(self._task, completed=finished, failed=self.failed)
-            return
-        now = time.perf_counter()
-        if now - self._last >= 2.0 or finished == total:
-            rate = finished / max(now - self._start, 1e-9)
-            typer.echo(f"{self.label}: {finished}/{total} evaluations, {self.failed} failed, "
-                       f"{rate:.0f}/s", err=True)
-            self._last = now
+    from .progress import format_seconds
+    from .study.stages import STAGES, stage_times
 
-    def __exit__(self, *exc: object) -> None:
-        if self._bar is not None:
-            self._bar.__exit__(None, None, None)
+    if not study.db_path.exists():
+        return
+    with study.store(readonly=True) as store:
+        times = stage_times(store)
+    order = [n for n in STAGES if n in times] + sorted(n for n in times if n not in STAGES)
+    if not order:
+        return
+    table = Table(title="Wall time of each stage")
+    for col in ("stage", "wall time", "computed"):
+        table.add_column(col, justify="right" if col == "wall time" else "left")
+    for name in order:
+        when = time.strftime("%Y-%m-%d %H:%M", time.localtime(times[name]["at"]))
+        now = computed is not None and (name in computed or name.split("_", 1)[0] == "simulate"
+                                        and "simulate" in computed)
+        table.add_row(name, format_seconds(times[name]["seconds"]), "in this run" if now else when)
+    Console(width=max(100, Console().width)).print(table)
+
+
+def _plural(n: int, noun: str) -> str:
+    """``1 running condition``, ``2 running conditions``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _print_summary(study, report) -> None:
@@ -144,7 +142,7 @@ def _print_summary(study, report) -> None:
     s = report.summary
     console.print(
         f"designs: {n_by['train']} train ({study.spec.doe.method}, seed {study.spec.study.seed}), "
-        f"{n_by['validation']} validation, 1 reference; {len(study.model.conditions)} running conditions; "
+        f"{n_by['validation']} validation, 1 reference; {_plural(len(study.model.conditions), 'running condition')}; "
         f"{s.submitted} evaluations computed now, {report.skipped} already stored; "
         f"{failed} designs with a failed evaluation; the whole run took {report.seconds:.1f} s of wall time")
     if failed:
@@ -259,7 +257,7 @@ def validate_cmd(study: Path = typer.Argument(..., help="study file or folder"))
     """Check a study file without running anything."""
     s = _open(study, execute=False)
     typer.echo(f"{s.path}: ok - model {s.model.name}, {len(s.space)} variables, "
-               f"{len(s.model.conditions)} running conditions, {len(s.model.index_names)} indexes, "
+               f"{_plural(len(s.model.conditions), 'running condition')}, {len(s.model.index_names)} indexes, "
                f"{s.spec.doe.n} + {s.spec.doe.validation} designs")
 
 
@@ -303,6 +301,8 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     steps = funnel(s)
     if len(steps) > 1:
         typer.echo("\nThe funnel: " + " -> ".join(f"{step}: {count}" for step, count in steps))
+    _print_stage_times(s, ["simulate", *(n for n, r in report.stages.items() if r.computed)]
+                       if report.summary.submitted else [n for n, r in report.stages.items() if r.computed])
 
 
 @app.command("status")
@@ -317,9 +317,17 @@ def status_cmd(study: Path = typer.Argument(..., help="study file or folder")) -
     holder = lock_holder(s.folder)
     # a stage left "running" by a run that no longer holds the lock was interrupted
     running = f"running (pid {holder.pid})" if holder is not None else "interrupted"
+    from .progress import format_seconds
+    from .study.stages import STAGES, stage_times
+
     stages = {n: running if v == "running" else v for n, v in st.stages.items()}
-    typer.echo(f"{s.path}: stages {stages or 'none'}")
-    typer.echo(f"designs: {st.designs}")
+    with s.store(readonly=True) as store:
+        times = stage_times(store) if s.db_path.exists() else {}
+    order = [n for n in STAGES if n in stages] + sorted(n for n in stages if n not in STAGES)
+    listed = ", ".join(f"{n} {stages[n]}" + (f" ({format_seconds(times[n]['seconds'])})" if n in times else "")
+                       for n in order)
+    typer.echo(f"{s.path}: stages: {listed or 'none run yet'}")
+    typer.echo("designs: " + (", ".join(f"{role} {n}" for role, n in st.designs.items()) or "none"))
     typer.echo(f"evaluations: {counts}; pending {st.pending} of {st.expected}")
     if st.last_failure:
         d, c, status, msg = st.last_failure

@@ -184,6 +184,8 @@ class RobustRecord(StageRecord):
     monte_carlo_designs: int
     monte_carlo_ratio_median: float
     monte_carlo_ratio_max: float
+    #: where ``level`` came from: "auto" (the front's median index) or "study file"
+    level_rule: str = "study file"
     index: np.ndarray = field(default_factory=_empty)
     robust: np.ndarray = field(default_factory=_empty)
     deviation: np.ndarray = field(default_factory=_empty)

@@ -17,6 +17,7 @@ sensitivity        gradients, worst-case deviations, a normalised index and a ro
 robustness         the same with the bounds as ``lower``/``upper`` arrays (what the study calls)
 robust_levels      the Pareto set restricted to the designs robust at each of several levels
 monte_carlo_check  sampled deviations under uniform perturbations, to check the first-order estimate
+check_front        the study's stage: every front design, the default level, the share robust per level
 
 The normalised sensitivity index
 --------------------------------
@@ -54,7 +55,7 @@ from .records import RobustRecord
 from .space import DesignSpace
 
 __all__ = ["MonteCarloCheck", "Robustness", "monte_carlo_check", "robust_levels", "robustness", "sensitivity",
-           "check_front"]
+           "check_front", "auto_level", "share_curve"]
 
 Predictor = Callable[[np.ndarray], np.ndarray]
 Bounds = DesignSpace | tuple[Sequence[float], Sequence[float]] | None
@@ -471,7 +472,44 @@ def monte_carlo_check(predict: Predictor, X: object, tolerance: object, *, n_sam
                            mean_shift=diff.mean(axis=1), n_samples=int(n_samples))
 
 
-def check_front(predict: Predictor, X: np.ndarray, F: np.ndarray, *, tolerance: float, level: float,
+#: designs whose finite differences are predicted in one call (bounded memory, one progress step each)
+_FRONT_CHUNK = 4096
+#: levels of the share curve between the least and the most sensitive front design
+_CURVE_POINTS = 24
+
+
+def auto_level(index: np.ndarray) -> float:
+    """The default robustness level: the front's median sensitivity index.
+
+    A fixed level means different things on different studies (the index grows with the
+    number of variables and objectives and shrinks with the front's extent: 0 of 252
+    front designs at 0.05 on a body-suspension demo, every one of 11 210 on a quarter-car
+    study), so by default the robust designs are the less sensitive half of the front,
+    and the level says how much the tolerances move them.
+    """
+    finite = index[np.isfinite(index)]
+    return float(np.median(finite)) if finite.size else float("nan")
+
+
+def share_curve(index: np.ndarray, levels: Sequence[float] = ()) -> dict[str, int]:
+    """Front designs robust at each level: ``{f"{level:g}": count}``, levels ascending.
+
+    The levels are :data:`_CURVE_POINTS` from the least to the most sensitive design (so the
+    curve shows where the count changes) and *levels* (the study's and its multiples).
+    """
+    finite = np.sort(index[np.isfinite(index)])
+    grid = list(levels)
+    if finite.size:
+        lo, hi = float(finite[0]), float(finite[-1])
+        grid += [float(f"{v:.3g}") for v in np.linspace(lo, hi, _CURVE_POINTS)] if hi > lo else [lo]
+    out: dict[str, int] = {}
+    for level in sorted(set(grid)):
+        if np.isfinite(level):
+            out[f"{level:g}"] = int(np.searchsorted(finite, level, side="right"))
+    return out
+
+
+def check_front(predict: Predictor, X: np.ndarray, F: np.ndarray, *, tolerance: float, level: float | str = "auto",
                 lower: np.ndarray, upper: np.ndarray, n_check: int = 20, n_samples: int = 200,
                 rng: int | np.random.Generator | None = None) -> RobustRecord:
     """The ``robust`` stage: minimum sensitivity of every front design, and its Monte Carlo check.
@@ -487,8 +525,9 @@ def check_front(predict: Predictor, X: np.ndarray, F: np.ndarray, *, tolerance: 
         The front's oriented objectives, to spread the Monte Carlo designs over it.
     tolerance : float
         Each variable's tolerance as a share of its range.
-    level : float
-        A design is robust when its normalised sensitivity index is at most *level*.
+    level : float or "auto"
+        A design is robust when its normalised sensitivity index is at most *level*;
+        ``"auto"``: the front's median index (:func:`auto_level`).
     lower, upper : ndarray of shape (n_vars,)
     n_check, n_samples : int
         Designs checked by Monte Carlo (spread over the front) and samples per design.
@@ -496,22 +535,47 @@ def check_front(predict: Predictor, X: np.ndarray, F: np.ndarray, *, tolerance: 
     Returns
     -------
     RobustRecord
-        With the front restricted to each robustness level (level/4, level/2, level,
-        2 level) and the sampled worst case over the first-order bound (<= 1 for a
-        linear response).
+        With the number of front designs robust at each level of :func:`share_curve`
+        (the level, its quarter, half and double among them) and the sampled worst case
+        over the first-order bound (<= 1 for a linear response).
+
+    Notes
+    -----
+    The finite differences cost ``2 n_vars`` predictions per front design; they are made
+    :data:`_FRONT_CHUNK` designs at a time (memory stays bounded on a large front) and
+    reported as progress of the ``robust`` task. The spread that normalises the index is
+    the whole front's, whichever chunk a design is in.
     """
+    from .progress import task
     from .verify import select_for_verification
 
+    if isinstance(level, str) and level != "auto":
+        raise ConfigError(f"robust.level: must be a number > 0 or 'auto', got {level!r}")
+    X = _designs(X, "robust.check_front")
     tol = tolerance * (upper - lower)
-    rob = robustness(predict, X, tol, lower=lower, upper=upper, level=level)
-    levels = {f"{v:g}": int((rob.index <= v).sum()) for v in (level / 4, level / 2, level, 2 * level)}
+    n = len(X)
+    F_front = _predict(predict, X, n, "robust.check_front") if n else np.zeros((0, 0))
+    parts: list[Robustness] = []
+    with task("robust", n, unit="designs") as progress:
+        for a in range(0, n, _FRONT_CHUNK):
+            rows = slice(a, min(a + _FRONT_CHUNK, n))
+            parts.append(robustness(predict, X[rows], tol, lower=lower, upper=upper, reference=F_front,
+                                    level=0.0))
+            progress.advance(len(X[rows]))
+    index = np.concatenate([p.index for p in parts]) if parts else np.zeros(0)
+    deviation = np.concatenate([p.deviation for p in parts]) if parts else np.zeros((0, 0))
+    used = auto_level(index) if level == "auto" else float(level)
+    with np.errstate(invalid="ignore"):
+        robust = index <= used
+    levels = share_curve(index, (used / 4, used / 2, used, 2 * used) if np.isfinite(used) else ())
     check = select_for_verification(F, n_check)
     mc = monte_carlo_check(predict, X[check], tol, n_samples=n_samples, rng=rng, bounds=(lower, upper))
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = mc.max_deviation / rob.deviation[check]
+        ratio = mc.max_deviation / deviation[check]
     ratio = ratio[np.isfinite(ratio)]
-    return RobustRecord(n_robust=int(rob.robust.sum()), n_front=int(len(X)), tolerance=tolerance, level=level,
+    return RobustRecord(n_robust=int(robust.sum()), n_front=int(n), tolerance=tolerance, level=used,
                         front_per_level=levels, monte_carlo_designs=int(len(check)),
                         monte_carlo_ratio_median=float(np.median(ratio)) if ratio.size else float("nan"),
                         monte_carlo_ratio_max=float(ratio.max()) if ratio.size else float("nan"),
-                        index=rob.index, robust=rob.robust, deviation=rob.deviation)
+                        level_rule="auto" if level == "auto" else "study file",
+                        index=index, robust=robust, deviation=deviation)

@@ -341,7 +341,8 @@ class RobustSpec(_Strict):
     """``[robust]``: minimum-sensitivity robustness of the Pareto designs."""
 
     tolerance: float = Field(0.02, gt=0.0, le=0.5, description="tolerance on each variable, share of its range")
-    level: float = Field(0.05, gt=0.0, description="normalised sensitivity at or below which a design is robust")
+    level: Union[Literal["auto"], Annotated[float, Field(gt=0.0)]] = Field(
+        "auto", description="normalised sensitivity at or below which a design is robust; auto: the front's median")
 
 
 class VerifySpec(_Strict):

@@ -197,7 +197,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "",
         "[robust]",
         "tolerance = 0.02         # tolerance on each variable, share of its range",
-        "level = 0.05             # normalised sensitivity at or below which a design is robust",
+        'level = "auto"           # normalised sensitivity at or below which a design is robust; auto: the '
+        "front's median",
         "",
         "[verify]",
         f"max_designs = {verify}        # Pareto designs re-simulated with the exact model",

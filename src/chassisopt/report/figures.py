@@ -15,6 +15,7 @@ pareto_figure         one projection of the front on a pair of objectives (seed 
 parallel_figure       parallel coordinates of the Pareto designs over variables and objectives
 front_spread_figure   quantiles of a large front per variable and objective
 robustness_figure     robustness index over the front, with the robust level
+robust_share_figure   share of the front robust per level
 verification_figure   predicted against exact on the verified designs
 improvement_figure    Δ% against the reference of the chosen design (seed Tab. 10 as bars)
 """
@@ -30,7 +31,7 @@ from plotly.subplots import make_subplots
 from . import query as q
 
 __all__ = ["coverage_figure", "correlation_figure", "parity_figure", "pareto_figure", "parallel_figure",
-           "front_spread_figure", "robustness_figure", "verification_figure", "improvement_figure", "COLORS"]
+           "front_spread_figure", "robustness_figure", "robust_share_figure", "verification_figure", "improvement_figure", "COLORS"]
 
 #: one colour per role, the same in the static figures
 COLORS = {"cloud": "#b8b8b8", "front": "#1f77b4", "verified": "#d62728", "predicted": "#ff9896",
@@ -311,6 +312,23 @@ def robustness_figure(r: q.StudyReader) -> go.Figure | None:
                             f"(tolerance {100 * info['tolerance']:g} % of each range)",
                       xaxis_title="robustness index (worst index change / front spread)",
                       yaxis_title="designs", height=380, **_LAYOUT)
+    return fig
+
+
+def robust_share_figure(r: q.StudyReader) -> go.Figure | None:
+    """The share of the front robust per level, with the study's level marked."""
+    curve = q.robust_share(r)
+    if curve is None:
+        return None
+    a = curve.attrs
+    fig = go.Figure(go.Scatter(x=curve["level"], y=curve["share_pct"], mode="lines+markers",
+                               line=dict(color=COLORS["robust"]), name="robust share",
+                               hovertemplate="level %{x:.3g}: %{y:.0f} % robust<extra></extra>"))
+    fig.add_vline(x=a["level"], line=dict(color=COLORS["reference"], dash="dash"),
+                  annotation_text=f"level {a['level']:.3g}: {a['n_robust']:,} of {a['n_front']:,}")
+    fig.update_layout(title="Share of the Pareto designs robust per level", xaxis_title="robustness level",
+                      yaxis_title="robust designs (% of the front)", yaxis=dict(range=[-3, 103]), height=380,
+                      **_LAYOUT)
     return fig
 
 

@@ -30,6 +30,7 @@ from ..decide import SIGN_CONVENTION
 from ..study.results import funnel
 from ..verify import constraint_sentence
 from . import query as q
+from .text import robust_meaning
 
 __all__ = ["Section", "ReportFiles", "register_section", "report_html", "write_report", "MAX_TABLE_ROWS"]
 
@@ -347,12 +348,13 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         parts.append(_missing_html(miss, ("robust",)))
         rob = q.robustness(r)
         if rob is not None:
-            per_level = rob.pop("front_per_level", {})
+            rob.pop("front_per_level", {})
+            parts.append(f'<p id="robust-meaning">{_esc(robust_meaning(r.record("robust")))}</p>')
             parts.append(_kv_table(rob, "robustness", "Minimum-sensitivity robustness of the Pareto designs"))
-            if per_level:
-                parts.append(table_html(pd.DataFrame({"level": [float(k) for k in per_level],
-                                                      "robust designs": list(per_level.values())}),
-                                        name="robust_levels", caption="Front per robustness level"))
+            curve = q.robust_share(r)
+            if curve is not None:
+                parts.append(fig("robust_share", F.robust_share_figure(r)))
+                parts.append(table_html(curve, name="robust_levels", caption="Front per robustness level"))
             parts.append(fig("robustness", F.robustness_figure(r)))
 
     def _verification() -> None:

@@ -415,6 +415,22 @@ def robustness(r: StudyReader) -> dict | None:
     return {k: v for k, v in rec.to_record()[0].items()}
 
 
+def robust_share(r: StudyReader) -> pd.DataFrame | None:
+    """The share of the front robust per level: columns ``level``, ``robust designs``, ``share_pct``.
+
+    The curve's levels run from the least to the most sensitive front design (and include
+    the study's level); ``attrs["level"]`` is the level used. None before ``robust``.
+    """
+    rec = r.record("robust")
+    if rec is None or not rec.front_per_level:
+        return None
+    frame = pd.DataFrame({"level": [float(k) for k in rec.front_per_level],
+                          "robust designs": list(rec.front_per_level.values())})
+    frame["share_pct"] = 100.0 * frame["robust designs"] / max(rec.n_front, 1)
+    frame.attrs.update(level=rec.level, n_front=rec.n_front, n_robust=rec.n_robust, tolerance=rec.tolerance)
+    return frame
+
+
 def verified(r: StudyReader) -> pd.DataFrame | None:
     """The verified designs: front row, variables, predicted and exact indexes, status, verified front, ranking.
 

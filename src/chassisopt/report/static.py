@@ -17,7 +17,7 @@ import numpy as np
 from . import query as q
 from .figures import COLORS, VERDICT_LEGEND, axis_label, verdict_colours
 
-__all__ = ["coverage_plot", "correlation_plot", "parity_plot", "pareto_plot", "parallel_plot", "robustness_plot",
+__all__ = ["coverage_plot", "correlation_plot", "parity_plot", "pareto_plot", "parallel_plot", "robustness_plot", "robust_share_plot",
            "verification_plot", "improvement_plot", "save_static_figures"]
 
 
@@ -222,6 +222,25 @@ def robustness_plot(r: q.StudyReader):
     return fig
 
 
+def robust_share_plot(r: q.StudyReader):
+    """The share of the front robust per level, with the study's level marked."""
+    curve = q.robust_share(r)
+    if curve is None:
+        return None
+    a = curve.attrs
+    fig = _figure(6.0, 3.4)
+    ax = fig.subplots()
+    ax.plot(curve["level"], curve["share_pct"], "o-", ms=3, color=COLORS["robust"])
+    ax.axvline(a["level"], color=COLORS["reference"], ls="--",
+               label=f"level {a['level']:.3g}: {a['n_robust']:,} of {a['n_front']:,}")
+    ax.set_ylim(-3, 103)
+    ax.set_xlabel("robustness level", fontsize=8)
+    ax.set_ylabel("robust designs (% of the front)", fontsize=8)
+    ax.legend(fontsize=7)
+    ax.set_title("Share of the Pareto designs robust per level", fontsize=9)
+    return fig
+
+
 def verification_plot(r: q.StudyReader):
     """Predicted against exact on the verified designs, one panel per output."""
     ver, rec = q.verified(r), r.record("verify")
@@ -270,6 +289,7 @@ def save_static_figures(r: q.StudyReader, folder: str | Path, *, formats: tuple[
     figures += [(f"pareto_{i + 1}", lambda a=a, b=b: pareto_plot(r, a, b, cloud_points=cloud_points))
                 for i, (a, b) in enumerate(pairs)]
     figures += [("parallel", lambda: parallel_plot(r)), ("robustness", lambda: robustness_plot(r)),
+                ("robust_share", lambda: robust_share_plot(r)),
                 ("verification", lambda: verification_plot(r)), ("improvement", lambda: improvement_plot(r))]
     paths = []
     for name, draw in figures:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..records import (RECORDS, DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
                        VerifyRecord)
 
-__all__ = ["describe_stage", "round_line"]
+__all__ = ["describe_stage", "round_line", "robust_curve_line", "robust_meaning"]
 
 
 def describe_stage(name: str, info: dict) -> str:
@@ -47,12 +47,12 @@ def describe_stage(name: str, info: dict) -> str:
                 f"{rec.n_front:,} Pareto-optimal over {len(rec.objectives)} objectives{optimised} "
                 f"({rec.seconds:.1f} s)")
     if isinstance(rec, RobustRecord):
-        per_level = ", ".join(f"{n} at {lv}" for lv, n in rec.front_per_level.items())
         return (f"Robustness (minimum sensitivity, tolerance {100 * rec.tolerance:g} % of each range): "
-                f"{rec.n_robust} of {rec.n_front} Pareto designs robust at level {rec.level:g}"
-                + (f" (robust front per level: {per_level})" if per_level else "")
-                + f"; Monte Carlo check on {rec.monte_carlo_designs} designs: sampled worst case / first-order "
-                  f"bound median {rec.monte_carlo_ratio_median:.2f}, max {rec.monte_carlo_ratio_max:.2f}")
+                f"{rec.n_robust:,} of {rec.n_front:,} Pareto designs robust at level {rec.level:.3g}"
+                f"{' (auto)' if rec.level_rule == 'auto' else ''}; Monte Carlo check on {rec.monte_carlo_designs} "
+                f"designs: sampled worst case / first-order bound median {rec.monte_carlo_ratio_median:.2f}, "
+                f"max {rec.monte_carlo_ratio_max:.2f}\n  share robust per level: {robust_curve_line(rec)}\n  "
+                + robust_meaning(rec))
     if isinstance(rec, VerifyRecord):
         from ..verify import constraint_sentence
 
@@ -83,3 +83,23 @@ def round_line(summary: dict) -> str:
             f"{summary['n_runs']} exact runs in all); verified-front hypervolume {summary['hypervolume']:.4f} "
             f"({100 * summary['hypervolume_gain']:+.2f} %), verification error {summary['verification_error']:.2f} %"
             f"{'; the fronts agree: stop' if summary['stop'] else ''} ({summary['seconds']:.1f} s)")
+
+
+def robust_curve_line(rec: RobustRecord, points: int = 8) -> str:
+    """The share of the front robust per level, at about *points* levels: ``0.21: 0 %, 0.25: 12 %, ...``."""
+    items = [(float(k), n) for k, n in rec.front_per_level.items()]
+    if not items or rec.n_front == 0:
+        return "no front"
+    step = max(1, len(items) // points)
+    shown = items[::step] + ([items[-1]] if (len(items) - 1) % step else [])
+    return ", ".join(f"{lv:.3g}: {100.0 * n / rec.n_front:.0f} %" for lv, n in shown)
+
+
+def robust_meaning(rec: RobustRecord) -> str:
+    """What the robustness level means for this study, in one sentence."""
+    why = ("the front's median sensitivity (the default), so the robust designs are the less sensitive half of the "
+           "front" if rec.level_rule == "auto" else "the level the study file sets")
+    return (f"Level {rec.level:.3g} means: production tolerances of \u00b1{100 * rec.tolerance:g} % of each "
+            f"variable's range move a robust design, to first order and in the worst case, by at most "
+            f"{100 * rec.level:.3g} % of the front's extent in its most sensitive objective; {rec.level:.3g} is "
+            f"{why}.")

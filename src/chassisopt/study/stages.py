@@ -24,6 +24,7 @@ import dataclasses
 import hashlib
 import importlib.metadata
 import json
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +36,7 @@ from ..decide import decide
 from ..doe import Design
 from ..errors import ConfigError
 from ..objectives import orient
+from ..progress import task
 from ..records import (DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
                        StageRecord, VerifyRecord)
 from ..reduce import reduce_indexes
@@ -54,7 +56,8 @@ from .results import StageResult
 if TYPE_CHECKING:
     from .study import Study
 
-__all__ = ["Stage", "TABLE", "STAGES", "COMPUTING", "stage", "stage_digest", "report_writer"]
+__all__ = ["Stage", "TABLE", "STAGES", "COMPUTING", "stage", "stage_digest", "report_writer", "record_time",
+           "stage_times"]
 
 
 @dataclass(frozen=True)
@@ -73,6 +76,36 @@ class Stage:
     name: str
     sections: tuple[str, ...]
     body: Callable[..., StageRecord]
+
+
+#: the study database's meta key of the stage times
+_TIMES_KEY = "stage_seconds"
+
+
+def record_time(store: Store, name: str, seconds: float) -> None:
+    """Store the wall time of stage *name* (the last time it computed) in the study database."""
+    times = dict(store.get_meta(_TIMES_KEY) or {})
+    times[name] = {"seconds": float(seconds), "at": time.time()}
+    store.set_meta(**{_TIMES_KEY: times})
+
+
+def stage_times(store: Store) -> dict[str, dict[str, float]]:
+    """``{stage: {"seconds": wall time, "at": epoch seconds}}``: each stage's last computation."""
+    return dict(store.get_meta(_TIMES_KEY) or {})
+
+
+def _timed(name: str, body: Callable[..., StageRecord]) -> Callable[..., StageRecord]:
+    """*body* with its wall time recorded under *name* when it finishes."""
+
+    def timed(study: "Study", store: Store, **options: Any) -> StageRecord:
+        start = time.perf_counter()
+        result = body(study, store, **options)
+        record_time(store, name, time.perf_counter() - start)
+        return result
+
+    timed.__name__ = timed.__qualname__ = body.__name__
+    timed.__doc__ = body.__doc__
+    return timed
 
 
 def record_designs(study: "Study", store: Store) -> Design:
@@ -102,23 +135,29 @@ def simulate_stored(study: "Study", store: Store, executor: Executor, batch_size
     unique = dict.fromkeys(keys)
     total = len(unique) * len(conditions)
     skipped = sum((k, c) in done for k in unique for c in conditions)
-    finished = skipped
+    finished, failed = skipped, 0
     name = "simulate" if role is None else f"simulate_{role}"
     store.set_stage(name, "running", total=total)
+    start = time.perf_counter()
 
-    def record(rec: BatchRecord) -> None:
-        nonlocal finished
-        store.put_evaluations(rec.condition, rec.keys, rec.evaluation.Y, rec.evaluation.status,
-                              rec.evaluation.message, rec.seconds)
-        finished += len(rec.keys)
-        if on_batch is not None:
-            on_batch(rec, finished, total)
+    with task(name, total, unit="evaluations", start=skipped) as progress:
+        def record(rec: BatchRecord) -> None:
+            nonlocal finished, failed
+            store.put_evaluations(rec.condition, rec.keys, rec.evaluation.Y, rec.evaluation.status,
+                                  rec.evaluation.message, rec.seconds)
+            finished += len(rec.keys)
+            failed += rec.evaluation.n_failed
+            progress.update(finished, failed=failed)
+            if on_batch is not None:
+                on_batch(rec, finished, total)
 
-    summary = simulate(study.model, X, keys, executor=executor, done=done,
-                       batch_size=batch_size or study.spec.run.batch_size,
-                       timeout=timeout if timeout is not None else study.spec.run.timeout,
-                       on_batch=record)
+        summary = simulate(study.model, X, keys, executor=executor, done=done,
+                           batch_size=batch_size or study.spec.run.batch_size,
+                           timeout=timeout if timeout is not None else study.spec.run.timeout,
+                           on_batch=record)
     store.set_stage(name, "done", total=total, **{f"n_{k}": v for k, v in store.status_counts().items()})
+    if finished > skipped:
+        record_time(store, name, time.perf_counter() - start)
     return summary, skipped
 
 
@@ -174,15 +213,28 @@ def _search(study: "Study", store: Store, **_: object) -> SearchRecord:
     seed = study.spec.study.seed + 1
     spec = study.spec.search
     objectives, constraints = study.kept_objectives(store), study.constraints()
-    res = search(sset.predict, study.space, names, objectives, constraints, n=spec.n, chunk=spec.chunk, rng=seed,
-                 units=units)
+    with task("search", spec.n, unit="candidates") as progress:
+        def predict(X: np.ndarray) -> np.ndarray:
+            Y = sset.predict(X)
+            progress.advance(len(X))
+            return Y
+
+        res = search(predict, study.space, names, objectives, constraints, n=spec.n, chunk=spec.chunk, rng=seed,
+                     units=units)
     if spec.method == "sample":
         return SearchRecord(outputs=list(names), objectives=list(res.objective_names),
                             n_candidates=res.n_candidates, n_feasible=res.n_feasible, n_front=int(len(res.ids)),
                             seconds=res.seconds, candidate_seed=seed, chunk=spec.chunk, X=res.X, Y=res.Y, F=res.F,
                             ids=res.ids, cloud_X=res.cloud_X, cloud_Y=res.cloud_Y)
-    found = optimise_front(sset.predict, study.space, names, objectives, constraints, res,
-                           n_generations=spec.generations, pop_size=spec.population, n_refine=spec.refine, rng=seed)
+    with task("optimise", spec.generations, unit="generations") as progress:
+        def predict_generation(X: np.ndarray) -> np.ndarray:
+            # one prediction per generation (the refinement's few after them count as the last)
+            progress.update(min(progress.done + 1, spec.generations))
+            return sset.predict(X)
+
+        found = optimise_front(predict_generation, study.space, names, objectives, constraints, res,
+                               n_generations=spec.generations, pop_size=spec.population, n_refine=spec.refine,
+                               rng=seed)
     return SearchRecord(outputs=list(names), objectives=list(res.objective_names), n_candidates=res.n_candidates,
                         n_feasible=res.n_feasible, n_front=int(len(found.ids)), seconds=res.seconds + found.seconds,
                         candidate_seed=seed, chunk=spec.chunk, method="optimise", n_optimised=found.n_optimised,
@@ -257,13 +309,13 @@ def _decide(study: "Study", store: Store, **_: object) -> DecisionRecord:
 
 #: the stages after ``simulate``, in order, with the study-file sections each reads
 TABLE: tuple[Stage, ...] = (
-    Stage("reduce", ("objectives", "reduce"), _reduce),
-    Stage("fit", ("constraints", "fit"), _fit),
-    Stage("infill", ("constraints", "infill", "decide"), _infill),
-    Stage("search", ("constraints", "search"), _search),
-    Stage("robust", ("robust",), _robust),
-    Stage("verify", ("verify",), _verify),
-    Stage("decide", ("decide",), _decide),
+    Stage("reduce", ("objectives", "reduce"), _timed("reduce", _reduce)),
+    Stage("fit", ("constraints", "fit"), _timed("fit", _fit)),
+    Stage("infill", ("constraints", "infill", "decide"), _timed("infill", _infill)),
+    Stage("search", ("constraints", "search"), _timed("search", _search)),
+    Stage("robust", ("robust",), _timed("robust", _robust)),
+    Stage("verify", ("verify",), _timed("verify", _verify)),
+    Stage("decide", ("decide",), _timed("decide", _decide)),
 )
 #: every stage of a study, in order
 STAGES: tuple[str, ...] = ("doe", "simulate", *(s.name for s in TABLE), "report")
@@ -314,6 +366,7 @@ def report(study: "Study", store: Store, output: str | Path | None = None) -> St
     if stored is not None and stored[0] == "done" and stored[1].get("digest") == digest \
             and Path(stored[1].get("html", "")).exists():
         return StageResult("report", stored[1])
+    start = time.perf_counter()
     try:
         written = report_writer()(study, output=output)
         info = {"html": str(written.html), "files": len(written.files), "missing": written.missing,
@@ -323,6 +376,7 @@ def report(study: "Study", store: Store, output: str | Path | None = None) -> St
         info = {"error": f"{type(exc).__name__}: {exc}"}
         status = "failed"
     store.set_stage("report", status, **info)
+    record_time(store, "report", time.perf_counter() - start)
     return StageResult("report", info, None, computed=status == "done")
 
 

@@ -303,6 +303,13 @@ class NeuralSurrogate(Surrogate):
             return res.x, state["iter"], float("nan")
         return state["best"], state["iter"], state["best_loss"]
 
+    def _cv_params(self) -> dict[str, Any]:
+        # refits of a cross-validation keep the fitted weight decay: each fold trains once at that
+        # alpha instead of walking the whole alpha path again
+        if self.alpha != "auto":
+            return {}
+        return {"alpha": float(np.median(self.alpha_))}
+
     def _std_available(self) -> bool:
         return int(self.n_ensemble) >= 2
 

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ConfigError, NotFittedError, suggest
+from ..progress import track
 from .base import KINDS, Surrogate, _as_2d, _check_finite, load_surrogate, make_surrogate, read_header, surrogate_class
 from .metrics import kfold_predictions, r2_score, validation_errors
 
@@ -257,7 +258,7 @@ def compare_surrogates(X_train: Any, Y_train: Any, X_val: Any, Y_val: Any, *,
     notes: dict[str, str] = {}
     summary_rows, per_rows = [], []
     measures: tuple[str, ...] | None = None
-    for kind in kinds:
+    for kind in track("fit", kinds, unit="surrogate kinds"):
         kw = dict(params.get(kind, {}))
         klass = surrogate_class(kind)
         if "random_state" in klass._param_names() and kw.get("random_state") is None:

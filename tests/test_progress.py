@@ -1,0 +1,56 @@
+"""Progress with the time left, silent without a reporter, and each stage's stored wall time."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+from typer.testing import CliRunner
+
+from chassisopt import Study
+from chassisopt.cli import app
+from chassisopt.progress import Reporter, format_seconds, task, time_left, track
+from chassisopt.study.stages import stage_times
+
+from conftest import small_quarter_car_text, write_study
+
+
+def test_time_left_is_the_rate_so_far_applied_to_the_work_left():
+    assert time_left(10.0, 25, 100) == pytest.approx(30.0)
+    assert time_left(10.0, 0, 100) != time_left(10.0, 0, 100)  # NaN before any unit is done
+    assert [format_seconds(s) for s in (4.24, 42.4, 192.0, 3900.0)] == ["4.2 s", "42 s", "3 min 12 s", "1 h 05 min"]
+
+
+def test_plain_lines_say_count_share_and_time_left_and_nothing_without_a_reporter(capsys):
+    with task("simulate", 10, unit="evaluations") as t:  # no reporter installed: silent
+        t.advance(5)
+    assert capsys.readouterr() == ("", "")
+    out = io.StringIO()
+    with Reporter(out, rich=False, interval=0.0):
+        with task("simulate", 10, unit="evaluations", start=2) as t:
+            t.update(6, failed=1)
+        for _ in track("fit", ["linear", "kriging"], unit="surrogate kinds"):
+            pass
+    lines = out.getvalue().splitlines()
+    assert lines[0].startswith("simulate: 6/10 evaluations (60 %), 1 failed, about ") and lines[0].endswith(" left")
+    assert lines[1].startswith("simulate: 6/10 evaluations (60 %), 1 failed, done in ")
+    assert lines[2].startswith("fit: 0/2 surrogate kinds (0 %), linear")
+    assert lines[-1].startswith("fit: 2/2 surrogate kinds (100 %), kriging, done in ")
+
+
+def test_a_run_stores_each_stage_time_and_the_cli_shows_them(tmp_path):
+    file = write_study(tmp_path, small_quarter_car_text("qc-times"))
+    result = CliRunner().invoke(app, ["run", str(file), "--until", "fit"])
+    assert result.exit_code == 0, result.output
+    # every long stage said where it was, in plain lines (the runner's stderr is no terminal)
+    assert "simulate: " in result.output and "fit: " in result.output and "done in" in result.output
+    assert "Wall time of each stage" in result.output and "in this run" in result.output
+    assert "2 running conditions" in result.output
+    with Study.open(file).store(readonly=True) as store:
+        times = stage_times(store)
+    assert {"simulate", "reduce", "fit"} <= set(times) and all(t["seconds"] >= 0 for t in times.values())
+    status = CliRunner().invoke(app, ["status", str(file)])
+    assert status.exit_code == 0, status.output
+    assert "{" not in status.output and "'" not in status.output, status.output
+    assert f"fit done ({format_seconds(times['fit']['seconds'])})" in status.output
+    assert "designs: reference 1, train 32, validation 16" in status.output
