@@ -114,6 +114,45 @@ def test_the_optimising_search_reaches_the_boundary_front(finished):
     assert set(res.refined) <= set(ver.rows.tolist())
 
 
+def test_the_decision_chooses_among_the_verified_and_the_rounds_exact_designs(finished):
+    from chassisopt.decide import improvements
+    from chassisopt.objectives import feasible, orient
+    from chassisopt.pareto import nondominated
+    from chassisopt.study.rounds import decision_designs
+
+    study, _ = finished
+    ver, dec = study.record("verify"), study.record("decide")
+    with study.store(readonly=True) as store:
+        X, Y, ok, Y_every = decision_designs(study, store, ver.X, ver.Y_exact, ver.ok)
+        outputs, objectives = study.surrogate_outputs(store), study.kept_objectives(store)
+        _, y_ref, _ = study.exact(store, "reference", outputs)
+    n_verify = len(ver.X)
+    # the verified designs first, unchanged, then the rounds' designs not verified already
+    assert np.array_equal(X[:n_verify], ver.X) and np.array_equal(Y[:n_verify], ver.Y_exact)
+    assert n_verify < len(X) <= n_verify + 16 and Y_every.shape == (len(X), 2)
+    roles, _, X_run, _, _, _ = study.results()
+    infill_X = X_run[[r.startswith("infill_") for r in roles]]
+    assert all(np.isclose(infill_X, x).all(axis=1).any() for x in X[n_verify:])
+    # the balanced pick (the study's default) and the best mean improvement, over the front of them all
+    rows = np.flatnonzero(feasible(study.constraints(), X, Y, outputs, study.space.names, ok))
+    rows = rows[nondominated(orient(Y[rows], outputs, objectives), keep_duplicates=True)]
+    imp = improvements(Y[rows], y_ref[0], outputs, objectives)
+    assert dec.pick == "balanced"
+    assert dec.chosen_row == rows[int(np.nanargmax(imp.min(axis=1)))]
+    assert dec.balanced_row == rows[int(np.nanargmax(imp.mean(axis=1)))]
+    assert dec.x_chosen == dict(zip(study.space.names, map(float, X[dec.chosen_row])))
+    assert dec.rows[0]["design"] == pytest.approx(Y_every[dec.chosen_row][0])
+    # the rounds' designs are on ZDT1's boundary front: here one of the two picks is one of them
+    assert max(dec.chosen_row, dec.balanced_row) >= n_verify
+    # the readers show a pick from the rounds: flagged when verified, its exact values either way
+    from chassisopt.report import StudyReader, query
+
+    with StudyReader(study) as r:
+        frame, chosen = query.verified(r), query.chosen_design(r)
+    assert len(frame) == n_verify and frame["chosen"].sum() == (dec.chosen_row < n_verify)
+    assert chosen["indexes"] == {n: pytest.approx(v) for n, v in zip(outputs, Y[dec.chosen_row])}
+
+
 def test_a_study_file_without_infill_keeps_the_one_shot_path(tmp_path):
     study = Study.open(_study(tmp_path, budget=0, method="sample"))
     study.run(until="search")

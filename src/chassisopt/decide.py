@@ -328,7 +328,8 @@ def decide(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, y_ref: np.ndarray, name
     Parameters
     ----------
     X : ndarray of shape (n, n_vars)
-        The verified designs.
+        The exact designs to choose from: in a study, the verified ones, then the infill
+        rounds' (:func:`chassisopt.study.rounds.decision_designs`); the record's rows are rows of *X*.
     Y : ndarray of shape (n, len(names))
         Their exact values of the surrogate outputs.
     ok : ndarray of shape (n,), bool

@@ -444,11 +444,13 @@ def verified(r: StudyReader) -> pd.DataFrame | None:
     for flags in ("chosen", "balanced", "knee"):
         frame[flags] = False
     if dec is not None:
+        # rows past the verified designs are the infill rounds' exact designs, not in this frame
         for row, k in dec.k_optimality.items():
-            kopt[int(row)] = k
-        frame.loc[dec.chosen_row, "chosen"] = True
-        frame.loc[dec.balanced_row, "balanced"] = True
-        frame.loc[dec.knee_row, "knee"] = True
+            if int(row) < len(frame):
+                kopt[int(row)] = k
+        for flag, row in (("chosen", dec.chosen_row), ("balanced", dec.balanced_row), ("knee", dec.knee_row)):
+            if row < len(frame):
+                frame.loc[row, flag] = True
     frame["k_optimality"] = kopt
     return frame
 
@@ -513,7 +515,11 @@ def chosen_design(r: StudyReader) -> dict | None:
     x = np.array([dec.x_chosen[n] for n in r.space.names])
     full = _full_design(r.model, x)
     outputs = list(ver.outputs) if ver is not None else []
-    y = ver.Y_exact[dec.chosen_row] if ver is not None else []
+    if ver is not None and dec.chosen_row < len(ver.Y_exact):
+        y = ver.Y_exact[dec.chosen_row]
+    else:  # an infill round's design: its exact values are those of its improvement table
+        by_name = {row["objective"]: row["design"] for row in dec.rows}
+        y = [by_name.get(n, np.nan) for n in outputs]
     return {"study": r.study.spec.study.name, "model": r.study.spec.study.model, "pick": dec.pick,
             "verified_row": dec.chosen_row, "varied": list(r.space.names), "values": full,
             "units": _full_units(r.model), "indexes": dict(zip(outputs, map(float, y))),

@@ -30,7 +30,7 @@ from ..surrogates import SurrogateSet, make_surrogate, surrogate_class
 if TYPE_CHECKING:
     from .study import Study
 
-__all__ = ["run_infill", "refit_chosen", "infill_folder", "finished_rounds", "surrogates_path"]
+__all__ = ["run_infill", "refit_chosen", "infill_folder", "finished_rounds", "surrogates_path", "decision_designs"]
 
 _FORMAT = 1
 
@@ -225,3 +225,51 @@ def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
     return InfillRecord(budget=spec.budget, per_round=spec.per_round, stopped=stopped, n_rounds=len(rounds),
                         n_added=state.n_runs - state.n_initial, rounds=rounds,
                         seconds=time.perf_counter() - start)
+
+
+def decision_designs(study: "Study", store: Store, X_verify: np.ndarray, Y_verify: np.ndarray,
+                     ok_verify: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every exact design the decision chooses from: the verified ones, then the infill rounds' own.
+
+    The infill rounds ran their designs through the exact model like the ``verify`` stage
+    did, so the decision may pick any of them; their rows follow the verified designs',
+    round by round (a design already verified is not repeated). Without finished rounds
+    the designs are the verified ones alone, unchanged.
+
+    Parameters
+    ----------
+    X_verify : ndarray of shape (n_verify, n_vars)
+    Y_verify : ndarray of shape (n_verify, n_outputs)
+        Their exact values of the surrogate outputs.
+    ok_verify : ndarray of shape (n_verify,) of bool
+
+    Returns
+    -------
+    (X, Y, ok, Y_every)
+        ``X`` of shape (n, n_vars), ``Y`` of shape (n, n_outputs), ``ok`` of shape (n,) and
+        ``Y_every`` of shape (n, n_indexes): every index of the model, NaN where it failed.
+    """
+    names = list(study.model.index_names)
+    cols = [names.index(n) for n in study.surrogate_outputs(store)]
+    layout = [(c.name, len(c.indexes)) for c in study.model.conditions]
+    fp = study.model.fingerprint()
+    _, keys, _, Y_stored, _, _ = store.table(layout, "verify")
+    by_key = dict(zip(keys, Y_stored))
+    seen = [design_key(fp, x) for x in X_verify]
+    Y_every = [by_key.get(k, np.full(len(names), np.nan)) for k in seen]
+    X_out, Y_out, ok_out = [np.asarray(X_verify, float)], [np.asarray(Y_verify, float)], [np.asarray(ok_verify, bool)]
+    st = store.stage("infill")
+    n_rounds = int(st[1].get("n_rounds", 0)) if st is not None and st[0] == "done" else 0
+    known = set(seen)
+    for r in range(n_rounds):
+        _, rkeys, rX, rY, status, _ = store.table(layout, f"infill_{r:03d}")
+        fresh = [i for i, k in enumerate(rkeys) if k not in known]
+        known.update(rkeys)
+        if not fresh:
+            continue
+        X_out.append(rX[fresh])
+        Y_out.append(rY[fresh][:, cols])
+        ok_out.append(np.array([status[i] == "ok" for i in fresh], dtype=bool))
+        Y_every.extend(rY[i] for i in fresh)
+    Y_all = np.array(Y_every, dtype=float).reshape(-1, len(names))
+    return np.vstack(X_out), np.vstack(Y_out), np.concatenate(ok_out), Y_all

@@ -47,7 +47,7 @@ from ..surrogates import compare_surrogates
 from ..verify import select_for_verification, verify_front
 from ..front import optimise_front
 from .build import code_digest
-from .rounds import run_infill
+from .rounds import decision_designs, run_infill
 
 from .results import StageResult
 
@@ -240,17 +240,13 @@ def _decide(study: "Study", store: Store, **_: object) -> DecisionRecord:
         raise ConfigError(f"{study.path}: the reference design failed in the exact model; no comparison possible")
     d = study.spec.decide
     # every index of the verified designs and of the reference, for tables that show them all
+    # the verified designs and the infill rounds' exact designs, the verified ones first
+    X, Y, ok, Y_all = decision_designs(study, store, ver.X, ver.Y_exact, ver.ok)
     names = list(study.model.index_names)
-    layout = [(c.name, len(c.indexes)) for c in study.model.conditions]
-    _, keys, _, Y_stored, _, _ = store.table(layout, "verify")
-    by_key = dict(zip(keys, Y_stored))
-    fp = study.model.fingerprint()
-    Y_all = np.array([by_key.get(design_key(fp, x), np.full(len(names), np.nan)) for x in ver.X])
     _, y_ref_all, _ = study.exact(store, "reference", names)
     reduction = study.read(ReductionRecord, store=store)
-    every = (Y_all.reshape(len(ver.X), len(names)), y_ref_all[0], names, study.objectives(),
-             reduction.represented_by)
-    return decide(ver.X, ver.Y_exact, ver.ok, Y_ref[0], outputs, study.space.names, study.kept_objectives(store),
+    every = (Y_all, y_ref_all[0], names, study.objectives(), reduction.represented_by)
+    return decide(X, Y, ok, Y_ref[0], outputs, study.space.names, study.kept_objectives(store),
                   study.constraints(), {f: idx.unit for f, idx in study.model.indexes}, pick=d.pick, index=d.index,
                   weights=d.weights, reference=d.reference, every=every, where=study.path)
 
