@@ -167,3 +167,51 @@ def test_a_hypervolume_that_falls_is_never_taken_for_convergence():
     # the same round from the true state stops on that loose criterion
     result, _ = infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4, stop=loose, **FAST)
     assert 0 <= result.hypervolume_gain < 100.0 and result.stop
+
+
+#: 31 objectives of 3 variables, each the squared distance to its own point of the cube: a front at any size
+CENTRES = np.random.default_rng(7).random((31, 3))
+MANY_NAMES = tuple(f"d{k}" for k in range(31))
+MANY_OBJECTIVES = tuple(Objective(n) for n in MANY_NAMES)
+
+
+def evaluate_many(X):
+    Y = ((X[:, None, :] - CENTRES[None, :, :]) ** 2).sum(axis=2)
+    return Y, np.ones(len(X), bool)
+
+
+def test_front_scores_are_what_the_balanced_and_the_mean_pick_reach():
+    from chassisopt.infill import front_scores
+
+    N = np.array([[0.0, 1.0, 0.5], [0.4, 0.4, 0.4], [0.9, 0.0, 0.0]])
+    assert front_scores(N) == (pytest.approx(0.4), pytest.approx(0.3))
+    assert front_scores(np.empty((0, 3))) == (np.inf, np.inf)
+
+
+def test_at_31_objectives_the_rounds_stop_on_what_the_decision_reaches():
+    X = design_of_experiments(MODEL.space, 32, rng=0).train
+    Y, ok = evaluate_many(X)
+    fast = dict(FAST, n_generations=5)
+    fit = kriging_fit(MODEL.space, n_restarts=0, hyperparameters="shared")
+    # no hypervolume can stop these rounds (a gain is never below 0): the decision's scores do
+    lenient = StopCriterion(hypervolume_gain=0.0, verification_error=1e6, score_gain=1.0)
+    res = infill(evaluate_many, X, Y, ok, fit, MODEL.space, MANY_NAMES, MANY_OBJECTIVES, budget=12, per_round=4,
+                 stop=lenient, rng=1, **fast)
+    first = res.rounds[0]
+    assert res.stopped == "criterion" and len(res.rounds) == 1 and first.stop
+    assert np.isfinite([first.balanced_score, first.mean_score]).all() and 0 <= first.score_gain < 1.0
+    assert "balanced" in first.to_text() and "hypervolume" not in first.to_text()
+    # the scores are those of the verified front, on the objectives normalised by the initial one
+    from chassisopt.infill import front_scores
+
+    st = res.state
+    rows = verified_front(st.X, st.Y, st.ok, MODEL.space, MANY_NAMES, MANY_OBJECTIVES)
+    N = (st.Y[rows] - st.lower) / (st.upper - st.lower)
+    assert front_scores(N) == (first.balanced_score, first.mean_score)
+    # a score never rises, so a criterion of 0 spends the budget
+    strict = StopCriterion(hypervolume_gain=1.0, verification_error=1e6, score_gain=0.0)
+    res = infill(evaluate_many, X, Y, ok, fit, MODEL.space, MANY_NAMES, MANY_OBJECTIVES, budget=8, per_round=4,
+                 stop=strict, rng=1, **fast)
+    assert res.stopped == "budget" and len(res.rounds) == 2 and not any(r.stop for r in res.rounds)
+    scores = [(r.balanced_score, r.mean_score) for r in res.rounds]
+    assert all(b[0] <= a[0] and b[1] <= a[1] for a, b in itertools.pairwise(scores))

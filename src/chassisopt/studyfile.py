@@ -316,6 +316,9 @@ class InfillStopSpec(_Strict):
                                     "grows by less than this share over a round ...")
     verification_error: float = Field(1.0, ge=0.0, description="... and the round's designs were predicted "
                                       "within this mean |error| (% of each index's range over the exact runs)")
+    score_gain: float = Field(0.005, ge=0.0, le=1.0, description="beyond 4 objectives, instead of the "
+                              "hypervolume: what the balanced and the mean pick reach on the verified front "
+                              "improves by less than this share of the initial front's range over a round")
 
 
 class InfillSpec(_Strict):

@@ -31,7 +31,9 @@ the predicted and verified fronts agree (:class:`StopCriterion`):
    recent hypervolume gain per design (between a quarter and three quarters);
 5. run the batch exactly, add it, and measure the round: hypervolume of the
    verified front and the verification error of the batch (what the round's
-   surrogates predicted for the designs it ran, against the exact values).
+   surrogates predicted for the designs it ran, against the exact values);
+   beyond 4 objectives the front is measured by what the decision would reach
+   on it (:func:`front_scores`) instead of a hypervolume.
 
 A round depends only on the data before it (:class:`InfillState`: arrays, the
 normalisation fixed at the start, the seed, the warm-start values, the sources'
@@ -42,8 +44,8 @@ rounds one by one gives what the loop gives.
 
 from .batch import kriging_fit
 from .loop import infill, infill_round
-from .state import (EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult, StopCriterion, start_infill,
-                    verified_front)
+from .state import (EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult, StopCriterion,
+                    front_scores, start_infill, verified_front)
 
 __all__ = [
     "InfillResult",
@@ -55,6 +57,7 @@ __all__ = [
     "kriging_fit",
     "start_infill",
     "verified_front",
+    "front_scores",
     "FitFunction",
     "EvaluateFunction",
 ]

@@ -18,8 +18,8 @@ from ..space import DesignSpace
 from ..verify import select_for_verification
 from .batch import _choose, _has_std, _local_share, _local_steps, _Optimistic, _smoothed
 from .state import (_POOL_PER_DESIGN, EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult,
-                    StopCriterion, _feasible, _normalised_hypervolume, _state_hypervolume, start_infill,
-                    verified_front)
+                    StopCriterion, _EXACT_HV_MAX_OBJECTIVES, _feasible, _normalised_hypervolume, _state_front,
+                    front_scores, start_infill, verified_front)
 
 
 def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunction, space: DesignSpace,
@@ -154,12 +154,21 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     span = np.ptp(Y_all[ok_all], axis=0)
     span = np.where(span > 0, span, 1.0)
     error = float(np.mean(np.abs(Y_pred[ok_new] - Y_new[ok_new]) / span) * 100.0) if ok_new.any() else np.inf
-    hv = _state_hypervolume(X_all, Y_all, ok_all, space, index_names, objectives, constraints, state.lower,
-                            state.upper)
+    after_N = _state_front(X_all, Y_all, ok_all, space, index_names, objectives, constraints, state.lower,
+                           state.upper)
+    hv = _normalised_hypervolume(after_N)
     gain = (hv - state.hypervolume) / state.hypervolume if state.hypervolume > 0 else (np.inf if hv > 0 else 0.0)
-    # the verified front only grows, so its hypervolume cannot fall: a fall, or a front with no volume
-    # inside the reference box, is the many-objective Monte Carlo estimate failing, never convergence
-    halt = bool(hv > 0 and 0.0 <= gain < stop.hypervolume_gain and error < stop.verification_error)
+    scores, scores_before = front_scores(after_N), front_scores(front_N)
+    with np.errstate(invalid="ignore"):  # inf - inf: still no feasible design
+        fall = np.nan_to_num(np.subtract(scores_before, scores), nan=0.0)
+    score_gain = float(fall.max())
+    if len(objectives) <= _EXACT_HV_MAX_OBJECTIVES:
+        # the verified front only grows, so its hypervolume cannot fall: a fall, or a front with no volume
+        # inside the reference box, is a failed estimate, never convergence
+        converged = hv > 0 and 0.0 <= gain < stop.hypervolume_gain
+    else:  # a Monte Carlo hypervolume is mostly zero there: the decision's scores, which cannot rise
+        converged = bool(np.isfinite(scores).all()) and score_gain < stop.score_gain
+    halt = bool(converged and error < stop.verification_error)
     # each design's own gain over the front before the round, for the next round's split of the batch
     feasible_new = ok_new & _feasible(X_new, np.where(ok_new[:, None], Y_new, np.nan), index_names, space,
                                       constraints)
@@ -172,7 +181,9 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     result = RoundResult(round=state.rounds_done, X_added=X_new, Y_added=Y_new, ok_added=ok_new,
                          Y_predicted=Y_pred, n_runs=X_all.shape[0], hypervolume=hv, hypervolume_gain=float(gain),
                          verification_error=error, stop=halt, n_local=int(is_local.sum()),
-                         seconds=time.perf_counter() - start, fit_seconds=fit_seconds, search_seconds=search_seconds)
+                         seconds=time.perf_counter() - start, fit_seconds=fit_seconds, search_seconds=search_seconds,
+                         balanced_score=scores[0], mean_score=scores[1], score_gain=score_gain,
+                         n_objectives=len(objectives))
     new_state = replace(state, X=X_all, Y=Y_all, ok=ok_all, rounds_done=state.rounds_done + 1, hypervolume=hv,
                         warm=warm, source_gain=source_gain)
     return result, new_state

@@ -29,17 +29,23 @@ _POOL_PER_DESIGN = 16  # candidates kept per design to choose
 class StopCriterion:
     """When the predicted and verified fronts agree.
 
-    Rounds stop when, over one round, the verified front's hypervolume grows
-    by less than *hypervolume_gain* (a share of its value) **and** the batch's
-    verification error is below *verification_error* (% of each index's range
-    over the exact runs).
+    Rounds stop when, over one round, the verified front improves by less than a
+    set amount **and** the batch's verification error is below
+    *verification_error* (% of each index's range over the exact runs). Up to 4
+    objectives the improvement is the growth of the verified front's hypervolume,
+    as a share of its value (*hypervolume_gain*). Beyond, where a hypervolume is
+    too costly to compute and a Monte Carlo estimate of it is mostly zero, it is
+    the fall of the front's two decision scores (:func:`front_scores`: what the
+    balanced and the mean pick would reach), in shares of the initial front's
+    range (*score_gain*).
     """
 
     hypervolume_gain: float = 0.005
     verification_error: float = 1.0
+    score_gain: float = 0.005
 
     def __post_init__(self) -> None:
-        for name in ("hypervolume_gain", "verification_error"):
+        for name in ("hypervolume_gain", "verification_error", "score_gain"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                 raise ConfigError(f"infill.stop.{name}: must be a non-negative number, got {v!r}")
@@ -113,6 +119,10 @@ class RoundResult:
         Growth over the round as a share of the value before (inf from 0).
     verification_error : float
         Mean |predicted - exact| of the batch, in % of each index's range over the exact runs.
+    balanced_score, mean_score : float
+        Of the verified front after the round (:func:`front_scores`; lower is better).
+    score_gain : float
+        The larger fall of the two scores over the round (inf from a front with no design).
     stop : bool
         The stop criterion holds.
     n_local : int
@@ -136,14 +146,22 @@ class RoundResult:
     seconds: float
     fit_seconds: float = 0.0
     search_seconds: float = 0.0
+    balanced_score: float = float("nan")
+    mean_score: float = float("nan")
+    score_gain: float = float("nan")
+    n_objectives: int = 0
 
     @property
     def n_added(self) -> int:
         return int(self.X_added.shape[0])
 
     def to_text(self) -> str:
-        return (f"round {self.round}: {self.n_added} designs run ({self.n_runs} in all), verified-front "
-                f"hypervolume {self.hypervolume:.4f} ({100 * self.hypervolume_gain:+.2f} %), verification "
+        if self.n_objectives > _EXACT_HV_MAX_OBJECTIVES:
+            front = (f"verified-front scores {self.balanced_score:.4f} balanced, {self.mean_score:.4f} mean "
+                     f"({-100 * self.score_gain:+.2f} % of the initial range)")
+        else:
+            front = f"verified-front hypervolume {self.hypervolume:.4f} ({100 * self.hypervolume_gain:+.2f} %)"
+        return (f"round {self.round}: {self.n_added} designs run ({self.n_runs} in all), {front}, verification "
                 f"error {self.verification_error:.2f} %, {self.seconds:.1f} s")
 
 
@@ -205,12 +223,40 @@ def _normalised_hypervolume(N: np.ndarray) -> float:
     return float(dominated.mean() * np.prod(_REFERENCE - lo))
 
 
-def _state_hypervolume(X, Y, ok, space, index_names, objectives, constraints, lower, upper) -> float:
+def front_scores(N: np.ndarray) -> tuple[float, float]:
+    """What the decision would reach on a front, at any number of objectives.
+
+    Parameters
+    ----------
+    N : ndarray of shape (n_designs, n_objectives)
+        Oriented objectives normalised by the initial front (0 at its ideal point,
+        1 at its nadir in every objective).
+
+    Returns
+    -------
+    (balanced, mean) : (float, float)
+        The least, over the designs, of their largest normalised objective (the
+        achievement toward the ideal point that the balanced pick maximises, with
+        the initial front's ranges as scales) and of their mean normalised
+        objective (the mean pick's criterion). Lower is better; both can only fall
+        as designs are added; inf for no design.
+    """
+    if N.shape[0] == 0:
+        return float("inf"), float("inf")
+    return float(N.max(axis=1).min()), float(N.mean(axis=1).min())
+
+
+def _state_front(X, Y, ok, space, index_names, objectives, constraints, lower, upper) -> np.ndarray:
+    """The verified front on the normalised objectives."""
     rows = verified_front(X, Y, ok, space, index_names, objectives, constraints)
     if rows.size == 0:
-        return 0.0
-    F = orient(Y[rows], index_names, objectives)
-    return _normalised_hypervolume((F - lower) / (upper - lower))
+        return np.empty((0, len(objectives)))
+    return (orient(Y[rows], index_names, objectives) - lower) / (upper - lower)
+
+
+def _state_hypervolume(X, Y, ok, space, index_names, objectives, constraints, lower, upper) -> float:
+    return _normalised_hypervolume(_state_front(X, Y, ok, space, index_names, objectives, constraints, lower,
+                                                upper))
 
 
 def start_infill(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, space: DesignSpace, index_names: Sequence[str],

@@ -150,6 +150,8 @@ def _round_info(result: RoundResult) -> dict:
     return {"round": result.round, "n_added": result.n_added, "n_ok": int(result.ok_added.sum()),
             "n_runs": result.n_runs, "hypervolume": float(result.hypervolume),
             "hypervolume_gain": float(result.hypervolume_gain), "verification_error": float(result.verification_error),
+            "balanced_score": float(result.balanced_score), "mean_score": float(result.mean_score),
+            "score_gain": float(result.score_gain),
             "stop": bool(result.stop), "seconds": float(result.seconds), "fit_seconds": float(result.fit_seconds),
             "search_seconds": float(result.search_seconds)}
 
@@ -206,7 +208,7 @@ def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
         X0a, Y0a = np.vstack(X0), np.vstack(Y0)
         state = start_infill(X0a, Y0a, np.ones(len(X0a), bool), space, names, objectives, constraints,
                              rng=study.spec.study.seed)
-    stop = StopCriterion(spec.stop.hypervolume_gain, spec.stop.verification_error)
+    stop = StopCriterion(spec.stop.hypervolume_gain, spec.stop.verification_error, spec.stop.score_gain)
     stopped = "criterion" if rounds and rounds[-1]["stop"] else "budget"
     while stopped != "criterion" and state.n_runs - state.n_initial < spec.budget:
         n = min(spec.per_round, spec.budget - (state.n_runs - state.n_initial))
