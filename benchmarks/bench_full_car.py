@@ -1,4 +1,4 @@
-"""Full-car ride model: 1000 designs x 9 ride conditions, and the batch RK4 against solve_ivp.
+"""Full-car ride model: 1000 designs x 11 ride conditions, and the batch RK4 against solve_ivp.
 
 What it prints:
 
@@ -343,7 +343,7 @@ def _law_shape_ceiling(model: FullCarRide, sweep, largest: np.ndarray, beyond: n
         rows.append(f"| `{b}` | {1e3 * x:.2f} mm | {1e3 * longest[b]:.0f} ms | {progressive:.0f} N | {swing:.0f} N | "
                     f"{100 * best[f'{b}_stiffness']:.2f} % | {100 * best[f'{b}_linear_limit']:.2f} % | "
                     f"{100 * best[f'{b}_exponent']:.2f} % |")
-    noise = [j for j, name in enumerate(sweep.indexes) if name.endswith("interior_noise_rms")]
+    noise = [j for j, name in enumerate(sweep.indexes) if name.endswith("interior_noise_force_rms")]
     z_noise = {v: 100 * sweep.change[i, noise].max() for i, v in enumerate(sweep.variables)
                if v.endswith("_z_stiffness")}
     window = max(float(c.parameters["duration"]) for c in model.conditions if c.parameters["kind"] != "rough")
