@@ -431,8 +431,10 @@ def main() -> None:
             "# Full-car ride model: one-at-a-time sweep of the 36 design variables",
             "",
             "Each of the 36 design variables is set to its lower and to its upper bound with every other",
-            "variable at the reference (73 designs x 9 ride conditions); the table gives the largest relative",
-            "change of any of the 32 indexes against the reference design, and which index it is.",
+            f"variable at the reference ({2 * len(model.space) + 1} designs x {len(model.conditions)} ride "
+            "conditions); the table gives the largest relative",
+            f"change of any of the {len(model.index_names)} indexes against the reference design, and which "
+            "index it is.",
             "A variable is inert if it moves no index by 1 % or more.",
             "",
             "Made with `PYTHONPATH=src python benchmarks/bench_full_car.py --n 0 --n-ivp 0 --sweep-doc "

@@ -29,11 +29,12 @@ def short() -> FullCar:
     return FullCar(BodySuspensionParameters(ride=SHORT_RIDE, handling=SHORT_JTURN))
 
 
-def test_ten_conditions_forty_indexes():
+def test_twelve_conditions_forty_seven_indexes():
     model = build_builtin("full_car")
     assert isinstance(model, FullCar) and model.name == "full_car"
     assert [c.name for c in model.conditions] == [c[0] for c in CONDITIONS] + ["jturn_100"]
-    assert len(model.index_names) == 32 + len(JTURN_INDEXES) == 40
+    # 32 ride indexes of the seed's events, 7 of the two braking events, 8 of the J-turn
+    assert len(model.index_names) == 32 + 7 + len(JTURN_INDEXES) == 47
     senses = {full: i.sense for full, i in model.indexes}
     assert [f for f, s in senses.items() if s == "target"] == [f"jturn_100.{i.name}" for i in JTURN_INDEXES]
     assert model.owner("jturn_100") is model.handling and model.owner("rough_60") is model.ride
@@ -151,3 +152,20 @@ def test_example_spends_the_seeds_budget_of_exact_runs_the_recommended_way():
         c = spec.constraints[name]
         assert sorted((c.min, c.max)) == pytest.approx(sorted((0.95 * target, 1.05 * target)), rel=1e-5)
 
+
+
+def test_template_leaves_screened_variables_at_reference(tmp_path):
+    from chassisopt import templates
+
+    fixed = ("subframe_front_mount_z_stiffness", "lca_front_bushing_x_exponent")
+    # the ride model's template (the body-suspension one adds the J-turn and its reference run)
+    text = templates._without_variables(study_template("full_car_ride", n=16, validation=4), fixed)
+    assert "[variables.subframe_front_mount_z_stiffness]" not in text and "[variables.front_spring_stiffness]" in text
+    assert "#   lca_front_bushing_x_exponent" in text
+    path = tmp_path / "study.toml"
+    path.write_text(text, encoding="utf-8")
+    study = Study.open(path)
+    assert len(study.model.space) == 36 - len(fixed)
+    assert all(name not in study.model.space for name in fixed)
+    with pytest.raises(ConfigError, match="did you mean 'lca_front_bushing_x_exponent'"):
+        templates.body_suspension_study(n=16, at_reference=("lca_front_bushing_x_exponnt",))

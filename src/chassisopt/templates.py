@@ -6,7 +6,7 @@ import json
 import os
 from pathlib import Path
 
-from .errors import ConfigError
+from .errors import ConfigError, suggest
 from .registry import builtin_model
 from .simulate.base import Model
 from .studyfile import read_design_file
@@ -213,19 +213,47 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
 def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, validation: int = 100, candidates: int = 1_000_000,
                verify: int = 200, ride_slack: float = 0.05, jturn_slack: float = 0.05,
                executor: str = "processes", infill: int | None = None, per_round: int | None = None,
-               method: str = "optimise") -> str:
+               method: str = "optimise", at_reference: tuple[str, ...] = ()) -> str:
     """The body-suspension study file: ``chassisopt init full_car`` with the constraints of
     :func:`chassisopt.vehicle.body_suspension.reference_constraints` (the reference car simulated once).
 
     Defaults are the seed's set-up (1024 Sobol runs, 100 validation runs, 10^6
     candidates, 200 verified); ``examples/body_suspension.toml`` is this text
-    (``python scripts/body_suspension_example.py``).
+    (``python scripts/body_suspension_example.py``). The variables named in
+    *at_reference* are left out of the design space (a study keeps a variable it does not
+    list at the model's reference), as a user does with those that screening found inert.
+
+    Raises
+    ------
+    chassisopt.errors.ConfigError
+        For a name in *at_reference* that is not a variable of ``full_car``.
     """
     from .vehicle.body_suspension import FullCar, reference_constraints
 
+    _check_variable_names(at_reference, FullCar().space.names)
     text = study_template("full_car", name=name, n=n, validation=validation, candidates=candidates, verify=verify,
                           executor=executor, infill=infill, per_round=per_round, method=method)
+    if at_reference:
+        text = _without_variables(text, at_reference)
     head, tail = text.split("[constraints]\n", 1)
     tail = tail.split("\n\n", 1)[1]  # drop the template's commented example
     body = "\n".join(reference_constraints(FullCar(), ride_slack, jturn_slack))
     return f"{head}[constraints]\n{body}\n\n{tail}"
+
+
+def _check_variable_names(names: tuple[str, ...], valid: tuple[str, ...]) -> None:
+    unknown = [v for v in names if v not in valid]
+    if unknown:
+        raise ConfigError(f"body_suspension_study: at_reference: {unknown[0]!r} is not a variable of full_car"
+                          f"{suggest(unknown[0], valid)}")
+
+
+def _without_variables(text: str, names: tuple[str, ...]) -> str:
+    """*text* (a study template) without the ``[variables.<name>]`` tables of *names*, and a comment listing them."""
+    blocks = text.split("\n\n")
+    kept = [b for b in blocks if not any(b.startswith(f"[variables.{v}]\n") for v in names)]
+    note = ("# Left at the reference car's values (screening, docs/full_car_sweep.md and docs/handling_sweep.md: "
+            "no index moves by 1 % over their ranges):\n" + "\n".join(f"#   {v}" for v in names))
+    first = next(i for i, b in enumerate(kept) if b.startswith("[variables."))
+    kept.insert(first, note)
+    return "\n\n".join(kept)
