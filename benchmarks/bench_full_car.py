@@ -1,4 +1,4 @@
-"""Full-car ride model: 1000 designs x 9 ride conditions, and the batch RK4 against solve_ivp.
+"""Full-car ride model: 1000 designs x 11 ride conditions, and the batch RK4 against solve_ivp.
 
 What it prints:
 
@@ -343,7 +343,7 @@ def _law_shape_ceiling(model: FullCarRide, sweep, largest: np.ndarray, beyond: n
         rows.append(f"| `{b}` | {1e3 * x:.2f} mm | {1e3 * longest[b]:.0f} ms | {progressive:.0f} N | {swing:.0f} N | "
                     f"{100 * best[f'{b}_stiffness']:.2f} % | {100 * best[f'{b}_linear_limit']:.2f} % | "
                     f"{100 * best[f'{b}_exponent']:.2f} % |")
-    noise = [j for j, name in enumerate(sweep.indexes) if name.endswith("interior_noise_rms")]
+    noise = [j for j, name in enumerate(sweep.indexes) if name.endswith("interior_noise_force_rms")]
     z_noise = {v: 100 * sweep.change[i, noise].max() for i, v in enumerate(sweep.variables)
                if v.endswith("_z_stiffness")}
     window = max(float(c.parameters["duration"]) for c in model.conditions if c.parameters["kind"] != "rough")
@@ -431,8 +431,10 @@ def main() -> None:
             "# Full-car ride model: one-at-a-time sweep of the 36 design variables",
             "",
             "Each of the 36 design variables is set to its lower and to its upper bound with every other",
-            "variable at the reference (73 designs x 9 ride conditions); the table gives the largest relative",
-            "change of any of the 32 indexes against the reference design, and which index it is.",
+            f"variable at the reference ({2 * len(model.space) + 1} designs x {len(model.conditions)} ride "
+            "conditions); the table gives the largest relative",
+            f"change of any of the {len(model.index_names)} indexes against the reference design, and which "
+            "index it is.",
             "A variable is inert if it moves no index by 1 % or more.",
             "",
             "Made with `PYTHONPATH=src python benchmarks/bench_full_car.py --n 0 --n-ivp 0 --sweep-doc "
