@@ -54,3 +54,56 @@ def test_a_run_stores_each_stage_time_and_the_cli_shows_them(tmp_path):
     assert "{" not in status.output and "'" not in status.output, status.output
     assert f"fit done ({format_seconds(times['fit']['seconds'])})" in status.output
     assert "designs: reference 1, train 32, validation 16" in status.output
+
+
+_SHORT_MODEL = """
+import numpy as np
+
+
+def evaluate(X):
+    return np.column_stack([X[:, 0] + X[:, 1], X[:, 0] * X[:, 2]])
+"""
+
+_SHORT_STUDY = """
+[study]
+name = "short"
+model = "python:short_model:evaluate"
+
+[variables.a]
+lower = 0.0
+upper = 1.0
+[variables.b]
+lower = 0.0
+upper = 1.0
+[variables.c]
+lower = 0.0
+upper = 1.0
+
+[indexes.f1]
+unit = "-"
+[indexes.f2]
+unit = "-"
+[indexes.f3]
+unit = "-"
+
+[doe]
+n = 16
+validation = 4
+
+[run]
+executor = "serial"
+"""
+
+
+def test_an_own_model_with_too_few_columns_is_said_in_one_line_before_the_design_of_experiments(tmp_path):
+    (tmp_path / "short_model.py").write_text(_SHORT_MODEL)
+    file = write_study(tmp_path, _SHORT_STUDY)
+    result = CliRunner().invoke(app, ["run", str(file)])
+    assert result.exit_code == 2, result.output
+    errors = [line for line in result.output.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and errors[0].startswith(f"error: {file}: study.model: on the reference design, ")
+    assert "returned shape (1, 2), expected (1, 3) for indexes f1, f2, f3" in errors[0], errors
+    assert "Traceback" not in result.output
+    # nothing of the design of experiments ran, and the wrong evaluation is not kept
+    with Study.open(file).store(readonly=True) as store:
+        assert store.status_counts() == {}

@@ -17,7 +17,7 @@ from typing import Optional
 import numpy as np
 import typer
 
-from .errors import ChassisoptError, ConfigError
+from .errors import ChassisoptError, ConfigError, StudyChangedError
 from .registry import BUILTIN_MODELS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -50,6 +50,29 @@ def _guard(fn):
                        err=True)
             raise typer.Exit(130) from None
     return wrapper
+
+
+#: the modules each extra of pyproject.toml brings, all imported by the commands that need it
+EXTRAS: dict[str, tuple[str, ...]] = {
+    "dashboard": ("dash", "flask", "werkzeug", "plotly", "matplotlib"),
+    "excel": ("openpyxl",),
+    "fmu": ("fmpy",),
+}
+
+
+def _require(extra: str, command: str) -> None:
+    """Import every module of *extra* up front; one line naming the extra to install when any is missing."""
+    import importlib
+
+    missing = []
+    for name in EXTRAS[extra]:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            missing.append(name)
+    if missing:
+        raise ConfigError(f"{command}: needs the {extra!r} extra ({', '.join(missing)} not installed): "
+                          f"pip install 'chassisopt[{extra}]'")
 
 
 def _open(study: Path, *, execute: bool = True):
@@ -233,7 +256,10 @@ def init_cmd(model: str = typer.Argument(..., help="built-in model name (see `ch
     file = path if path.suffix == ".toml" else path / "study.toml"
     if file.exists() and not force:
         raise ConfigError(f"{file}: already exists (use --force to overwrite)")
+    name = file.parent.name if file.name == "study.toml" else file.stem
     if reference is not None and reference.is_file():
+        # read the user's own file first: an error names it, and nothing is written before it reads
+        study_template(model, name=name, reference_from=reference.resolve(), study_folder=file.parent)
         # a copy beside the study file: the new study stays whole when the old report is rewritten
         copy = file.parent / "reference.toml"
         file.parent.mkdir(parents=True, exist_ok=True)
@@ -244,8 +270,7 @@ def init_cmd(model: str = typer.Argument(..., help="built-in model name (see `ch
 
             shutil.copyfile(reference, copy)
         reference = copy
-    text = study_template(model, name=file.parent.name if file.name == "study.toml" else file.stem,
-                          reference_from=reference, study_folder=file.parent)
+    text = study_template(model, name=name, reference_from=reference, study_folder=file.parent)
     file.parent.mkdir(parents=True, exist_ok=True)
     file.write_text(text, encoding="utf-8")
     typer.echo(f"wrote {file}; next: chassisopt run {file}")
@@ -283,12 +308,14 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
         try:
             report = s.run(executor=ex, batch_size=batch_size, timeout=timeout, on_batch=progress,
                            restart=restart, until=until, on_round=_print_round)
-        except ChassisoptError:
-            # a failed stage still leaves a report that says what is missing and why
-            if s.db_path.exists():
+        except ChassisoptError as exc:
+            # a failed stage still leaves a report that says what is missing and why (not a refused
+            # database: its report is the old results', possibly of the folder the study was copied from)
+            if s.db_path.exists() and not isinstance(exc, StudyChangedError):
                 with s.store(readonly=True) as store:
                     st = store.stage("report")
-                if st is not None and st[0] == "done":
+                if st is not None and st[0] == "done" and Path(st[1]["html"]).resolve().is_relative_to(
+                        s.folder.resolve()):
                     typer.echo(f"report (what is missing and why): {st[1]['html']}", err=True)
             raise
     if s.interrupted:
@@ -378,6 +405,8 @@ def export_cmd(study: Path = typer.Argument(..., help="study file or folder"),
         out = s.export(format, output)
         typer.echo(f"wrote {out}")
         return
+    if format == "xlsx":
+        _require("excel", "export --format xlsx")
     from .report import StudyReader, export_tables, write_design_file
 
     folder = output or s.folder / "export"
@@ -418,12 +447,9 @@ def dashboard_cmd(study: Path = typer.Argument(..., help="study folder or file (
                   allow_run: bool = typer.Option(False, "--allow-run", help="let Set up start `chassisopt run`")
                   ) -> None:
     """Set up, monitor and explore a study in the browser (read-only on the study; a token in the URL)."""
-    try:
-        from .dashboard import serve
-    except ModuleNotFoundError as exc:
-        if exc.name not in ("dash", "plotly", "flask", "werkzeug", "matplotlib"):
-            raise
-        raise ConfigError(f"dashboard: needs {exc.name!r}: pip install 'chassisopt[dashboard]'") from None
+    _require("dashboard", "dashboard")
+    from .dashboard import serve
+
     serve(study, host=host, port=port, allow_run=allow_run, echo=typer.echo)
 
 
@@ -550,23 +576,38 @@ def describe_cmd(target: str = typer.Argument(..., help="built-in model name, or
     from .registry import build_builtin
 
     path = Path(target)
+    study = None
     if target in BUILTIN_MODELS:
         model = build_builtin(target)
     elif path.exists():
-        model = _open(path, execute=False).model
+        study = _open(path, execute=False)
+        model = study.model
     else:
         from .registry import builtin_model
 
         builtin_model(target)  # the one-line error listing the valid names
         return
     inner = getattr(model, "model", model)  # a study restricts the built-in model to its variables
-    typer.echo(f"{inner.name}: {len(model.space)} design variables, {len(model.conditions)} running conditions, "
-               f"{len(model.index_names)} indexes")
+    typer.echo(f"{inner.name}: {len(model.space)} design variables, "
+               f"{_plural(len(model.conditions), 'running condition')}, {len(model.index_names)} indexes")
+    if study is not None:
+        roads = sorted({c.parameters["road_seed"] for c in model.conditions if "road_seed" in c.parameters})
+        typer.echo(f"  study seed {study.spec.study.seed} (the designs of experiments)"
+                   + (f"; rough road seed {', '.join(map(str, roads))} ([model.parameters] road_seed)"
+                      if roads else ""))
+    width = max((len(v.name) for v in model.space), default=0)
     for var in model.space:
-        typer.echo(f"  variable {var.name:<36s} [{var.unit}] {var.lower:g} to {var.upper:g}, "
+        typer.echo(f"  variable {var.name:<{width}s} [{var.unit}] {var.lower:g} to {var.upper:g}, "
                    f"reference {var.reference:g}")
+    width = max((len(c.name) for c in model.conditions), default=0)
     for cond in model.conditions:
-        typer.echo(f"  condition {cond.name}: {cond.description}")
+        typer.echo(f"  condition {cond.name + ':':<{width + 1}s} {cond.description}")
+    width = max((len(n) for n in model.index_names), default=0)
+    units = {f: i for f, i in model.indexes}
+    for name in model.index_names:
+        idx = units[name]
+        typer.echo(f"  index {name:<{width}s} [{idx.unit}] {idx.sense}" + (f": {idx.description}"
+                                                                           if idx.description else ""))
     if callable(getattr(inner, "describe", None)):
         x = None
         if inner is not model:

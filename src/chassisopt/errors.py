@@ -7,6 +7,7 @@ The tree::
     │   └── StudyFileError   a study file field, with the file, the field path and the value
     ├── SimulationError      a model could not be evaluated at all (not one failed row: those are data)
     ├── StoreError           the study database is missing, foreign or inconsistent
+    │   └── StudyChangedError  the study file changed what the stored results depend on (also a ConfigError)
     └── NotFittedError       a fitted object was used before ``fit``
 
 A failed *row* (a design that diverges, raises or returns NaN) is never an
@@ -24,6 +25,7 @@ __all__ = [
     "StudyFileError",
     "SimulationError",
     "StoreError",
+    "StudyChangedError",
     "NotFittedError",
     "suggest",
 ]
@@ -64,6 +66,13 @@ class SimulationError(ChassisoptError, RuntimeError):
 
 class StoreError(ChassisoptError, RuntimeError):
     """The study database is missing, belongs to another study, or is inconsistent."""
+
+
+class StudyChangedError(StoreError, ConfigError):
+    """The study file changed the variables, the design of experiments, the seed or the model of stored results.
+
+    Bad input as much as a database that cannot be used: the command line exits 2.
+    """
 
 
 class NotFittedError(ChassisoptError, RuntimeError):

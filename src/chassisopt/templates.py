@@ -75,7 +75,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "[study]",
         f'name = "{name or model_name.replace("_", "-")}"',
         f'model = "{model_name}"',
-        f"seed = {seed}                 # seeds the Sobol design and the random road",
+        f"seed = {seed}                 # seeds the Sobol design (the rough road: "
+        "[model.parameters] road_seed)",
         *([f"reference_from = {json.dumps(Path(reference_from).as_posix())}   # the reference design "
            "(a report's chosen.toml)"] if reference_from is not None else []),
         "",

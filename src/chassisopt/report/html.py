@@ -483,13 +483,14 @@ def write_report(study, *, output: str | Path | None = None, static: bool | None
     if not isinstance(study, Study):
         study = Study.open(study, execute=False)
     out = Path(output) if output is not None else study.folder / "report"
-    out.mkdir(parents=True, exist_ok=True)
     problems: list[str] = []
 
     def note(what: str, exc: Exception) -> None:
         problems.append(f"{what}: {type(exc).__name__}: {exc}")
 
     with q.StudyReader(study) as r:
+        # made once the study's database opened: a study not run yet leaves no empty folder behind
+        out.mkdir(parents=True, exist_ok=True)
         files = export_tables(r, out / "tables", formats, on_error=note)
         if (out / "chosen.toml").exists():
             (out / "chosen.toml").unlink()  # a stale choice from an earlier run must not be taken for this one

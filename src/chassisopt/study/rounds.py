@@ -23,6 +23,7 @@ import numpy as np
 
 from ..infill import InfillState, RoundResult, StopCriterion, infill_round, start_infill
 from ..errors import ConfigError
+from ..progress import task
 from ..records import FitRecord, InfillRecord
 from ..store import Store, design_key
 from ..surrogates import SurrogateSet, make_surrogate, surrogate_class
@@ -208,17 +209,19 @@ def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
                              rng=study.spec.study.seed)
     stop = StopCriterion(spec.stop.hypervolume_gain, spec.stop.verification_error)
     stopped = "criterion" if rounds and rounds[-1]["stop"] else "budget"
-    while stopped != "criterion" and state.n_runs - state.n_initial < spec.budget:
-        n = min(spec.per_round, spec.budget - (state.n_runs - state.n_initial))
-        result, state = infill_round(state, evaluate, fit, space, names, objectives, constraints, per_round=n,
-                                     stop=stop, kappa=spec.kappa, n_candidates=spec.candidates,
-                                     n_generations=spec.generations)
-        _save_state(folder, state, result, digest)
-        rounds.append(_round_info(result))
-        if on_round is not None:
-            on_round(rounds[-1])
-        if result.stop:
-            stopped = "criterion"
+    with task("infill", spec.budget, unit="infill runs", start=state.n_runs - state.n_initial) as progress:
+        while stopped != "criterion" and state.n_runs - state.n_initial < spec.budget:
+            n = min(spec.per_round, spec.budget - (state.n_runs - state.n_initial))
+            result, state = infill_round(state, evaluate, fit, space, names, objectives, constraints, per_round=n,
+                                         stop=stop, kappa=spec.kappa, n_candidates=spec.candidates,
+                                         n_generations=spec.generations)
+            _save_state(folder, state, result, digest)
+            rounds.append(_round_info(result))
+            progress.update(state.n_runs - state.n_initial, rounds=len(rounds))
+            if on_round is not None:
+                on_round(rounds[-1])
+            if result.stop:
+                stopped = "criterion"
     # the surrogates the search and the stages after it use: refitted on every exact run
     final, _ = fit(state.X[state.ok], state.Y[state.ok], state.warm)
     final.save(folder / "surrogates")

@@ -44,6 +44,7 @@ from ..robust import check_front
 from ..search import search
 from ..simulate.engine import BatchRecord, SimulationSummary, simulate
 from ..simulate.executors import Executor
+from ..simulate.function import FunctionModel
 from ..store import Store, design_key
 from ..surrogates import compare_surrogates
 from ..verify import select_for_verification, verify_front
@@ -129,7 +130,7 @@ def simulate_stored(study: "Study", store: Store, executor: Executor, batch_size
                     on_batch: Callable[[BatchRecord, int, int], None] | None, role: str | None = None
                     ) -> tuple[SimulationSummary, int]:
     """Stage 2 (and the exact runs of ``verify``): every missing evaluation of the stored designs of *role*."""
-    _, keys, X = store.designs(role)
+    roles, keys, X = store.designs(role)
     done = store.done()
     conditions = [c.name for c in study.model.conditions]
     unique = dict.fromkeys(keys)
@@ -139,10 +140,23 @@ def simulate_stored(study: "Study", store: Store, executor: Executor, batch_size
     name = "simulate" if role is None else f"simulate_{role}"
     store.set_stage(name, "running", total=total)
     start = time.perf_counter()
+    # a Python function model: the reference design first, alone and in this process, so that a function
+    # whose output has the wrong number of columns is said in one line before any design of experiments
+    # runs (and that evaluation is not stored)
+    first = [i for i, r in enumerate(roles) if r == "reference"] \
+        if role is None and isinstance(study.model, FunctionModel) else []
+    rest = [i for i in range(len(keys)) if i not in set(first)]
+    checking = True
 
     with task(name, total, unit="evaluations", start=skipped) as progress:
         def record(rec: BatchRecord) -> None:
             nonlocal finished, failed
+            if checking:
+                shape = [m for m, st in zip(rec.evaluation.message, rec.evaluation.status)
+                         if st != "ok" and "returned shape" in m]
+                if shape:
+                    raise ConfigError(f"{study.path}: study.model: on the reference design, {shape[0]}; give "
+                                      "one [indexes] table per column of the model's output, in order")
             store.put_evaluations(rec.condition, rec.keys, rec.evaluation.Y, rec.evaluation.status,
                                   rec.evaluation.message, rec.seconds)
             finished += len(rec.keys)
@@ -151,14 +165,30 @@ def simulate_stored(study: "Study", store: Store, executor: Executor, batch_size
             if on_batch is not None:
                 on_batch(rec, finished, total)
 
-        summary = simulate(study.model, X, keys, executor=executor, done=done,
-                           batch_size=batch_size or study.spec.run.batch_size,
-                           timeout=timeout if timeout is not None else study.spec.run.timeout,
-                           on_batch=record)
+        summary = SimulationSummary()
+        for rows in (first, rest) if first else (list(range(len(keys))),):
+            part_keys = [keys[i] for i in rows]
+            part = simulate(study.model, X[rows], part_keys, executor=None if checking and first else executor,
+                            done=done,
+                            batch_size=batch_size or study.spec.run.batch_size,
+                            timeout=timeout if timeout is not None else study.spec.run.timeout,
+                            on_batch=record)
+            summary = _merged(summary, part)
+            checking = False
+            done = done | {(k, c) for k in part_keys for c in conditions}
     store.set_stage(name, "done", total=total, **{f"n_{k}": v for k, v in store.status_counts().items()})
     if finished > skipped:
         record_time(store, name, time.perf_counter() - start)
     return summary, skipped
+
+
+def _merged(a: SimulationSummary, b: SimulationSummary) -> SimulationSummary:
+    """The counts of two simulations of one stage together."""
+    by_status = dict(a.by_status)
+    for k, v in b.by_status.items():
+        by_status[k] = by_status.get(k, 0) + v
+    return SimulationSummary(a.submitted + b.submitted, a.ok + b.ok, a.failed + b.failed, a.batches + b.batches,
+                             a.retried_batches + b.retried_batches, by_status)
 
 
 def _reduce(study: "Study", store: Store, **_: object) -> ReductionRecord:

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, TypeVar
 import numpy as np
 
 from ..doe import Design, design_of_experiments
-from ..errors import ChassisoptError, ConfigError, StoreError
+from ..errors import ChassisoptError, ConfigError, StudyChangedError
 from ..objectives import Constraint, Objective, constraints_from_spec, objectives_from_spec
 from ..records import StageRecord, record_class
 from ..simulate.engine import BatchRecord, SimulationSummary
@@ -122,7 +122,7 @@ class Study:
     def _check_store(self, store: Store) -> None:
         digest = store.get_meta("digest")
         if digest is not None and digest != self.digest():
-            raise StoreError(
+            raise StudyChangedError(
                 f"{self.db_path}: was made with other variables, DOE settings, seed or model parameters than "
                 f"{self.path} now has; run with --restart to move the old database aside and start again")
 
