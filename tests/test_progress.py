@@ -64,35 +64,13 @@ def evaluate(X):
     return np.column_stack([X[:, 0] + X[:, 1], X[:, 0] * X[:, 2]])
 """
 
-_SHORT_STUDY = """
-[study]
-name = "short"
-model = "python:short_model:evaluate"
-
-[variables.a]
-lower = 0.0
-upper = 1.0
-[variables.b]
-lower = 0.0
-upper = 1.0
-[variables.c]
-lower = 0.0
-upper = 1.0
-
-[indexes.f1]
-unit = "-"
-[indexes.f2]
-unit = "-"
-[indexes.f3]
-unit = "-"
-
-[doe]
-n = 16
-validation = 4
-
-[run]
-executor = "serial"
-"""
+_SHORT_STUDY = "\n".join([
+    '[study]\nname = "short"\nmodel = "python:short_model:evaluate"',
+    *(f"[variables.{v}]\nlower = 0.0\nupper = 1.0" for v in "abc"),
+    *(f'[indexes.{f}]\nunit = "-"' for f in ("f1", "f2", "f3")),
+    "[doe]\nn = 16\nvalidation = 4",
+    '[run]\nexecutor = "serial"',
+]) + "\n"
 
 
 def test_an_own_model_with_too_few_columns_is_said_in_one_line_before_the_design_of_experiments(tmp_path):
