@@ -437,16 +437,24 @@ def dashboard_cmd(study: Path = typer.Argument(..., help="study folder or file (
                   host: str = typer.Option("127.0.0.1", help="address to listen on; anything but loopback "
                                                             "prints a warning"),
                   port: int = typer.Option(8050, min=0, max=65535, help="port (0: any free port)"),
-                  allow_run: bool = typer.Option(False, "--allow-run", help="let Set up start `chassisopt run`")
+                  allow_run: bool = typer.Option(False, "--allow-run", help="let Set up start `chassisopt run`"),
+                  allow_host: Optional[list[str]] = typer.Option(None, "--allow-host", help="another name the "
+                                                                 "browser may use for this machine (repeatable; "
+                                                                 "the token is still needed)"),
                   ) -> None:
     """Set up, monitor and explore a study in the browser (read-only on the study; a token in the URL)."""
     try:
+        import waitress  # noqa: F401 - the server, checked before anything is built
+
         from .dashboard import serve
     except ModuleNotFoundError as exc:
-        if exc.name not in ("dash", "plotly", "flask", "werkzeug", "matplotlib"):
+        if exc.name not in ("dash", "plotly", "flask", "werkzeug", "matplotlib", "waitress"):
             raise
         raise ConfigError(f"dashboard: needs {exc.name!r}: pip install 'chassisopt[dashboard]'") from None
-    serve(study, host=host, port=port, allow_run=allow_run, echo=typer.echo)
+    for name in allow_host or ():
+        if not name or any(c in name for c in "/ @?#") or name.startswith("-"):
+            raise ConfigError(f"--allow-host: {name!r} must be a host name or an address, without port or path")
+    serve(study, host=host, port=port, allow_run=allow_run, allow_hosts=tuple(allow_host or ()), echo=typer.echo)
 
 
 @app.command("screen")

@@ -28,7 +28,7 @@ from collections.abc import Callable, Iterable
 from http.cookies import SimpleCookie
 from urllib.parse import parse_qsl, urlencode, urlsplit
 
-__all__ = ["new_token", "allowed_hosts", "TokenGuard", "is_loopback"]
+__all__ = ["new_token", "allowed_hosts", "local_addresses", "TokenGuard", "is_loopback"]
 
 #: the cookie carrying the token after the first request (the port is added: two dashboards on one
 #: machine keep apart)
@@ -57,24 +57,64 @@ def _with_port(name: str, port: int) -> str:
     return f"{name}:{port}"
 
 
-def allowed_hosts(host: str, port: int) -> frozenset[str]:
+def local_addresses() -> list[str]:
+    """The addresses of this machine's network interfaces, loopback ones included, best first.
+
+    On Linux the IPv4 address of every interface (``SIOCGIFADDR``) and the IPv6 ones of
+    ``/proc/net/if_inet6``; everywhere, the addresses the machine's names resolve to.
+    Non-loopback IPv4 addresses come first: the one to print in a URL for another machine.
+    """
+    found: list[str] = []
+    try:
+        import fcntl
+        import struct
+
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            for _, name in socket.if_nameindex():
+                try:
+                    packed = fcntl.ioctl(sock.fileno(), 0x8915, struct.pack("256s", name.encode()[:15]))  # SIOCGIFADDR
+                except OSError:  # an interface without an IPv4 address
+                    continue
+                found.append(socket.inet_ntoa(packed[20:24]))
+    except (ImportError, OSError, AttributeError):  # not Linux: the names below still resolve
+        pass
+    try:
+        with open("/proc/net/if_inet6", encoding="ascii") as fh:
+            for line in fh:
+                digits = line.split()[0]
+                found.append(str(ipaddress.IPv6Address(int(digits, 16))))
+    except (OSError, ValueError, IndexError):
+        pass
+    for name in (socket.gethostname(), socket.getfqdn()):
+        try:
+            found += [str(info[4][0]) for info in socket.getaddrinfo(name, None)]
+        except OSError:  # a name that does not resolve adds nothing
+            continue
+    unique = [a for a in dict.fromkeys(found) if not ipaddress.ip_address(a.split("%")[0]).is_link_local]
+
+    def rank(address: str) -> tuple[int, int]:
+        ip = ipaddress.ip_address(address)
+        return (int(ip.is_loopback), int(ip.version == 6))
+
+    return sorted(unique, key=rank)
+
+
+def allowed_hosts(host: str, port: int, *, extra: Iterable[str] = ()) -> frozenset[str]:
     """Host header values the server answers, for a server bound to *host*:*port*.
 
     Bound to a loopback address: that address, ``localhost`` and ``127.0.0.1``.
     Bound to one other address: that address. Bound to every interface
-    (``0.0.0.0`` or ``::``): the machine's name, its fully qualified name, the
-    addresses they resolve to, and the loopback names.
+    (``0.0.0.0`` or ``::``): every address of the machine (:func:`local_addresses`),
+    its name and its fully qualified name, and the loopback names. *extra* adds names
+    (``--allow-host``: the name a colleague's browser uses, a DNS alias); the token is
+    still needed on every request.
     """
     names = {host}
     if is_loopback(host):
         names |= {"localhost", "127.0.0.1", "::1"}
     elif host in ("0.0.0.0", "::", ""):
-        names = {"localhost", "127.0.0.1", "::1", socket.gethostname(), socket.getfqdn()}
-        for name in list(names):
-            try:
-                names |= {info[4][0] for info in socket.getaddrinfo(name, None)}
-            except OSError:  # a name that does not resolve is simply not added
-                continue
+        names = {"localhost", socket.gethostname(), socket.getfqdn(), *local_addresses()}
+    names |= {str(n).strip() for n in extra}
     return frozenset(_with_port(n, port) for n in names if n)
 
 
