@@ -1,10 +1,22 @@
-"""The same study gives the same results on Dask (an embedded LocalCluster) as on local processes."""
+"""The same study gives the same results on Dask as on local processes: an embedded LocalCluster, and a
+scheduler and two workers started as processes of their own, one of them killed in the middle of the study."""
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 
-from chassisopt import DaskExecutor, ProcessExecutor, Study
+from chassisopt import DaskExecutor, ProcessExecutor, SerialExecutor, Study
 
 from conftest import COUNTING_STUDY, write_study
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
 
 
 def test_dask_local_cluster_matches_processes(study_dir):
@@ -19,3 +31,70 @@ def test_dask_local_cluster_matches_processes(study_dir):
     assert got[1] == expected[1]
     np.testing.assert_array_equal(got[3], expected[3])
     assert got[4] == expected[4]
+
+
+# -- a real cluster: a scheduler and two workers started as their own processes -------------------------
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def _start(args: list[str], env: dict, log: Path) -> subprocess.Popen:
+    return subprocess.Popen([str(Path(sys.executable).parent / "dask"), *args], env=env, stdin=subprocess.DEVNULL,
+                            stdout=log.open("w"), stderr=subprocess.STDOUT, start_new_session=True)
+
+
+def _lines(path: Path) -> int:
+    return len(path.read_text().splitlines()) if path.exists() else 0
+
+
+def test_a_study_on_a_separately_started_cluster_survives_a_lost_worker(study_dir, tmp_path):
+    from dask.distributed import Client
+
+    text = COUNTING_STUDY.format(n=32, executor="serial", conditions='["a", "b"]').replace("batch_size = 4",
+                                                                                            "batch_size = 2")
+    local = tmp_path / "local"
+    local.mkdir()
+    for f in study_dir.glob("*.py"):
+        shutil.copy(f, local / f.name)
+    expected_study = Study.open(write_study(local, text))
+    expected_study.run(executor=SerialExecutor(), until="simulate")
+    expected = expected_study.results()
+
+    path = write_study(study_dir, text)
+    computed = study_dir / "computed.log"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([SRC, str(study_dir)]), "CHASSISOPT_TEST_LOG": str(computed),
+           "OMP_NUM_THREADS": "1", "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    procs = [_start(["scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1], "--no-dashboard"],
+                    env, tmp_path / "scheduler.log")]
+    try:
+        procs += [_start(["worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1",
+                          "--name", f"w{k}"], env, tmp_path / f"worker{k}.log") for k in range(2)]
+        with Client(address, timeout="60s") as client:
+            client.wait_for_workers(2, timeout=60)
+        run = subprocess.Popen([sys.executable, "-c", "from chassisopt.cli import main; main()", "run", str(path),
+                                "--scheduler", address, "--until", "simulate"], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)
+        total = (32 + 8 + 1) * 2
+        deadline = time.monotonic() + 60
+        while _lines(computed) < total // 4 and run.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        at_kill = _lines(computed)
+        assert 0 < at_kill < total, at_kill  # the worker is lost in the middle of the simulation
+        os.killpg(procs[1].pid, signal.SIGKILL)
+        out, _ = run.communicate(timeout=120)
+        assert run.returncode == 0, out
+        assert "Traceback" not in out
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+    assert procs[1].returncode == -signal.SIGKILL
+    got = Study.open(path).results()
+    assert got[1] == expected[1]  # the same designs
+    np.testing.assert_array_equal(got[3], expected[3])  # the same values, bit for bit
+    assert got[4] == expected[4] and set(got[4]) == {"ok"}  # every row ok: the lost batches ran again
+    assert _lines(computed) >= total
