@@ -106,7 +106,9 @@ class Server:
                  channel_timeout: int = CHANNEL_TIMEOUT) -> None:
         from waitress.server import create_server
 
-        self._server = create_server(app, host=host, port=port, threads=threads, channel_timeout=channel_timeout,
+        self._channels: dict = {}  # the serving loop's sockets: the listening one and every connection
+        self._server = create_server(app, map=self._channels, host=host, port=port, threads=threads,
+                                     channel_timeout=channel_timeout,
                                      cleanup_interval=max(1, min(30, channel_timeout // 2)), ident="chassisopt",
                                      expose_tracebacks=False, clear_untrusted_proxy_headers=True)
 
@@ -122,15 +124,15 @@ class Server:
         """Stop :meth:`serve_forever`: every connection and the listening socket close in the serving loop."""
         from waitress import wasyncore
 
-        server = self._server
-        server.trigger.pull_trigger(lambda: wasyncore.close_all(server._map))
+        channels = self._channels
+        self._server.trigger.pull_trigger(lambda: wasyncore.close_all(channels))
 
     def server_close(self) -> None:
         """Stop the worker threads and close what is still open."""
         from waitress import wasyncore
 
         self._server.task_dispatcher.shutdown()
-        wasyncore.close_all(self._server._map)
+        wasyncore.close_all(self._channels)
 
 
 def listen(study: str | Path, *, host: str = "127.0.0.1", port: int = 8050, allow_run: bool = False,
