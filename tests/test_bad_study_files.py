@@ -204,6 +204,8 @@ CASES = [
      "kernel must be one of"),
     ("bad layer sizes", GOOD + "\n[fit.params.neural]\nhidden_layer_sizes = [0]\n", "fit.params.neural",
      "hidden_layer_sizes"),
+    ("reversed kriging bounds", GOOD + "\n[fit.params.kriging]\nnugget_bounds = [0.1, 0.001]\n",
+     "fit.params.kriging", "nugget_bounds must be (low, high) with 0 < low < high"),
     # nesting: one line, never a RecursionError
     ("arrays nested 5000 deep", _nested_arrays(5000), "", "nested"),
     ("arrays nested 40 deep", _nested_arrays(40), "study.description", "nested more than 32 levels"),
@@ -257,6 +259,15 @@ def test_good_file_validates(study_dir):
     result = CliRunner().invoke(app, ["validate", str(path)])
     assert result.exit_code == 0, result.output
     assert "ok" in result.output
+
+
+def test_surrogate_parameters_of_every_type_validate(study_dir):
+    path = study_dir / "study.toml"
+    path.write_text(GOOD + '\n[fit.params.kriging]\nkernel = "squared_exponential"\nnugget_bounds = [1e-10, 1e-3]\n'
+                    "n_restarts = 1\noptimize = true\n[fit.params.neural]\nhidden_layer_sizes = [16, 16]\n"
+                    'alpha = "auto"\n[fit.params.linear]\nridge = 1\n')
+    result = CliRunner().invoke(app, ["validate", str(path)])
+    assert result.exit_code == 0, result.output
 
 
 def test_real_process_exit_code_and_stderr(study_dir):

@@ -286,7 +286,7 @@ class FitSpec(_Strict):
     kinds: list[SurrogateKind] = Field(default_factory=lambda: ["linear", "quadratic", "kriging", "neural"],
                                        min_length=1)
     folds: int = Field(5, ge=0, le=20, description="cross-validation folds for the CoP (0: none)")
-    params: dict[SurrogateKind, dict[Identifier, Union[float, int, str, bool, list[int]]]] = \
+    params: dict[SurrogateKind, dict[Identifier, Union[float, int, str, bool, list[int], list[float]]]] = \
         Field(default_factory=dict)
 
 
