@@ -54,7 +54,7 @@ def _guard(fn):
 
 #: the modules each extra of pyproject.toml brings, all imported by the commands that need it
 EXTRAS: dict[str, tuple[str, ...]] = {
-    "dashboard": ("dash", "flask", "werkzeug", "plotly", "matplotlib"),
+    "dashboard": ("dash", "flask", "werkzeug", "plotly", "matplotlib", "waitress"),
     "excel": ("openpyxl",),
     "fmu": ("fmpy",),
 }
@@ -474,13 +474,19 @@ def dashboard_cmd(study: Path = typer.Argument(..., help="study folder or file (
                   host: str = typer.Option("127.0.0.1", help="address to listen on; anything but loopback "
                                                             "prints a warning"),
                   port: int = typer.Option(8050, min=0, max=65535, help="port (0: any free port)"),
-                  allow_run: bool = typer.Option(False, "--allow-run", help="let Set up start `chassisopt run`")
+                  allow_run: bool = typer.Option(False, "--allow-run", help="let Set up start `chassisopt run`"),
+                  allow_host: Optional[list[str]] = typer.Option(None, "--allow-host", help="another name the "
+                                                                 "browser may use for this machine (repeatable; "
+                                                                 "the token is still needed)"),
                   ) -> None:
     """Set up, monitor and explore a study in the browser (read-only on the study; a token in the URL)."""
     _require("dashboard", "dashboard")
     from .dashboard import serve
 
-    serve(study, host=host, port=port, allow_run=allow_run, echo=typer.echo)
+    for name in allow_host or ():
+        if not name or any(c in name for c in "/ @?#") or name.startswith("-"):
+            raise ConfigError(f"--allow-host: {name!r} must be a host name or an address, without port or path")
+    serve(study, host=host, port=port, allow_run=allow_run, allow_hosts=tuple(allow_host or ()), echo=typer.echo)
 
 
 @app.command("screen")
