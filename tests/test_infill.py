@@ -215,3 +215,25 @@ def test_at_31_objectives_the_rounds_stop_on_what_the_decision_reaches():
     assert res.stopped == "budget" and len(res.rounds) == 2 and not any(r.stop for r in res.rounds)
     scores = [(r.balanced_score, r.mean_score) for r in res.rounds]
     assert all(b[0] <= a[0] and b[1] <= a[1] for a, b in itertools.pairwise(scores))
+
+
+def test_a_share_of_the_batch_lands_where_the_decision_aims():
+    from chassisopt.infill import Aim
+    from chassisopt.optimise import achievement
+
+    X, Y, ok = _initial()
+    state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, rng=1)
+    # an aspiration on the exact front (f2 = 1 - sqrt(f1)) far from the Sobol designs' best
+    aim = Aim(np.array([0.36, 0.4]), np.array([1.0, 1.0]))
+    best_before = achievement(Y[ok], aim.reference, aim.scale).min()
+    scores = {}
+    for share in (0.0, 0.5):
+        result, _ = infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4, aim=aim,
+                                 aim_share=share, **FAST)
+        scores[share] = achievement(result.Y_added, aim.reference, aim.scale).min()
+    assert scores[0.5] < 0.05 and scores[0.5] < best_before - 0.1
+    assert scores[0.5] < scores[0.0]
+    with pytest.raises(ConfigError, match="aim_share must be in"):
+        infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4, aim_share=1.5)
+    with pytest.raises(ConfigError, match="infill.Aim: reference"):
+        Aim(np.array([0.0, 1.0]), np.array([1.0, 0.0]))

@@ -218,3 +218,29 @@ def test_kill_9_in_an_infill_round_then_run_recomputes_nothing_finished(tmp_path
         a, b = study.results(role), reference.results(role)
         assert np.array_equal(a[2], b[2]) and np.array_equal(a[3], b[3]), role
     assert study.record("decide").x_chosen == reference.record("decide").x_chosen
+
+
+def test_the_rounds_aim_at_the_study_files_pick():
+    from chassisopt.objectives import Objective
+    from chassisopt.optimise import achievement
+    from chassisopt.studyfile import DecideSpec
+    from chassisopt.study.rounds import decision_aim
+
+    names = ("a", "b", "c")
+    objectives = (Objective("a"), Objective("b", sense="max"), Objective("c", sense="target", target=2.0))
+    y_ref = np.array([4.0, 5.0, 0.0])
+    fallback = np.array([9.0, 9.0, 9.0])
+    aim = decision_aim(DecideSpec(pick="balanced"), y_ref, names, objectives, fallback)
+    np.testing.assert_allclose(aim.reference, [4.0, -5.0, 2.0])
+    np.testing.assert_allclose(aim.scale, [4.0, 5.0, 2.0])
+    assert aim.weights is None
+    # its achievement is the balanced pick's criterion: the largest loss against the reference, per unit of it
+    Y = np.array([[3.0, 4.0, 2.0], [5.0, 6.0, 2.0]])  # 25 % better and 20 % worse; 25 % worse and 20 % better
+    F = np.column_stack([Y[:, 0], -Y[:, 1], np.abs(Y[:, 2] - 2.0)])
+    np.testing.assert_allclose(achievement(F, aim.reference, aim.scale), [0.2, 0.25], atol=1e-3)
+    aim = decision_aim(DecideSpec(pick="reference", reference={"a": 1.0, "b": 7.0}), y_ref, names, objectives,
+                       fallback)
+    np.testing.assert_allclose(aim.reference, [1.0, -7.0, 2.0])
+    aim = decision_aim(DecideSpec(pick="index", index="b"), np.array([0.0, 5.0, 1.0]), names, objectives, fallback)
+    np.testing.assert_allclose(aim.scale, [9.0, 5.0, 2.0])
+    assert aim.weights[1] == 1.0 and aim.weights[0] < 0.01

@@ -17,19 +17,22 @@ the predicted and verified fronts agree (:class:`StopCriterion`):
    NSGA-III from it (:func:`chassisopt.optimise.optimise`) on the predicted
    means and, where the surrogates give a standard deviation, on an optimistic
    bound (each objective ``kappa`` standard deviations better), so designs where
-   the surrogates are uncertain compete with those predicted good; the balanced
-   pick of the predicted front refined toward its ideal point is where the
-   decision would land, and goes into the batch;
-4. the batch: the local steps and the pick, then greedily the global design
+   the surrogates are uncertain compete with those predicted good;
+4. where the decision lands: a share of the batch (``aim_share``) minimises the
+   pick's own criterion (:class:`Aim`, an achievement function: the balanced
+   pick's worst-case improvement over the reference design, or the distance to
+   an aspiration point) on the optimistic bound, with the constraints, from the
+   predicted and the verified designs best by it;
+5. the batch: the local steps and the aimed designs, then greedily the global design
    that adds the most hypervolume to the verified front and the designs
    already picked, with the reference point 1.1 times what the pool and the
    front reach (so that the front's extremes count; farthest-point spread in
    the objectives beyond 4 objectives, where the hypervolume is too costly, or
    when nothing adds any), never closer
    than ``min_spacing`` on the unit cube to a design already run. The split of
-   the batch between local steps and global search follows each source's
+   the rest of the batch between local steps and global search follows each source's
    recent hypervolume gain per design (between a quarter and three quarters);
-5. run the batch exactly, add it, and measure the round: hypervolume of the
+6. run the batch exactly, add it, and measure the round: hypervolume of the
    verified front and the verification error of the batch (what the round's
    surrogates predicted for the designs it ran, against the exact values);
    beyond 4 objectives the front is measured by what the decision would reach
@@ -44,10 +47,11 @@ rounds one by one gives what the loop gives.
 
 from .batch import kriging_fit
 from .loop import infill, infill_round
-from .state import (EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult, StopCriterion,
+from .state import (Aim, EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult, StopCriterion,
                     front_scores, start_infill, verified_front)
 
 __all__ = [
+    "Aim",
     "InfillResult",
     "InfillState",
     "RoundResult",

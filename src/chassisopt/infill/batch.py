@@ -11,7 +11,7 @@ from ..errors import ConfigError
 from ..objectives import Constraint, Objective, orient
 from ..optimise import achievement, reference_directions, refine
 from ..space import DesignSpace
-from .state import (_EXACT_HV_MAX_OBJECTIVES, _REFERENCE, FitFunction, InfillState,
+from .state import (_EXACT_HV_MAX_OBJECTIVES, _REFERENCE, Aim, FitFunction, InfillState,
                     _normalised_hypervolume)
 
 
@@ -167,3 +167,33 @@ def _local_steps(mean: Callable[[np.ndarray], np.ndarray], space: DesignSpace, i
     return np.array(out)
 
 
+
+
+def _aimed(bound: Callable[[np.ndarray], np.ndarray], space: DesignSpace, index_names: Sequence[str],
+           objectives: Sequence[Objective], constraints: Sequence[Constraint], state: InfillState,
+           rows: np.ndarray, predicted_X: np.ndarray, predicted_F: np.ndarray, n: int, aim: Aim,
+           radius: float) -> np.ndarray:
+    """Designs where the decision would land: its achievement function minimised on *bound*.
+
+    One start is the predicted front's design best by the aim (moved over the whole
+    box); the others are the verified designs best by it, each moved at most
+    *radius* (unit cube) in every variable. Constraints hold on the predictor.
+    """
+    if n == 0:
+        return np.empty((0, len(space)))
+    starts, radii = [], []
+    if len(predicted_X):
+        starts.append(predicted_X[int(np.argmin(achievement(predicted_F, aim.reference, aim.scale, aim.weights)))])
+        radii.append(None)
+    if rows.size:
+        F = orient(state.Y[rows], index_names, objectives)
+        order = rows[np.argsort(achievement(F, aim.reference, aim.scale, aim.weights), kind="stable")]
+        for r in order[: n - len(starts)]:
+            starts.append(state.X[r])
+            radii.append(radius)
+    out = []
+    for x0, rad in zip(starts, radii):
+        r = refine(bound, space, index_names, objectives, constraints, X0=x0[None], reference=aim.reference,
+                   scale=aim.scale, weights=aim.weights, radius=rad)
+        out.append(r.X[0])
+    return np.array(out).reshape(-1, len(space))

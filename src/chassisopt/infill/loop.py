@@ -11,13 +11,12 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..objectives import Constraint, Objective, orient
-from ..optimise import optimise, refine
-from ..pareto import compromise
+from ..optimise import optimise
 from ..search import InfeasibleError, search
 from ..space import DesignSpace
 from ..verify import select_for_verification
-from .batch import _choose, _has_std, _local_share, _local_steps, _Optimistic, _smoothed
-from .state import (_POOL_PER_DESIGN, EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult,
+from .batch import _aimed, _choose, _has_std, _local_share, _local_steps, _Optimistic, _smoothed
+from .state import (_POOL_PER_DESIGN, Aim, EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult,
                     StopCriterion, _EXACT_HV_MAX_OBJECTIVES, _feasible, _normalised_hypervolume, _state_front,
                     front_scores, start_infill, verified_front)
 
@@ -27,7 +26,8 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                  constraints: Sequence[Constraint] = (), *, per_round: int,
                  stop: StopCriterion = StopCriterion(), kappa: float = 1.0, n_candidates: int = 2**16,
                  n_generations: int = 100, pop_size: int | None = None, min_spacing: float = 1e-3,
-                 local_radius: float = 0.1,
+                 local_radius: float = 0.1, aim: Aim | None = None, aim_share: float = 0.25,
+                 aim_radius: float = 0.25,
                  weights: np.ndarray | None = None) -> tuple[RoundResult, InfillState]:
     """One infill round: fit, search, pick *per_round* designs, run them, measure.
 
@@ -57,8 +57,19 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     local_radius : float, keyword-only
         How far (unit cube, in every variable) a local step may move from
         the verified design it starts at.
+    aim : Aim, optional, keyword-only
+        The decision's own criterion (default: the achievement toward the initial
+        front's ideal point with its ranges as scales, the balanced pick of
+        :func:`front_scores`). A share *aim_share* of the batch (one design at
+        least) minimises it on the optimistic bound, with the constraints on the
+        predicted means: from the predicted front's design best by it (over the
+        whole box) and from the verified designs best by it (within *aim_radius*).
+    aim_share : float, keyword-only
+        Share of the batch aimed at the decision (0: none).
+    aim_radius : float, keyword-only
+        Unit-cube distance a verified start of the aim may move in every variable.
     weights : ndarray of shape (n_objectives,), optional, keyword-only
-        Of the balanced pick (:func:`chassisopt.pareto.compromise`).
+        Of the default aim.
 
     Returns
     -------
@@ -70,8 +81,11 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         raise ConfigError(f"{where}: per_round must be a positive integer, got {per_round!r}")
     if not (np.isfinite(kappa) and kappa >= 0):
         raise ConfigError(f"{where}: kappa must be a non-negative number, got {kappa!r}")
-    if not (np.isfinite(local_radius) and 0 < local_radius <= 1):
-        raise ConfigError(f"{where}: local_radius must be in (0, 1] (unit cube), got {local_radius!r}")
+    for name, value in (("local_radius", local_radius), ("aim_radius", aim_radius)):
+        if not (np.isfinite(value) and 0 < value <= 1):
+            raise ConfigError(f"{where}: {name} must be in (0, 1] (unit cube), got {value!r}")
+    if not (np.isfinite(aim_share) and 0 <= aim_share <= 1):
+        raise ConfigError(f"{where}: aim_share must be in [0, 1] (share of the batch), got {aim_share!r}")
     start = time.perf_counter()
     index_names = tuple(index_names)
     objectives = tuple(objectives)
@@ -89,7 +103,8 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
 
     t_search = time.perf_counter()
     rows = verified_front(state.X, state.Y, state.ok, space, index_names, objectives, constraints)
-    n_local = _local_share(state.source_gain, per_round)
+    n_aim = min(max(round(aim_share * per_round), 1), per_round - 1) if per_round >= 2 and aim_share > 0 else 0
+    n_local = _local_share(state.source_gain, per_round - n_aim) if per_round - n_aim >= 2 else 0
     local_X = _local_steps(mean, space, index_names, objectives, constraints, state, rows, n_local,
                            local_radius, direction_seed)
     try:
@@ -98,19 +113,19 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         seeds = None
     predicted = optimise(mean, space, index_names, objectives, constraints, seeds=seeds, pop_size=pop_size,
                          n_generations=n_generations, rng=mean_seed)
-    pools_X = [local_X]
-    first = list(range(len(local_X)))
-    if predicted.n_feasible and len(predicted.X) and n_local < per_round:
-        # where the decision would land: the balanced pick refined toward the front's ideal point
-        lo, hi = predicted.F.min(axis=0), predicted.F.max(axis=0)
-        pick = compromise(predicted.F, weights=weights)
-        r = refine(mean, space, index_names, objectives, constraints, X0=predicted.X[pick][None],
-                   reference=lo, scale=np.where(hi > lo, hi - lo, 1.0), weights=weights)
-        pools_X.append(r.X)
-        first.append(len(local_X))
+    optimistic = kappa > 0 and _has_std(predictor, Xok)
+    bound = _Optimistic(predictor, index_names, objectives, kappa) if optimistic else mean
+    # where the decision would land: its own criterion minimised on the optimistic bound
+    target = aim if aim is not None else Aim(state.lower, state.upper - state.lower, weights)
+    feasible_front = predicted.n_feasible > 0 and len(predicted.X) > 0
+    aimed_X = _aimed(bound, space, index_names, objectives, constraints, state, rows,
+                     predicted.X if feasible_front else np.empty((0, len(space))),
+                     predicted.F if feasible_front else np.empty((0, len(objectives))), n_aim, target,
+                     aim_radius)
+    pools_X = [local_X, aimed_X]
+    first = list(range(len(local_X) + len(aimed_X)))
     pools_X.append(predicted.X)
-    if kappa > 0 and _has_std(predictor, Xok):
-        bound = _Optimistic(predictor, index_names, objectives, kappa)
+    if optimistic:
         hopeful = optimise(bound, space, index_names, objectives, constraints, seeds=predicted.X,
                            pop_size=pop_size, n_generations=n_generations, rng=optimistic_seed)
         pools_X.append(hopeful.X)
@@ -119,7 +134,7 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         pools_F_hopeful = np.empty((0, len(objectives)))
     search_seconds = time.perf_counter() - t_search
 
-    # the local steps and the pick are scored on the means, the optimistic front on its bound
+    # the local steps and the aimed designs are scored on the means, the optimistic front on its bound
     pool_X = np.vstack(pools_X)
     n_mean = len(pool_X) - len(pools_F_hopeful)
     pool_F = np.vstack([orient(mean(pool_X[:n_mean]), index_names, objectives), pools_F_hopeful])

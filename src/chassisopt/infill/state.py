@@ -52,6 +52,37 @@ class StopCriterion:
 
 
 @dataclass(frozen=True)
+class Aim:
+    """Where the decision lands: the achievement function its pick minimises.
+
+    :func:`chassisopt.optimise.achievement` of the oriented objectives with the
+    aspiration point *reference*, the positive *scale* per objective and optional
+    *weights*. The balanced pick of :func:`chassisopt.decide.choose_design` (the
+    largest worst-case improvement over the reference design) is the aim whose
+    reference is the reference design's oriented objectives and whose scale is
+    their magnitude; an aspiration point is the aim of the ``reference`` pick.
+    """
+
+    reference: np.ndarray
+    scale: np.ndarray
+    weights: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        ref = np.asarray(self.reference, dtype=float).ravel()
+        scale = np.asarray(self.scale, dtype=float).ravel()
+        if ref.shape != scale.shape or not np.isfinite(ref).all() or not (np.isfinite(scale) & (scale > 0)).all():
+            raise ConfigError(f"infill.Aim: reference ({ref.tolist()}) and scale ({scale.tolist()}) must be finite, "
+                              "of one value per objective, the scale positive")
+        if self.weights is not None:
+            w = np.asarray(self.weights, dtype=float).ravel()
+            if w.shape != ref.shape or not (np.isfinite(w) & (w > 0)).all():
+                raise ConfigError(f"infill.Aim: weights must be {ref.size} positive numbers, got {w.tolist()}")
+            object.__setattr__(self, "weights", w)
+        object.__setattr__(self, "reference", ref)
+        object.__setattr__(self, "scale", scale)
+
+
+@dataclass(frozen=True)
 class InfillState:
     """The data before a round: everything the next round depends on.
 

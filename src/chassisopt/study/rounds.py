@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..infill import InfillState, RoundResult, StopCriterion, infill_round, start_infill
+from ..infill import Aim, InfillState, RoundResult, StopCriterion, infill_round, start_infill
+from ..objectives import Objective, orient
 from ..errors import ConfigError
 from ..records import FitRecord, InfillRecord
 from ..store import Store, design_key
@@ -30,7 +31,8 @@ from ..surrogates import SurrogateSet, make_surrogate, surrogate_class
 if TYPE_CHECKING:
     from .study import Study
 
-__all__ = ["run_infill", "refit_chosen", "infill_folder", "finished_rounds", "surrogates_path", "decision_designs"]
+__all__ = ["run_infill", "refit_chosen", "infill_folder", "finished_rounds", "surrogates_path", "decision_designs",
+           "decision_aim"]
 
 _FORMAT = 1
 
@@ -156,6 +158,47 @@ def _round_info(result: RoundResult) -> dict:
             "search_seconds": float(result.search_seconds)}
 
 
+def decision_aim(decide: Any, y_ref: np.ndarray, names: Sequence[str], objectives: Sequence[Objective],
+                 fallback_scale: np.ndarray) -> Aim:
+    """The ``[decide]`` pick as the achievement function the rounds aim at.
+
+    ``balanced`` and ``mean``: the reference design's oriented objectives as the
+    aspiration point and their magnitudes as scales, so that the achievement is the
+    largest loss against the reference in % of it (the balanced pick's criterion;
+    the mean pick has no achievement form and takes the same aim). ``reference``: the
+    aspiration values given, the reference design's elsewhere. ``weights``: the
+    weights on the balanced aim; ``index``: that objective weighted a thousand times
+    the others. A target objective is scaled by its target (by the reference's value
+    for a target of zero), an objective whose reference value is zero by
+    *fallback_scale* (the initial front's range).
+
+    Parameters
+    ----------
+    decide : DecideSpec
+        The ``[decide]`` section (``pick``, ``index``, ``weights``, ``reference``).
+    y_ref : ndarray of shape (len(names),)
+        The reference design's exact values.
+    fallback_scale : ndarray of shape (n_objectives,)
+    """
+    obj_names = [o.name for o in objectives]
+    z = orient(np.asarray(y_ref, float)[None, :], names, objectives)[0]
+    cols = [list(names).index(o.name) for o in objectives]
+    scale = np.array([abs(o.target) if o.sense == "target" and o.target else abs(y_ref[j])
+                      for o, j in zip(objectives, cols)], dtype=float)
+    scale = np.where(np.isfinite(scale) & (scale > 0), scale, np.asarray(fallback_scale, float))
+    weights = None
+    if decide.pick == "reference":
+        for n, v in decide.reference.items():
+            if n in obj_names:  # an aspiration on an objective the reduction dropped does not steer
+                z[obj_names.index(n)] = objectives[obj_names.index(n)].oriented(np.array([float(v)]))[0]
+    elif decide.pick == "weights":
+        w = np.array([float(decide.weights.get(n, 0.0)) for n in obj_names])
+        weights = np.where(w > 0, w, 1e-3 * max(w.max(), 1.0))
+    elif decide.pick == "index" and decide.index in obj_names:
+        weights = np.where(np.array(obj_names) == decide.index, 1.0, 1e-3)
+    return Aim(z, scale, weights)
+
+
 def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
                on_round: Callable[[dict], None] | None = None) -> InfillRecord:
     """The ``infill`` stage: rounds until ``[infill] budget`` exact runs are spent or ``[infill.stop]`` holds.
@@ -209,12 +252,15 @@ def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
         state = start_infill(X0a, Y0a, np.ones(len(X0a), bool), space, names, objectives, constraints,
                              rng=study.spec.study.seed)
     stop = StopCriterion(spec.stop.hypervolume_gain, spec.stop.verification_error, spec.stop.score_gain)
+    _, Y_ref, _ = study.exact(store, "reference", names)
+    aim = decision_aim(study.spec.decide, Y_ref[0], names, objectives, state.upper - state.lower) \
+        if len(Y_ref) else None
     stopped = "criterion" if rounds and rounds[-1]["stop"] else "budget"
     while stopped != "criterion" and state.n_runs - state.n_initial < spec.budget:
         n = min(spec.per_round, spec.budget - (state.n_runs - state.n_initial))
         result, state = infill_round(state, evaluate, fit, space, names, objectives, constraints, per_round=n,
                                      stop=stop, kappa=spec.kappa, n_candidates=spec.candidates,
-                                     n_generations=spec.generations)
+                                     n_generations=spec.generations, aim=aim)
         _save_state(folder, state, result, digest)
         rounds.append(_round_info(result))
         if on_round is not None:
