@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, fields, replace
 import numpy as np
 
 from ...errors import ConfigError
-from ..parameter import check_instance
+from ..parameter import check_instance, check_positive, check_road_timing
 from ..parameter import parameter as _p
 from ..tyre import TyreVertical
 
@@ -165,22 +165,16 @@ class QuarterCarParameters:
             if not math.isfinite(value) or value < 0:
                 raise ConfigError(f"{where}: {f.name} must be finite and >= 0 {f.metadata['unit']}, got {value!r}")
             object.__setattr__(self, f.name, float(value))
-        positive = ("sprung_mass", "unsprung_mass", "time_step", "sample_rate", "road_grid_spacing",
-                    "obstacle_duration", "rough_road_duration", "damper_knee_speed", "damper_friction_force",
-                    "damper_presliding_stiffness", "bump_stop_range", "rebound_stop_range",
-                    "position_bound", "velocity_bound", "friction_bound_factor", "cleat_length", "pothole_length")
-        for name in positive:
-            if getattr(self, name) <= 0:
-                raise ConfigError(f"{where}: {name} must be > 0, got {getattr(self, name)!r}")
+        check_positive(self, where, (
+            "sprung_mass", "unsprung_mass", "time_step", "sample_rate", "road_grid_spacing", "obstacle_duration",
+            "rough_road_duration", "damper_knee_speed", "damper_friction_force", "damper_presliding_stiffness",
+            "bump_stop_range", "rebound_stop_range", "position_bound", "velocity_bound", "friction_bound_factor",
+            "cleat_length", "pothole_length",
+        ))
         if self.rebound_stop_exponent < 1:
             raise ConfigError(f"{where}: rebound_stop_exponent must be >= 1, got {self.rebound_stop_exponent!r}")
-        if self.rough_road_discard >= self.rough_road_duration:
-            raise ConfigError(f"{where}: rough_road_discard ({self.rough_road_discard:g} s) must be shorter than "
-                              f"rough_road_duration ({self.rough_road_duration:g} s)")
-        ratio = 1.0 / (self.sample_rate * self.time_step)
-        if self.sample_rate < 1000.0 or abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-            raise ConfigError(f"{where}: sample_rate must be >= 1000 Hz and 1/time_step ({1 / self.time_step:g} Hz) "
-                              f"divided by an integer, got {self.sample_rate:g} Hz")
+        check_road_timing(where, time_step=self.time_step, sample_rate=self.sample_rate,
+                          rough_road_duration=self.rough_road_duration, rough_road_discard=self.rough_road_discard)
 
     def evolve(self, **changes: object) -> "QuarterCarParameters":
         """A copy with *changes* applied (and validated)."""
