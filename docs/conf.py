@@ -15,8 +15,7 @@ ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(DOCS / "_ext"))
 
-import gallery_scraper  # noqa: E402  (after the folders are on the path)
-from chassisopt import __version__  # noqa: E402
+from chassisopt import __version__  # noqa: E402  (after the source folder is on the path)
 
 project = "chassisopt"
 author = "the chassisopt authors"
@@ -71,7 +70,7 @@ sphinx_gallery_conf = {
     "abort_on_example_error": False,
     "only_warn_on_example_error": False,
     "matplotlib_animations": False,
-    "image_scrapers": ("matplotlib", gallery_scraper.figures),
+    "image_scrapers": ("matplotlib", "gallery_scraper.figures"),  # a name, so the config stays cacheable
     "reset_modules": ("matplotlib",),
     "show_memory": False,
     "plot_gallery": "True",

@@ -113,7 +113,9 @@ def _rst(page: ModulePage) -> str:
     listed = [e for e in page.exports if e.kind in ("class", "function") or (e.kind == "data" and e.target)]
     if listed:
         lines += [".. rubric:: Public names", "", f"Exported by ``{page.name}`` (``__all__``); each links to "
-                  "the page of the module that defines it.", "", ".. autosummary::", ""]
+                  "the page of the module that defines it.", "",
+                  ".. currentmodule:: None", "",  # the table's full names are not relative to this page's module
+                  ".. autosummary::", ""]
         lines += [f"   ~{e.target}" for e in listed]
         lines.append("")
     if page.children:

@@ -42,7 +42,7 @@ print(study.status().counts, "evaluations")
 # %%
 # Validation of the surrogates
 # ----------------------------
-# Mean, standard deviation and largest |%err| on the held-out designs, per kind,
+# Mean, standard deviation and largest absolute error in % on the held-out designs, per kind,
 # in the layout of the seed's Tab. 9.
 with open_study(folder) as r:
     print(query.validation(r)["text"])
