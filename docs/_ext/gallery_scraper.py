@@ -18,8 +18,9 @@ def figures(block: Any, block_vars: dict[str, Any], gallery_conf: dict[str, Any]
     from matplotlib.figure import Figure
     from sphinx_gallery.scrapers import figure_rst
 
-    new = [v for v in block_vars["example_globals"].values()
-           if isinstance(v, Figure) and not getattr(v, "_gallery_saved", False)]
+    # one figure may be bound to several names (the block's last expression is kept as one more)
+    new = list({id(v): v for v in block_vars["example_globals"].values()
+                if isinstance(v, Figure) and not getattr(v, "_gallery_saved", False)}.values())
     paths = []
     for fig, path in zip(new, block_vars["image_path_iterator"]):
         fig.savefig(path, dpi=110)
