@@ -15,8 +15,7 @@ ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT / "src"))
 sys.path.insert(0, str(DOCS / "_ext"))
 
-import gallery_scraper  # noqa: E402  (after the folders are on the path)
-from chassisopt import __version__  # noqa: E402
+from chassisopt import __version__  # noqa: E402  (after the source folder is on the path)
 
 project = "chassisopt"
 author = "the chassisopt authors"
@@ -36,7 +35,6 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-templates_path = ["_templates"]
 exclude_patterns = ["_build", "auto_examples/*.ipynb", "auto_examples/*.py", "auto_examples/*.zip",
                     "auto_examples/*.md5", "auto_examples/*.pickle", "auto_examples/*.json"]
 
@@ -71,7 +69,7 @@ sphinx_gallery_conf = {
     "abort_on_example_error": False,
     "only_warn_on_example_error": False,
     "matplotlib_animations": False,
-    "image_scrapers": ("matplotlib", gallery_scraper.figures),
+    "image_scrapers": ("matplotlib", "gallery_scraper.figures"),  # a name, so the config stays cacheable
     "reset_modules": ("matplotlib",),
     "show_memory": False,
     "plot_gallery": "True",
