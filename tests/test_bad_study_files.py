@@ -353,7 +353,7 @@ def test_all_designs_failed_is_its_own_message_with_exit_1(study_dir):
     lines = [ln for ln in result.output.splitlines() if ln.startswith("error:")]
     assert result.exit_code == 1, result.output
     assert "Traceback" not in result.output
-    assert len(lines) == 1 and lines[0].startswith("error: simulate: all 5 designs failed (none ran ok in every "
+    assert len(lines) == 1 and lines[0].startswith("error: simulate: all 4 designs failed (none ran ok in every "
                                                    "condition); the first failure: design "), result.output
     assert lines[0].endswith("in a: failed: RuntimeError: licence server unreachable (at always_fails.py:2)"), lines
 

@@ -119,8 +119,6 @@ def simulate_stored(study: "Study", store: Store, executor: Executor, batch_size
                        timeout=timeout if timeout is not None else study.spec.run.timeout,
                        on_batch=record)
     store.set_stage(name, "done", total=total, **{f"n_{k}": v for k, v in store.status_counts().items()})
-    if role is None and unique:
-        _check_some_design_complete(store, unique, conditions)
     return summary, skipped
 
 
@@ -146,6 +144,9 @@ def _reduce(study: "Study", store: Store, **_: object) -> ReductionRecord:
     objectives = study.objectives()
     names = [o.name for o in objectives]
     _, Y, _ = study.exact(store, "train", names)
+    if len(Y) == 0:
+        _check_some_design_complete(store, dict.fromkeys(store.designs("train").keys),
+                                    [c.name for c in study.model.conditions])
     d = study.spec.decide
     # goal-programming targets and whatever the decision names are never dropped
     keep = [o.name for o in objectives if o.sense == "target" or o.name == d.index or o.name in d.weights
