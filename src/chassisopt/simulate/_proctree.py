@@ -80,19 +80,23 @@ def _snapshot() -> dict[int, _Proc]:
     for name in names:
         if not name.isdigit():
             continue
-        try:
-            with open(f"{_PROC}/{name}/stat", "rb") as fh:
-                text = fh.read()
-        except OSError:  # ended meanwhile
-            continue
+        info = _read_stat(int(name))
+        if info is not None:
+            out[int(name)] = info
+    return out
+
+
+def _read_stat(pid: int) -> _Proc | None:
+    """What ``/proc/<pid>/stat`` says of *pid*; None if it ended or cannot be read."""
+    try:
+        with open(f"{_PROC}/{pid}/stat", "rb") as fh:
+            text = fh.read()
         # the command name (field 2) may hold spaces and parentheses: split after its last ')'
         fields = text[text.rfind(b")") + 2:].split()
-        try:
-            out[int(name)] = _Proc(ppid=int(fields[1]), pgrp=int(fields[2]), session=int(fields[3]),
-                                   start=int(fields[19]), zombie=fields[0] in (b"Z", b"X"))
-        except (IndexError, ValueError):
-            continue
-    return out
+        return _Proc(ppid=int(fields[1]), pgrp=int(fields[2]), session=int(fields[3]), start=int(fields[19]),
+                     zombie=fields[0] in (b"Z", b"X"))
+    except (OSError, IndexError, ValueError):
+        return None
 
 
 def _descend(snap: dict[int, _Proc], heads: list[int], *, exclude: int) -> set[int]:
@@ -138,7 +142,9 @@ class ProcessTree:
 
     def __post_init__(self) -> None:
         self._needle = None if self.marker is None else b"\0" + f"{MARKER}={self.marker}".encode() + b"\0"
-        self._root_start: int | None = None
+        # read now, while the root surely runs: only processes started after it can be members
+        root = _read_stat(self.root)
+        self._root_start: int | None = None if root is None else root.start
 
     def members(self, snap: dict[int, _Proc] | None = None) -> set[tuple[int, int]]:
         """(pid, start time) of every live member, the root included."""
