@@ -145,6 +145,8 @@ CASES = [
      "'N/m'"),
     ("built-in: unknown parameter", QUARTER + "\n[model.parameters]\nsprung_mas = 300.0\n",
      "model.parameters.sprung_mas", "did you mean 'sprung_mass'"),
+    ("parameters of a Python model", GOOD.replace('conditions = ["a"]', 'conditions = ["a"]\nparameters = { x = 1.0 }'),
+     "model.parameters", "takes no [model.parameters] (they would be ignored)"),
     # strict types: no text read as a number, no boolean as a number, no float as an integer
     ("text for a number", GOOD.replace("lower = 0.0", 'lower = "18"'), "variables.u.lower",
      "must be a number, got '18' (a text); write it without quotes"),
@@ -369,3 +371,13 @@ def test_n_not_a_power_of_two_is_a_warning_of_validate_and_run(study_dir):
     assert result.exit_code == 0 and warning in result.output.splitlines(), result.output
     path.write_text(GOOD)
     assert "warning" not in CliRunner().invoke(app, ["validate", str(path)]).output
+
+
+def test_budgets_the_fit_cannot_use_are_warnings(study_dir):
+    path = study_dir / "study.toml"
+    path.write_text(GOOD.replace("n = 16", "n = 4\nvalidation = 0"))
+    lines = CliRunner().invoke(app, ["validate", str(path)]).output.splitlines()
+    assert f"warning: {path}: doe.validation = 0: the fit needs validation designs, so `run` will stop after the " \
+           "simulation at the fit stage; set doe.validation = 100" in lines, lines
+    assert f"warning: {path}: doe.n = 4 designs are too few for 2 variables (quadratic needs 6, neural needs 10); " \
+           "those kinds will be left out of the comparison" in lines, lines

@@ -284,7 +284,7 @@ def _warn(s) -> None:
     """Print what deserves a warning in a valid study file, one line each, on stderr."""
     from .study.build import study_warnings
 
-    for line in study_warnings(s.spec):
+    for line in study_warnings(s.spec, len(s.space)):
         typer.echo(f"warning: {s.path}: {line}", err=True)
 
 

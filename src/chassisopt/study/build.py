@@ -210,6 +210,9 @@ def _build_model(spec: StudySpec, *, folder: Path, path: str, execute: bool) -> 
                 obj = DeferredCode(name.removeprefix("python:"))
         except ConfigError as exc:
             raise _study_error(path, "study.model", exc) from None
+        if spec.model.parameters:
+            raise StudyFileError(path, "model.parameters", f"{name} takes no [model.parameters] (they would be "
+                                 "ignored): a Python model holds its fixed values itself")
         if not execute and not spec.indexes and kind != "function":
             raise StudyFileError(path, "study.model", f"{name} is a Model class whose indexes only its code "
                                  "knows, and this command does not run a study's code; `chassisopt run` does "
@@ -511,12 +514,31 @@ def check_fit_params(spec: StudySpec, n_vars: int, *, path: str = "study.toml") 
             raise StudyFileError(path, where, str(exc)) from None
 
 
-def study_warnings(spec: StudySpec) -> list[str]:
-    """What in a valid study file deserves a warning (printed by ``validate`` and ``run``)."""
+def study_warnings(spec: StudySpec, n_vars: int | None = None) -> list[str]:
+    """What in a valid study file deserves a warning (printed by ``validate`` and ``run``).
+
+    Parameters
+    ----------
+    n_vars : int, optional
+        The number of design variables; with it, the surrogates that *n* designs cannot fit are named.
+    """
+    from ..surrogates import minimum_runs
+
     out = []
     n = spec.doe.n
     if spec.doe.method == "sobol" and n & (n - 1):
         low = 1 << (n.bit_length() - 1)
         out.append(f"doe.n = {n} is not a power of two: Sobol points keep their balance only at 2^m designs; "
                    f"use {low} or {2 * low}")
+    if spec.doe.validation == 0:
+        out.append("doe.validation = 0: the fit needs validation designs, so `run` will stop after the simulation "
+                   "at the fit stage; set doe.validation = 100")
+    if n_vars:
+        need = {kind: minimum_runs(kind, n_vars) for kind in spec.fit.kinds}
+        short = {kind: k for kind, k in need.items() if n < k}
+        if short:
+            what = ", ".join(f"{kind} needs {k}" for kind, k in short.items())
+            out.append(f"doe.n = {n} designs are too few for {n_vars} variables ({what})"
+                       + ("; no surrogate of fit.kinds can be fitted" if len(short) == len(need) else
+                          "; those kinds will be left out of the comparison"))
     return out
