@@ -230,6 +230,12 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
         "lca_front_bushing_x_stiffness", "lca_rear_bushing_x_stiffness", "lca_rear_bushing_y_stiffness",
         "subframe_front_mount_x_stiffness"])
     cleat = np.array([i.startswith("cleat") for i in stiff.indexes])
+    braking = np.array([c.parameters["kind"].startswith("braking_") for c in model.conditions])
+    pothole_names = [c.name for c in model.conditions if c.parameters["kind"] == "pothole"]
+    by_event = {(d, c): (ff, fr) for d, c, _, _, ff, fr, _ in tyre}
+    depths = sorted({d for d, *_ in tyre})
+    depth_change = max(100 * abs(by_event[(depths[-1], c)][k] / by_event[(depths[0], c)][k] - 1)
+                       for c in pothole_names for k in (0, 1))
     split = [(row[cleat].max(), row[~cleat].max()) for row in stiff.change]
     head = "| event | " + " | ".join(f"`{b}`" for b in BUSHINGS) + " |"
     rule = "|---|" + "---:|" * len(BUSHINGS)
@@ -246,25 +252,24 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
         "| static | " + " | ".join(f"{1e3 * v:.2f}" for v in static) + " |",
         *[f"| `{c}` | " + " | ".join(f"{1e3 * v:.2f}" for v in row) + " |" for c, row in zip(names, total)],
         "",
-        "Largest deflection from static over the nine events: "
+        f"Largest deflection from static over the {len(names)} events: "
         + ", ".join(f"`{b}` {1e3 * v:.2f} mm" for b, v in zip(BUSHINGS, dynamic.max(axis=0))) + ".",
         "",
-        "The LCA x bushings, the LCA rear y bushing and the subframe x mounts pass the linear",
-        f"limits' lower bound ({lo[BUSHINGS[0] + '_linear_limit']:g} mm) in every obstacle event and reach "
-        "1.6-2.3 mm in the potholes;",
-        "the stiff radial directions (LCA front y, subframe z) reach 0.6 mm at most, static preload",
-        "included. Over their ranges the stiffnesses of the four bushings that pass it move the",
-        "cleat's indexes by " + ", ".join(f"{100 * c:.1f}" for c, _ in split) + " % and the potholes' by "
-        + ", ".join(f"{100 * p:.1f}" for _, p in split) + " %",
-        f"({', '.join(f'`{v}`' for v in stiff.variables)}). The cleat deflects them by 1 mm at most,",
-        "within or just past the linear zone. The potholes pass it, but only around the peak of the",
-        "edge impact, where the progressive force (F_max 4-6 kN over 3 mm) adds to a K x of 1-4 kN:",
-        "the stiffness sets the whole response, the linear limit and the exponent a short peak.",
+        "Largest |x| over the constant-speed events and over the braking events, static or braking",
+        "preload included, against the linear limits' lower bound "
+        f"({lo[BUSHINGS[0] + '_linear_limit']:g} mm): "
+        + ", ".join(f"`{b}` {1e3 * total[~braking, n].max():.2f} / {1e3 * total[braking, n].max():.2f} mm"
+                    for n, b in enumerate(BUSHINGS)) + ".",
+        "Over their ranges the stiffnesses of "
+        + ", ".join(f"`{v}`" for v in stiff.variables) + " move the cleats' indexes by "
+        + ", ".join(f"{100 * c:.1f}" for c, _ in split) + " % and the other obstacle events' by "
+        + ", ".join(f"{100 * p:.1f}" for _, p in split) + " %.",
         "",
         "### The pothole: edge impact without rim contact",
         "",
-        "Largest tyre deflection and normal force of the reference design in the symmetric pothole",
-        "(0.5 m long; `pothole_tyre_deflection` in the benchmark). The rim touches at "
+        "Largest tyre deflection and normal force of the reference design in the symmetric potholes",
+        "(" + ", ".join(f"`{c}` {model.condition(c).parameters['length']:g} m" for c in pothole_names)
+        + " long; `pothole_tyre_deflection` in the benchmark). The rim touches at "
         f"{1e3 * tyre[0][6]:.1f} mm of tyre deflection:",
         "",
         "| depth | event | tyre deflection front / rear | normal force front / rear |",
@@ -272,10 +277,10 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
         *[f"| {1e3 * d:.0f} mm | `{c}` | {1e3 * rf:.1f} / {1e3 * rr:.1f} mm | {ff / 1e3:.2f} / {fr / 1e3:.2f} kN |"
           for d, c, rf, rr, ff, fr, _ in tyre],
         "",
-        "In 0.5 m the wheel does not reach the pothole's floor (the far-edge impact is the same at",
-        "60 and 80 mm of depth, within 2 %), and the rim is not reached: the edge impact loads the",
-        "longitudinal bushings as the deflection table shows, and a deeper pothole within",
-        "docs/physics.md §2.3 does not load them harder.",
+        f"The rim is {'not ' if max(max(r[2], r[3]) for r in tyre) < tyre[0][6] else ''}reached, and the "
+        f"far-edge force changes by at most {depth_change:.1f} % from {1e3 * tyre[0][0]:.0f} to "
+        f"{1e3 * tyre[-1][0]:.0f} mm of depth: a deeper pothole within docs/physics.md §2.3 loads the",
+        "bushings little harder.",
         "",
         "### The strongest progressive zones the documented rubber data allow",
         "",
@@ -288,17 +293,17 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
         "|---|---:|---|",
         *[f"| `{v}` | {100 * b:.2f} % | `{w}` |" for v, b, w in zip(strong.variables, best, where)],
         "",
-        f"Even so, {sum(b < 0.01 for b in best)} of {len(best)} stay below 1 %; the "
-        f"{sum(b >= 0.01 for b in best)} that pass move the pitch",
-        "acceleration p-p of the one-sided pothole most, by at most "
-        f"{100 * best.max():.2f} %, and no exponent moves an index by more than "
-        f"{100 * max(b for v, b in zip(strong.variables, best) if v.endswith('exponent')):.2f} %.",
-        "The progressive zones of rubber bushings with data in the documented ranges do not move the",
-        "seed's ride indexes by 1 %, so the reference car keeps its mid-range data (F_max 4-6 kN,",
-        "pothole 60 mm) rather than the range ends chosen to pass the check. The subframe z mounts",
-        "(1000-3000 N/mm each, seed Tab. 5) are in series with the rear springs and tyres (rear wheel",
-        f"rate {model.car.rear_spring_stiffness / 1e3:g} N/mm) and carry only the subframe and the arms' "
-        "pivot loads, so their stiffness",
+        f"{sum(b < 0.01 for b in best)} of {len(best)} stay below 1 % even so; the largest change is "
+        f"{100 * best.max():.2f} % (`{strong.variables[int(np.argmax(best))]}`), and no exponent moves an index "
+        f"by more than {100 * max(b for v, b in zip(strong.variables, best) if v.endswith('exponent')):.2f} %.",
+        "The subframe mounts' linear limits and exponents stay below "
+        f"{100 * max(b for v, b in zip(strong.variables, best) if v.startswith('subframe')):.2f} % with these "
+        "data too, so the reference car keeps its mid-range data (F_max 4-6 kN, pothole 60 mm).",
+        f"The subframe z mounts ({4 * model.car.subframe_front_mount_z_stiffness / 1e3:g} N/mm together at the "
+        "reference, seed Tab. 5: 1000-3000 N/mm each) are in series with the rear springs (wheel rate "
+        f"{2 * model.car.rear_spring_stiffness / 1e3:g} N/mm for the axle, "
+        f"{4 * model.car.subframe_front_mount_z_stiffness / (2 * model.car.rear_spring_stiffness):.0f} times softer) "
+        "and carry only the subframe and the arms' pivot loads, so their stiffness",
         "moves no index by more than " + ", ".join(
             f"{100 * b:.2f} % (`{v}`)" for v, b in zip(sweep.variables, sweep.largest()[0])
             if v.endswith("_z_stiffness")) + ".",
@@ -392,8 +397,8 @@ def _ceiling_verdict(dominated: list[str], other: list[str], best: dict, longest
     if other:
         t = max(longest[b] for b in other)
         out += [f"For {names(other)} the progressive zone can add more than the stiffness range at the",
-                f"largest deflection, but it spends at most {1e3 * t:.0f} ms of an event past the lowest "
-                "linear limit, while K acts throughout:",
+                f"largest deflection, and it spends up to {1e3 * t:.0f} ms of an event past the lowest "
+                "linear limit (a braking event's preload keeps it there throughout):",
                 f"their stiffnesses move the indexes by {span(other, ['stiffness'])}, their linear limits and "
                 f"exponents by {span(other, ['linear_limit', 'exponent'])}.", ""]
     return out

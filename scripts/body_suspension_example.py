@@ -1,7 +1,7 @@
 """Write the body-suspension study file (examples/body_suspension.toml) with the seed paper's budget.
 
-The study is ``chassisopt init full_car`` (36 variables, 9 ride conditions and
-the J-turn, ride indexes minimised, J-turn indexes as goal-programming targets
+The study is ``chassisopt init full_car`` (36 variables, 11 ride conditions and
+the J-turn, the 10 variables screening found inert left at the reference, ride indexes minimised, J-turn indexes as goal-programming targets
 at the reference car's values) with the seed's number of exact runs (1024 Sobol
 runs, 100 validation runs and 200 verified: 1324) spent the recommended way: 512
 Sobol runs, 100 validation runs, 512 in 8 infill rounds of 64 and 200 verified,
@@ -26,7 +26,7 @@ import argparse
 import time
 from pathlib import Path
 
-from chassisopt.templates import body_suspension_study
+from chassisopt.templates import BODY_SUSPENSION_AT_REFERENCE, body_suspension_study
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -42,13 +42,16 @@ def main() -> None:
     parser.add_argument("--verify", type=int, default=200, help="Pareto designs verified with the exact model")
     parser.add_argument("--ride-slack", type=float, default=0.05, help="share a ride index may worsen")
     parser.add_argument("--jturn-slack", type=float, default=0.05, help="share a J-turn index may leave its target")
+    parser.add_argument("--all-variables", action="store_true",
+                        help="keep the variables screening found inert (default: left at the reference)")
     parser.add_argument("--name", default="body-suspension")
     parser.add_argument("--output", type=Path, default=ROOT / "examples" / "body_suspension.toml")
     args = parser.parse_args()
     start = time.perf_counter()
     text = body_suspension_study(name=args.name, n=args.n, validation=args.validation, candidates=args.candidates,
                                  verify=args.verify, ride_slack=args.ride_slack, jturn_slack=args.jturn_slack,
-                                 infill=args.infill, per_round=args.per_round, method=args.method)
+                                 infill=args.infill, per_round=args.per_round, method=args.method,
+                                 at_reference=() if args.all_variables else BODY_SUSPENSION_AT_REFERENCE)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding="utf-8")
     print(f"wrote {args.output} ({time.perf_counter() - start:.1f} s)")

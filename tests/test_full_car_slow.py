@@ -21,22 +21,23 @@ def sweep(model):
     return variable_sweep(model)
 
 
-#: The variables docs/full_car_sweep.md finds inert (< 1 % on every index): the linear limit and
-#: exponent of all 8 bushings and the stiffness of the subframe z mounts.
+#: The variables docs/full_car_sweep.md finds inert (< 1 % on every index): the subframe mounts' linear
+#: limits and exponents, the subframe front z mount's stiffness and the LCA front y bushing's exponent.
 DOCUMENTED_INERT = sorted(
-    [f"{b}_{w}" for b in ("lca_front_bushing_x", "lca_front_bushing_y", "lca_rear_bushing_x", "lca_rear_bushing_y",
-                          "subframe_front_mount_x", "subframe_front_mount_z", "subframe_rear_mount_x",
+    [f"{b}_{w}" for b in ("subframe_front_mount_x", "subframe_front_mount_z", "subframe_rear_mount_x",
                           "subframe_rear_mount_z") for w in ("linear_limit", "exponent")]
-    + ["subframe_front_mount_z_stiffness", "subframe_rear_mount_z_stiffness"])
+    + ["subframe_front_mount_z_stiffness", "lca_front_bushing_y_exponent"])
 
 
 def test_sweep_matches_the_documented_table(sweep):
-    """Every spring, bump-stop, damper and (but the subframe z mounts) bushing stiffness moves an index by 1 %."""
+    """Every spring, bump-stop, damper, every x and y bushing stiffness and the LCA bushings' linear limits move an
+    index by 1 %."""
     assert sorted(sweep.inert(0.01)) == DOCUMENTED_INERT
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 point not met: the bushings' linear limits and exponents and the "
-                   "subframe z-mount stiffness move no index by 1 % (docs/full_car_sweep.md says why)")
+@pytest.mark.xfail(strict=True, reason="not met: the subframe mounts' linear limits and exponents, the subframe front "
+                   "z-mount stiffness and the LCA front y exponent move no index by 1 % (docs/full_car_sweep.md "
+                   "says why)")
 def test_every_variable_moves_an_index_by_one_percent(sweep):
     """The issue's check: each of the 36 variables, swept over its range, moves some index by >= 1 %."""
     assert sweep.inert(0.01) == []

@@ -11,7 +11,17 @@ from .registry import builtin_model
 from .simulate.base import Model
 from .studyfile import read_design_file
 
-__all__ = ["study_template", "body_suspension_study"]
+__all__ = ["study_template", "body_suspension_study", "BODY_SUSPENSION_AT_REFERENCE"]
+
+#: The body-suspension variables that screening finds inert, ride and J-turn alike (no index moves by 1 %
+#: over their ranges: docs/full_car_sweep.md, docs/handling_sweep.md); the shipped example leaves them out.
+BODY_SUSPENSION_AT_REFERENCE = (
+    "lca_front_bushing_y_exponent",
+    "subframe_front_mount_x_linear_limit", "subframe_front_mount_x_exponent",
+    "subframe_front_mount_z_stiffness", "subframe_front_mount_z_linear_limit", "subframe_front_mount_z_exponent",
+    "subframe_rear_mount_x_linear_limit", "subframe_rear_mount_x_exponent",
+    "subframe_rear_mount_z_linear_limit", "subframe_rear_mount_z_exponent",
+)
 
 
 def _num(value: float) -> str:
