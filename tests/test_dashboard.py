@@ -11,6 +11,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from conftest import require
@@ -21,12 +22,14 @@ from typer.testing import CliRunner  # noqa: E402
 from chassisopt import Study  # noqa: E402
 from chassisopt.cli import app as cli_app  # noqa: E402
 from chassisopt.dashboard import app as A  # noqa: E402
+from chassisopt.dashboard import explore as E  # noqa: E402
 from chassisopt.dashboard import queries as dq  # noqa: E402
 from chassisopt.dashboard import studyform as sf  # noqa: E402
 from chassisopt.dashboard.state import DRAW_LINES, DashboardState  # noqa: E402
 from chassisopt.objectives import orient  # noqa: E402
 from chassisopt.report import open_study  # noqa: E402
 from chassisopt.report import query as q  # noqa: E402
+from chassisopt.report.figures import COLORS  # noqa: E402
 from chassisopt.search import search  # noqa: E402
 from conftest import small_quarter_car_text  # noqa: E402
 
@@ -169,16 +172,63 @@ def test_figures_and_table_follow_the_selection(state):
     assert fig["data"][4]["x"][0] == pytest.approx(ex.reference[x])
     plain = A.scatter_figure(ex, x, y, mask, None, active=False)
     assert len(plain["data"][2]["x"]) == 0 and len(plain["data"][1]["x"]) == len(ex.front)
-    par = A.parallel_figure(ex, "robust_index", {col: [[1.0, 2.0]]}, [])
+    par = A.parallel_figure(ex, "robust_index", {col: [[1.0, 2.0]]}, [], axes=A.parallel_columns(ex))
     dims = par["data"][0]["dimensions"]
     assert [d["label"].split(" [")[0] for d in dims] == A.parallel_columns(ex)
     assert dims[0]["constraintrange"] == [1.0, 2.0]
     colour = par["data"][0]["line"]["color"]
-    assert len(colour) == min(len(ex.front), DRAW_LINES) == len(dims[0]["values"])
-    assert np.isin(colour, ex.front["robust_index"]).all()  # a sample of the front's own values
+    # the front's lines, then the chosen design and the reference
+    assert len(colour) == min(len(ex.front), DRAW_LINES) + 2 == len(dims[0]["values"])
+    assert np.isin(colour[:-2], ex.front["robust_index"]).all()  # a sample of the front's own values
     table = A.selected_table(ex, mask)
     assert len(table) == min(int(mask.sum()), 100)
     assert (table[col] <= ex.front[col].median()).all()
+
+
+def test_parallel_coordinates_mark_the_chosen_design_and_the_reference(state):
+    ex = state.explore()
+    par = A.parallel_figure(ex, "none", {}, [])
+    trace = par["data"][0]
+    labels = [d["label"].split(" [")[0] for d in trace["dimensions"]]
+    assert labels == E.default_axes(ex) and set(ex.objectives) <= set(labels)
+    assert trace["line"]["colorbar"]["ticktext"] == ["Pareto designs", "chosen", "reference"]
+    assert "chosen and reference marked" in par["layout"]["title"]["text"]
+    chosen = ex.verified[ex.verified["chosen"]].iloc[0]
+    values = {n: d["values"] for n, d in zip(labels, trace["dimensions"])}
+    for name in labels:
+        exact = chosen[f"{name}.exact"] if f"{name}.exact" in chosen else chosen[name]
+        assert values[name][-2] == pytest.approx(exact)  # the chosen design's line, on its exact values
+        ref = ex.reference[name] if name in ex.reference else ex.reference_x[name]
+        assert values[name][-1] == pytest.approx(ref)
+    # each marked line has a colour band of its own, above the front's
+    scale, line = trace["line"]["colorscale"], trace["line"]
+    frac = [(v - line["cmin"]) / (line["cmax"] - line["cmin"]) for v in line["color"][-2:]]
+    for f, colour in zip(frac, (COLORS["chosen"], COLORS["reference"])):
+        band = [c for (lo, c), (hi, _) in zip(scale, scale[1:]) if lo <= f <= hi]
+        assert colour in band
+
+
+def test_default_axes_are_the_kept_objectives_and_the_most_influential_variables():
+    from chassisopt.dashboard.state import ExploreData
+
+    rng = np.random.default_rng(4)
+    n, names = 400, [f"x{j:02d}" for j in range(30)]
+    X = rng.uniform(size=(n, 30))
+    # objective k depends on variable 3 k alone, less clearly as k grows; the constraint index on x29
+    Y = {f"f{k}": X[:, 3 * k] + 0.1 * (k + 1) * rng.normal(size=n) for k in range(8)}
+    front = pd.DataFrame({**dict(zip(names, X.T)), **Y, "g": X[:, 29], "verified": np.zeros(n, bool)})
+    ex = ExploreData(("k",), front, pd.DataFrame(), None, None, (*Y, "g"), tuple(Y), tuple(names), {}, [], n, n,
+                     (), np.full(n, -1))
+    axes = E.default_axes(ex)
+    assert len(axes) == E.MAX_AXES == 15
+    assert [a for a in axes if a.startswith("f")] == list(Y)
+    assert [a for a in axes if a.startswith("x")] == [f"x{3 * k:02d}" for k in range(7)]
+    assert len(A.parallel_columns(ex)) == 39  # the rest stay in the picker
+
+
+def test_slider_steps_are_round_numbers():
+    assert [A.slider_step(s) for s in (1.7, 2500.0, 36.0)] == [0.002, 5.0, 0.05]
+    assert A.slider_step(0.0) is None
 
 
 def test_display_rows_keep_the_required_rows_and_thin_the_rest():

@@ -115,6 +115,27 @@ def test_explore_loads_without_console_errors_and_brushing_selects(browser, serv
     page.close()
 
 
+def test_parallel_coordinates_open_with_few_axes_and_mark_the_chosen_design_and_the_reference(browser, served):
+    from chassisopt.dashboard.explore import MAX_AXES, default_axes
+
+    page, errors = _open(browser, served.board.url)
+    _wait_text(page, "#threshold-count", lambda t: "candidates meet" in t, timeout=60)
+    page.wait_for_selector("#parcoords rect.background", timeout=60_000)
+    ex = served.board.state.explore()
+    axes = page.query_selector_all("#parcoords rect.background")
+    assert len(axes) == len(default_axes(ex)) <= MAX_AXES
+    page.wait_for_function("document.querySelector('#parcoords .gtitle') && document.querySelector("
+                           "'#parcoords .gtitle').textContent.includes('chosen and reference marked')")
+    ticks = [t.text_content() for t in page.query_selector_all("#parcoords .colorbar text")]
+    assert "chosen" in ticks and "reference" in ticks, ticks
+    # the title stays clear of the slanted axis labels above the axes
+    title = page.query_selector("#parcoords .gtitle").bounding_box()
+    labels = [e.bounding_box() for e in page.query_selector_all("#parcoords .axis-title")]
+    assert labels and title["y"] + title["height"] <= min(b["y"] for b in labels)
+    assert errors == []
+    page.close()
+
+
 def test_a_threshold_slider_changes_the_feasible_count_to_the_query_layers(browser, served):
     page, errors = _open(browser, served.board.url)
     state = served.board.state

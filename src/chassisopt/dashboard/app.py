@@ -29,8 +29,8 @@ from ..registry import BUILTIN_MODELS
 from ..report.figures import axis_label
 from . import queries as dq
 from . import studyform as sf
-from .explore import (brush_from_restyle, parallel_columns, parallel_figure, pick_from_click, picked_improvement,
-                      polygon_from_selection, scatter_figure, selected_table, selection_mask)
+from .explore import (brush_from_restyle, default_axes, parallel_columns, parallel_figure, pick_from_click,
+                      picked_improvement, polygon_from_selection, scatter_figure, selected_table, selection_mask)
 from .state import DashboardState
 
 __all__ = ["create_app", "monitor_data", "rate_and_end", "threshold_values", "count_thresholds",
@@ -198,6 +198,20 @@ def count_thresholds(state: DashboardState, values: Sequence[Sequence[float]] | 
             "table": res.table.to_dict("records")}
 
 
+def slider_step(span: float) -> float | None:
+    """The largest step of 1, 2 or 5 times a power of ten giving at least 500 steps over *span* (None for no
+    span): round numbers, which the slider's number boxes show whole."""
+    if not span > 0 or not math.isfinite(span):
+        return None
+    raw = span / 500
+    power = 10.0 ** math.floor(math.log10(raw))
+    return max(m * power for m in (1, 2, 5) if m * power <= raw * 1.000001)
+
+
+def _decimals(step: float) -> int:
+    return max(0, -math.floor(math.log10(step)))
+
+
 def _threshold_sliders(state: DashboardState) -> list:
     c = state.candidates()
     r = state.reader()
@@ -206,9 +220,12 @@ def _threshold_sliders(state: DashboardState) -> list:
     th = state.thresholds(c)
     out = []
     for row in th.itertuples(index=False):
-        step = (row.hi - row.lo) / 500 if row.hi > row.lo else None
+        step = slider_step(row.hi - row.lo)
         start = [row.lo if row.lower is None else max(row.lower, row.lo),
                  row.hi if row.upper is None else min(row.upper, row.hi)]
+        if step is not None:
+            # values on the step's grid: the slider's number boxes show them whole
+            start = [min(max(float(f"{v:.{_decimals(step)}f}"), row.lo), row.hi) for v in start]
         out.append(html.Div([
             html.Div(f"{axis_label(row.output, r.units())} ({row.sense})", style={"fontSize": "12px"}),
             dcc.RangeSlider(id={"type": "threshold", "index": row.output}, min=row.lo, max=row.hi, step=step,
@@ -350,6 +367,10 @@ def _explore_layout(state: DashboardState) -> html.Div:
                           html.Button("clear selection", id="clear-selection", n_clicks=0)],
                          style={"display": "flex", "alignItems": "center", "gap": "0.6em"}),
                 html.Div(id="selected-count", style={"fontWeight": "bold", "fontSize": "16px", "margin": "0.4em 0"}),
+                html.Div([html.Label("axes "),
+                          dcc.Dropdown(id="parallel-axes", multi=True, placeholder="axes of the parallel coordinates",
+                                       style={"flex": "1 1 auto"})],
+                         style={"display": "flex", "alignItems": "center", "gap": "0.6em"}),
                 dcc.Graph(id="parcoords", config={"displaylogo": False}),
                 html.Div([html.Label("x "), dcc.Dropdown(id="scatter-x", clearable=False, style={"width": "22em"}),
                           html.Label(" y "), dcc.Dropdown(id="scatter-y", clearable=False, style={"width": "22em"})],
@@ -377,6 +398,7 @@ def create_app(state: DashboardState) -> Dash:
                          dev_tools_silence_routes_logging=True, dev_tools_prune_errors=True)
     app.index_string = app.index_string.replace("</head>", "<style>.chassisopt-table td, .chassisopt-table th "
                                                 "{border: 1px solid #ddd; padding: 2px 6px; text-align: right}"
+                                                ".dash-range-slider-input {min-width: 7em}"
                                                 "</style></head>")
     app.layout = html.Div([
         html.H2(f"chassisopt dashboard: {state.file}"),
@@ -489,12 +511,14 @@ def _explore_callbacks(app: Dash, state: DashboardState) -> None:
         return polygon_from_selection(selected, x, y)
 
     @app.callback(Output("parcoords", "figure"), Input("colour-by", "value"), Input("filters", "value"),
-                  Input("explore-key", "data"), Input("clear-selection", "n_clicks"), State("brush", "data"))
-    def _parcoords(colour, filters, key, _clear, brush):
+                  Input("explore-key", "data"), Input("clear-selection", "n_clicks"), Input("parallel-axes", "value"),
+                  State("brush", "data"))
+    def _parcoords(colour, filters, key, _clear, axes, brush):
         ex = state.explore()
         if ex is None or key is None:
             return {}
-        return parallel_figure(ex, colour, {} if ctx.triggered_id == "clear-selection" else brush, filters or [])
+        return parallel_figure(ex, colour, {} if ctx.triggered_id == "clear-selection" else brush, filters or [],
+                               axes=axes or None)
 
     @app.callback(Output("scatter", "figure"), Output("selected-count", "children"),
                   Output("selected-table", "children"),

@@ -17,13 +17,40 @@ from ..report.figures import COLORS, axis_label
 from . import queries as dq
 from .state import DRAW_FRONT, DRAW_LINES, DashboardState, ExploreData
 
-__all__ = ["parallel_columns", "brush_from_restyle", "polygon_from_selection", "selection_mask", "parallel_figure",
+__all__ = ["parallel_columns", "default_axes", "influence", "MAX_AXES", "brush_from_restyle", "polygon_from_selection", "selection_mask", "parallel_figure",
            "scatter_figure", "selected_table", "pick_from_click", "picked_improvement"]
 
 
+#: axes of the parallel coordinates by default (more are picked by hand)
+MAX_AXES = 15
+
+
 def parallel_columns(ex: ExploreData) -> list[str]:
-    """The axes of the parallel coordinates, in order: design variables, then the surrogate outputs."""
+    """Every axis the parallel coordinates can show, in order: design variables, then the surrogate outputs."""
     return list(ex.variables) + list(ex.outputs)
+
+
+def influence(ex: ExploreData, *, sample: int = 5000) -> pd.Series:
+    """Each design variable's influence on the front: its largest |Spearman ρ| with a kept objective.
+
+    Computed on a seeded sample of at most *sample* front designs; descending.
+    """
+    objectives = [o for o in ex.objectives if o in ex.front] or [o for o in ex.outputs if o in ex.front]
+    rows = np.random.default_rng(0).permutation(len(ex.front))[:sample]
+    ranks = ex.front.iloc[np.sort(rows)][[*ex.variables, *objectives]].rank()
+    rho = ranks.corr().loc[list(ex.variables), objectives].abs().max(axis=1).fillna(0.0)
+    return rho.sort_values(ascending=False, kind="stable")
+
+
+def default_axes(ex: ExploreData, limit: int = MAX_AXES) -> list[str]:
+    """The axes shown first: the kept objectives, then the most influential variables, at most *limit* in all.
+
+    In the order of :func:`parallel_columns` (variables first), so that brushing keeps its meaning.
+    """
+    objectives = [o for o in ex.objectives if o in ex.front][:limit]
+    room = max(limit - len(objectives), 0)
+    variables = set(influence(ex).index[:room]) if room else set()
+    return [c for c in parallel_columns(ex) if c in variables or c in objectives]
 
 
 def brush_from_restyle(restyle: Sequence | None, brush: Mapping | None, columns: Sequence[str]) -> dict:
@@ -116,25 +143,91 @@ def _trace(kind: str, x, y, name: str, marker: dict, **kw) -> dict:
             "marker": marker, **kw}
 
 
-def parallel_figure(ex: ExploreData, colour: str, brush: Mapping | None, filters: Sequence[str]) -> dict:
-    """Parallel coordinates of the Pareto designs (a seeded sample when there are many; verified kept)."""
+def _marks(ex: ExploreData, columns: Sequence[str]) -> list[tuple[str, str, dict[str, float]]]:
+    """The designs marked on the parallel coordinates: ``(name, colour, values by column)``.
+
+    The chosen design (its exact indexes where verified) and the reference (its variables and
+    exact indexes); a design with a column it has no value for is left out.
+    """
+    out = []
+    if ex.verified is not None and "chosen" in ex.verified and ex.verified["chosen"].any():
+        row = ex.verified[ex.verified["chosen"].to_numpy(bool)].iloc[0]
+        values = {c: float(row[f"{c}.exact"] if f"{c}.exact" in row else row[c]) for c in columns
+                  if f"{c}.exact" in row or c in row}
+        out.append(("chosen", COLORS["chosen"], values))
+    if ex.reference is not None and ex.reference_x is not None:
+        ref = pd.concat([ex.reference_x, ex.reference])
+        out.append(("reference", COLORS["reference"], {c: float(ref[c]) for c in columns if c in ref}))
+    return [m for m in out if len(m[2]) == len(columns)]
+
+
+def _viridis(lo: float, hi: float) -> list[list]:
+    from plotly.colors import sequential
+
+    stops = sequential.Viridis
+    return [[lo + (hi - lo) * k / (len(stops) - 1), c] for k, c in enumerate(stops)]
+
+
+def parallel_figure(ex: ExploreData, colour: str, brush: Mapping | None, filters: Sequence[str],
+                    axes: Sequence[str] | None = None) -> dict:
+    """Parallel coordinates of the Pareto designs (a seeded sample when there are many; verified kept).
+
+    *axes*: the columns shown, in the order of :func:`parallel_columns` (default
+    :func:`default_axes`). The chosen design and the reference are drawn as lines of their
+    own colour, named on the colour bar.
+    """
     keep = selection_mask(ex, {}, None, [f for f in filters if f != "thresholds"])
     rows = np.flatnonzero(keep)
     shown = rows[dq.display_rows(len(rows), DRAW_LINES, ex.front["verified"].to_numpy(bool)[rows])]
     values, label = _colour(ex, colour)
+    picked = set(default_axes(ex) if axes is None else axes)
+    columns = [c for c in parallel_columns(ex) if c in picked]
+    marks = _marks(ex, columns)
     dims = []
-    for col in parallel_columns(ex):
+    for col in columns:
         v = ex.front[col].to_numpy(float)
-        d = {"label": axis_label(col, ex.units), "values": v[shown], "range": [float(np.nanmin(v)), float(np.nanmax(v))]}
+        extra = [m[2][col] for m in marks]
+        d = {"label": axis_label(col, ex.units), "values": np.concatenate([v[shown], extra]),
+             "range": [float(np.nanmin([*v, *extra])), float(np.nanmax([*v, *extra]))]}
         if brush and col in brush:
             d["constraintrange"] = brush[col] if len(brush[col]) > 1 else brush[col][0]
         dims.append(d)
-    line = {"color": values[shown], "colorscale": "Viridis", "showscale": True, "colorbar": {"title": {"text": label}}} \
-        if values is not None else {"color": COLORS["front"]}
+    # one colour scale: the front's values (or one colour) below, a band per marked design above
+    base = values[shown] if values is not None else np.zeros(len(shown))
+    finite = base[np.isfinite(base)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    hi = hi if hi > lo else lo + 1.0
+    step = (hi - lo) / 8
+    at = [hi + step * (k + 1) for k in range(len(marks))]
+    top = (at[-1] if at else hi) + step / 2
+    span = top - lo
+
+    def frac(x: float) -> float:
+        return min(max((x - lo) / span, 0.0), 1.0)
+
+    if values is not None:
+        scale = [[frac(x), c] for x, c in _viridis(lo, hi + step / 2)]
+        ticks = list(np.linspace(lo, hi, 5))
+        text = [f"{t:.3g}" for t in ticks]
+    else:
+        scale = [[0.0, COLORS["front"]], [frac(hi + step / 2), COLORS["front"]]]
+        ticks, text = [lo + (hi - lo) / 2], ["Pareto designs"]
+    for (name, colour_, _), x in zip(marks, at):
+        scale += [[frac(x - step / 2), colour_], [frac(x + step / 2), colour_]]
+        ticks.append(x)
+        text.append(name)
+    scale[-1][0] = 1.0
+    line = {"color": np.concatenate([base, at]), "colorscale": scale, "cmin": lo, "cmax": top, "showscale": True,
+            "colorbar": {"title": {"text": label or "lines"}, "tickvals": ticks, "ticktext": text}}
+    hidden = len(parallel_columns(ex)) - len(columns)
+    title = (f"Pareto designs: {len(shown):,} drawn of {len(rows):,}"
+             + (f"; {' and '.join(m[0] for m in marks)} marked" if marks else "")
+             + (f"; {hidden} more axes in the picker" if hidden else ""))
     return {"data": [{"type": "parcoords", "dimensions": dims, "line": line, "labelangle": -30,
                       "labelfont": {"size": 10}}],
-            "layout": _layout(height=430, uirevision="parcoords", margin={"l": 80, "r": 80, "t": 110, "b": 30},
-                              title={"text": f"Pareto designs: {len(shown):,} drawn of {len(rows):,}"})}
+            # the title sits above the margin that the slanted axis labels take
+            "layout": _layout(height=470, uirevision="parcoords", margin={"l": 80, "r": 120, "t": 150, "b": 30},
+                              title={"text": title, "y": 0.98, "yanchor": "top"})}
 
 
 def scatter_figure(ex: ExploreData, x: str, y: str, selected: np.ndarray, picked: Mapping | None = None, *,

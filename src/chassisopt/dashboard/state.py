@@ -54,6 +54,8 @@ class ExploreData:
     variable_limits: tuple[tuple[str, float | None, float | None], ...]
     #: verified row of each front row (-1 where not verified)
     verified_row: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
+    #: the reference design's variables (its indexes are in ``reference``)
+    reference_x: pd.Series | None = field(repr=False, default=None)
 
 
 class DashboardState:
@@ -147,7 +149,8 @@ class DashboardState:
         data = ExploreData(key, front, cloud if cloud is not None else pd.DataFrame(), verified,
                            q.reference_values(r), outputs, tuple(o.name for o in r.kept_objectives()),
                            tuple(r.space.names), r.units(), q.objective_pairs(r), int(res.n_candidates),
-                           int(res.n_feasible), limits, verified_row)
+                           int(res.n_feasible), limits, verified_row,
+                           pd.Series(np.asarray(r.space.reference, float).ravel(), index=list(r.space.names)))
         with self._lock:
             self._explore = data
         return data
