@@ -596,3 +596,19 @@ def test_the_engine_example_report_opens_in_headless_chromium(tmp_path):
     assert [f["name"] for f in seen["rendered"]] == expected and len(expected) >= 10
     for f in seen["rendered"]:
         assert f["drawn"] and f["svg"] >= 1 and f["height"] > 200 and f["marks"] > 0, f
+
+
+def test_a_long_figure_title_is_wrapped_inside_the_figure():
+    """pareto_1.png of the body-suspension study: two long index names must not run off the figure."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = static._figure(6.0, 4.6)
+    ax = fig.subplots()
+    title = ("Pareto projection: one_sided_pothole_120.seat_vert_acc_pp against "
+             "one_sided_pothole_120.wheel_force_rms_max")
+    static.wrapped_title(ax, title)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    box = ax.title.get_window_extent(canvas.get_renderer())
+    assert ax.title.get_text().replace("\n", " ") == title
+    assert 0 <= box.x0 and box.x1 <= fig.bbox.width and box.y1 <= fig.bbox.height

@@ -115,6 +115,16 @@ def parity_plot(r: q.StudyReader):
     return fig
 
 
+def wrapped_title(ax, text: str, *, fontsize: float = 9) -> None:
+    """Set *ax*'s title wrapped to the figure's width, so that long index names are never cut off."""
+    import textwrap
+
+    width_in = ax.figure.get_figwidth()
+    # a character of DejaVu Sans is about 0.6 em wide; keep a margin for the figure's edges
+    chars = max(20, int(0.92 * width_in * 72 / (0.6 * fontsize)))
+    ax.set_title("\n".join(textwrap.wrap(text, chars, break_on_hyphens=False)) or text, fontsize=fontsize)
+
+
 def pareto_plot(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000):
     """The front on objectives *a* and *b* with the cloud, the verified designs, reference and chosen design."""
     fr = q.front(r)
@@ -151,7 +161,7 @@ def pareto_plot(r: q.StudyReader, a: str, b: str, *, cloud_points: int = 5000):
     ax.set_xlabel(axis_label(a, units), fontsize=8)
     ax.set_ylabel(axis_label(b, units), fontsize=8)
     ax.legend(fontsize=7)
-    ax.set_title(f"Pareto projection: {a} against {b}", fontsize=9)
+    wrapped_title(ax, f"Pareto projection: {a} against {b}")
     return fig
 
 
@@ -268,8 +278,7 @@ def improvement_plot(r: q.StudyReader):
     ax.axvline(0, color="black", lw=0.8)
     ax.tick_params(labelsize=7)
     ax.set_xlabel(VERDICT_LEGEND, fontsize=7)
-    ax.set_title(f"{table.attrs['label']}: {table.attrs['summary']}",
-                 fontsize=9)
+    wrapped_title(ax, f"{table.attrs['label']}: {table.attrs['summary']}")
     return fig
 
 
