@@ -132,6 +132,18 @@ def test_the_report_says_what_the_robustness_level_means(qc):
     assert table["robust designs"].tolist() == curve["robust designs"].tolist()
 
 
+def test_the_report_lists_each_stages_wall_time(qc):
+    study, _ = qc
+    from chassisopt.study.stages import stage_times
+
+    with study.store(readonly=True) as store:
+        stored = stage_times(store)
+    table = _tables(study.folder / "report" / "report.html")["stage_times"]
+    assert table["stage"].tolist()[:3] == ["simulate", "reduce", "fit"]
+    assert dict(zip(table["stage"], table["wall time [s]"])) == pytest.approx(
+        {n: t["seconds"] for n, t in stored.items() if n in set(table["stage"])})
+
+
 def _open_in_chromium(page_path: Path, tmp_path: Path, name: str) -> dict:
     """Open a report page in Debian's chromium; console errors, page errors, network requests, the figures
     as drawn, a screenshot and a print to PDF (both kept under test-artifacts/)."""

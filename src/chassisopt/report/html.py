@@ -378,6 +378,10 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         if len(steps) > 1:
             parts.append('<p id="funnel"><b>The funnel</b> (the seed\'s Fig. 7): '
                          + " &rarr; ".join(f"{_esc(step)}: {_esc(count)}" for step, count in steps) + "</p>")
+        times = q.stage_times(r)
+        if times is not None:
+            parts.append(table_html(times, name="stage_times", caption="Wall time of each stage, the last time it "
+                                    "computed (the report's own time is that of the report before this one)"))
         imp = q.improvement(r)
         if imp is not None:
             tab10 = imp.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"})

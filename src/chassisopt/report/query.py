@@ -415,6 +415,23 @@ def robustness(r: StudyReader) -> dict | None:
     return {k: v for k, v in rec.to_record()[0].items()}
 
 
+def stage_times(r: StudyReader) -> pd.DataFrame | None:
+    """Each stage's wall time the last time it computed: columns ``stage``, ``wall time [s]``, ``when``.
+
+    In the order of the stages (the exact runs of a role after the stage that ran them).
+    None when no stage has recorded one.
+    """
+    from ..study.stages import stage_times as stored
+
+    times = stored(r.store)
+    if not times:
+        return None
+    order = [n for n in STAGES if n in times] + sorted(n for n in times if n not in STAGES)
+    return pd.DataFrame({"stage": order, "wall time [s]": [float(times[n]["seconds"]) for n in order],
+                         "when": [pd.Timestamp(times[n]["at"], unit="s").strftime("%Y-%m-%d %H:%M:%S UTC")
+                                  for n in order]})
+
+
 def robust_share(r: StudyReader) -> pd.DataFrame | None:
     """The share of the front robust per level: columns ``level``, ``robust designs``, ``share_pct``.
 
