@@ -126,3 +126,17 @@ def test_unknown_objective_and_constraint_names_are_reported():
     with pytest.raises(ConfigError, match="neither an index nor a design variable"):
         optimise(_exact(model), model.space, model.index_names, [Objective("f1")], [Constraint("speed", max=1)],
                  n_generations=1)
+
+
+def test_a_stalled_front_ends_the_search_early():
+    model = ZDT1()
+    objectives = [Objective("f1"), Objective("f2")]
+    full = optimise(_exact(model), model.space, model.index_names, objectives, n_generations=150, pop_size=40,
+                    archive=False, rng=0)
+    early = optimise(_exact(model), model.space, model.index_names, objectives, n_generations=150, pop_size=40,
+                     archive=False, stall_tolerance=0.01, stall_generations=10, rng=0)
+    # predictions: a population of 40 per generation
+    assert early.n_candidates < 0.8 * full.n_candidates
+    assert igd(early.F, model.exact_front(200)[1]) < 0.02
+    with pytest.raises(ConfigError, match="stall_tolerance must be a positive number"):
+        optimise(_exact(model), model.space, model.index_names, objectives, n_generations=5, stall_tolerance=-1.0)

@@ -26,6 +26,7 @@ import time
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import optimize as sp_optimize
@@ -371,8 +372,8 @@ def optimise(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, in
              objectives: Sequence[Objective], constraints: Sequence[Constraint] = (), *,
              seeds: np.ndarray | None = None, pop_size: int | None = None, n_generations: int = 200,
              archive: bool | None = None, refine_toward: np.ndarray | None = None,
-             weights: np.ndarray | None = None, n_refine: int = 8,
-             rng: int | np.random.Generator | None = None) -> SearchResult:
+             weights: np.ndarray | None = None, n_refine: int = 8, stall_tolerance: float | None = None,
+             stall_generations: int = 20, rng: int | np.random.Generator | None = None) -> SearchResult:
     """The constrained Pareto set of a predictor by NSGA-III, then a refinement toward the decision.
 
     Parameters
@@ -409,6 +410,11 @@ def optimise(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, in
     weights : ndarray of shape (n_objectives,), optional, keyword-only
         Weights of the achievement function.
     n_refine : int, keyword-only
+    stall_tolerance : float, optional, keyword-only
+        Stop before *n_generations* once the population's front has moved by less
+        than this (pymoo's normalised ideal, nadir and front distances) over
+        *stall_generations* generations; None: always run *n_generations*.
+    stall_generations : int, keyword-only
     rng : None, int or Generator, keyword-only
 
     Returns
@@ -469,9 +475,26 @@ def optimise(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, in
             held.append(P.get("X")[feasible])
 
     algorithm = NSGA3(ref_dirs=W, pop_size=pop, sampling=U_init, eliminate_duplicates=True)
+    termination: Any = ("n_gen", int(n_generations))
+    if stall_tolerance is not None:
+        from pymoo.termination.default import DefaultTermination
+        from pymoo.termination.ftol import MultiObjectiveSpaceTermination
+        from pymoo.termination.max_gen import MaximumGenerationTermination
+        from pymoo.termination.robust import RobustTermination
+
+        if not (np.isfinite(stall_tolerance) and stall_tolerance > 0) or stall_generations < 1:
+            raise ConfigError(f"{where}: stall_tolerance must be a positive number and stall_generations a positive "
+                              f"integer, got {stall_tolerance!r} and {stall_generations!r}")
+        # only the objective-space movement ends the run early (pymoo's design-space and violation
+        # criteria would end it on a population that stays feasible); the other slots count generations
+        stall = RobustTermination(MultiObjectiveSpaceTermination(float(stall_tolerance), only_feas=True),
+                                  int(stall_generations))
+        termination = DefaultTermination(MaximumGenerationTermination(int(n_generations)),
+                                         MaximumGenerationTermination(int(n_generations)), stall,
+                                         n_max_gen=int(n_generations), n_max_evals=2**62)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = minimize(_pymoo_problem(prob, d), algorithm, ("n_gen", int(n_generations)), seed=ea_seed,
+        res = minimize(_pymoo_problem(prob, d), algorithm, termination, seed=ea_seed,
                        callback=keep, verbose=False, save_history=False)
     last = res.algorithm.pop
     U_last = last.get("X")

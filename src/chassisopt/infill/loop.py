@@ -27,7 +27,7 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                  stop: StopCriterion = StopCriterion(), kappa: float = 1.0, n_candidates: int = 2**16,
                  n_generations: int = 100, pop_size: int | None = None, min_spacing: float = 1e-3,
                  local_radius: float = 0.1, aim: Aim | None = None, aim_share: float = 0.25,
-                 aim_radius: float = 0.25,
+                 aim_radius: float = 0.25, stall_tolerance: float | None = 0.0025,
                  weights: np.ndarray | None = None) -> tuple[RoundResult, InfillState]:
     """One infill round: fit, search, pick *per_round* designs, run them, measure.
 
@@ -52,6 +52,9 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         Sobol candidates of the search that seeds the optimiser.
     n_generations, pop_size : keyword-only
         Of :func:`~chassisopt.optimise.optimise`.
+    stall_tolerance : float or None, keyword-only
+        Each search stops before *n_generations* once its front moves by less than
+        this over a fifth of them (10 at least); None: every generation runs.
     min_spacing : float, keyword-only
         Least distance on the unit cube between a new design and any design run.
     local_radius : float, keyword-only
@@ -111,8 +114,9 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         seeds = search(mean, space, index_names, objectives, constraints, n=int(n_candidates), rng=search_seed).X
     except InfeasibleError:
         seeds = None
+    stall = {"stall_tolerance": stall_tolerance, "stall_generations": max(10, int(n_generations) // 5)}
     predicted = optimise(mean, space, index_names, objectives, constraints, seeds=seeds, pop_size=pop_size,
-                         n_generations=n_generations, rng=mean_seed)
+                         n_generations=n_generations, rng=mean_seed, **stall)
     optimistic = kappa > 0 and _has_std(predictor, Xok)
     bound = _Optimistic(predictor, index_names, objectives, kappa) if optimistic else mean
     # where the decision would land: its own criterion minimised on the optimistic bound
@@ -127,7 +131,7 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     pools_X.append(predicted.X)
     if optimistic:
         hopeful = optimise(bound, space, index_names, objectives, constraints, seeds=predicted.X,
-                           pop_size=pop_size, n_generations=n_generations, rng=optimistic_seed)
+                           pop_size=pop_size, n_generations=n_generations, rng=optimistic_seed, **stall)
         pools_X.append(hopeful.X)
         pools_F_hopeful = hopeful.F
     else:

@@ -81,5 +81,8 @@ def round_line(summary: dict) -> str:
     """One infill round in one line, as ``run`` prints it."""
     return (f"infill round {summary['round']}: {summary['n_added']} designs run ({summary['n_ok']} ok, "
             f"{summary['n_runs']} exact runs in all); verified-front hypervolume {summary['hypervolume']:.4f} "
-            f"({100 * summary['hypervolume_gain']:+.2f} %), verification error {summary['verification_error']:.2f} %"
+            f"({100 * summary['hypervolume_gain']:+.2f} %)"
+            + (f", decision scores {summary['balanced_score']:.4f} balanced, {summary['mean_score']:.4f} mean"
+               if "balanced_score" in summary else "")
+            + f", verification error {summary['verification_error']:.2f} %"
             f"{'; the fronts agree: stop' if summary['stop'] else ''} ({summary['seconds']:.1f} s)")
