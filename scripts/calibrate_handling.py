@@ -1,22 +1,37 @@
-"""Calibrate the reference car of the handling model to the seed paper's Tab. 4 (computed column).
+"""Calibrate the reference car of the handling model (docs/physics.md §3.5).
 
-Four targets, four parameters (docs/physics.md §3.5): the steady yaw rate sets the
-steering-system compliance, the sideslip the rear roll steer, the roll angle the
-front anti-roll bar, and the D50 of lateral acceleration the steering lag. The
-other parameters keep their defaults (steering ratio 17, λ_Ky 1.3, ...). The fit
-solves the four equations by least squares on the relative errors
-(scipy.optimize.least_squares), starting from the current defaults, and prints
-the fitted values and the table against Tab. 4.
+Five quantities, seven data values, four unknowns: a least-squares fit.
+
+- Data: the seed paper's Tab. 4 (sideslip 1.4°, roll 3.2°, steady yaw rate
+  13 °/s computed and 12 °/s measured, D50 of lateral acceleration 0.11 s
+  computed and 0.12 s measured) and the linear-range yaw-rate gain of a typical
+  C-segment car, 0.30 (°/s)/° of handwheel at 100 km/h [E]. Each residual is the
+  relative error over its tolerance (10 % for Tab. 4, 15 % for the gain).
+- Unknowns, all physical: the tyre friction scaling λ_μy, the front anti-roll
+  bar, the rear roll steer and the steering lag.
+- Held: the steering ratio (17 [E]) and the steering-system compliance, set so
+  that the front's K&C lateral-force compliance steer (steering system plus
+  lower-arm bushings, each wheel's steer per kN at each contact patch) is
+  0.20 deg/kN, the middle of the 0.15-0.25 deg/kN of C-segment cars [E].
+
+The script prints the fitted values, the table against Tab. 4 and the second
+datum, the yaw overshoot and understeer gradients, the compliance steer and how
+the J-turn depends on the bump stops, as the Markdown of docs/physics.md §3.5.
+
+This over-determined fit is not what the shipped defaults are: it can meet
+the data only with the J-turn's 0.64 g close to the car's limit, where designs
+of the design space drift or spin (see ``FRICTION_FLOOR``). The shipped
+``calibration`` defaults of :class:`chassisopt.vehicle.handling.HandlingParameters`
+and the front anti-roll bar of the car both models share
+(:class:`chassisopt.vehicle.reference_car.ReferenceCar`) come from ``--exact``:
+four unknowns (steering compliance, rear roll steer, front bar, steering lag)
+for the four values of Tab. 4's computed column.
 
 Run::
 
-    python scripts/calibrate_handling.py           # fit and print
-    python scripts/calibrate_handling.py --check   # only print the table of the current defaults
-
-The fitted values are the ``calibration`` defaults of
-:class:`chassisopt.vehicle.handling.HandlingParameters` and, for the front
-anti-roll bar, of the car both models share
-(:class:`chassisopt.vehicle.reference_car.ReferenceCar`).
+    python scripts/calibrate_handling.py           # the over-determined fit, and print
+    python scripts/calibrate_handling.py --exact   # the fit of the shipped defaults, and print
+    python scripts/calibrate_handling.py --check   # only print the tables of the current defaults
 """
 
 from __future__ import annotations
@@ -35,13 +50,38 @@ from chassisopt.vehicle.reference_car import ReferenceCar
 #: Tab. 4, computed column: sideslip (deg, magnitude), roll (deg), steady yaw rate (deg/s), D50 of a_y (s)
 TABLE_4 = {"sideslip": 1.4, "roll": 3.2, "yaw_rate": 13.0, "lateral_acc_delay": 0.11}
 TABLE_4_EXPERIMENT = {"sideslip": 1.4, "roll": 3.2, "yaw_rate": 12.0, "lateral_acc_delay": 0.12}
-#: parameter, unit shown, factor from SI to that unit
-FITTED = (("steering_compliance", "deg/kN", math.degrees(1.0) * 1e3),
-          ("rear_roll_steer", "-", 1.0),
-          ("front_anti_roll_bar", "kN*m/rad", 1e-3),
-          ("steering_lag", "s", 1.0))
+#: the second datum: steady-state yaw-rate gain r/δ_H in the linear range at 100 km/h, 1/s ((deg/s)/deg) [E]
+LINEAR_YAW_GAIN = 0.30
+#: front lateral-force compliance steer of a K&C rig, deg/kN: held value and the range of C-segment cars [E]
+COMPLIANCE_STEER = 0.20
+COMPLIANCE_STEER_RANGE = (0.15, 0.25)
+#: (quantity, value, tolerance) of every datum of the fit
+DATA = (("sideslip", 1.4, 0.10), ("roll", 3.2, 0.10), ("yaw_rate", 13.0, 0.10), ("yaw_rate", 12.0, 0.10),
+        ("lateral_acc_delay", 0.11, 0.10), ("lateral_acc_delay", 0.12, 0.10), ("linear_yaw_gain", LINEAR_YAW_GAIN, 0.15))
+#: Bounds of the over-determined fit. Unbounded, it ends at λ_μy = 0.664: the J-turn's 0.64 g at the front
+#: axle's limit, and the car drifts (does not settle) once its bump stops are out of reach. With
+#: λ_μy >= 0.75 it meets Tab. 4 within 10 % and the gain within 15 % (front bar 28.6 kN·m/rad, rear roll
+#: steer -0.307, lag 0.125 s), but 6 of the 73 designs of the one-at-a-time sweep drift or spin; with
+#: λ_μy >= 0.80 and the bar <= 20 kN·m/rad the yaw rate is 13.5 % above 13 deg/s and 2 designs still fail.
+#: Neither is shipped (docs/physics.md §3.5).
+FRICTION_FLOOR = 0.75
+FRONT_BAR_CEILING = 1e5
+#: parameter, unit shown, factor from SI to that unit, scale of the fit's variable, lower and upper bound (SI)
+FITTED = (("tyre_friction_scale", "-", 1.0, 1.0, FRICTION_FLOOR, 1.5),
+          ("front_anti_roll_bar", "kN*m/rad", 1e-3, 1e4, 0.0, FRONT_BAR_CEILING),
+          ("rear_roll_steer", "-", 1.0, 0.1, -1.0, 1.0),
+          ("steering_lag", "s", 1.0, 0.05, 0.005, 0.3))
+#: ``--exact``: four unknowns for the four values of Tab. 4's computed column, the steering compliance free
+#: (the fit of the shipped defaults)
+EXACT_FITTED = (("steering_compliance", "deg/kN of axle force", math.degrees(1.0) * 1e3, 1e-5, 0.0, 1e-4),
+                ("rear_roll_steer", "-", 1.0, 0.1, -1.0, 1.0),
+                ("front_anti_roll_bar", "kN*m/rad", 1e-3, 1e4, 0.0, 1e5),
+                ("steering_lag", "s", 1.0, 0.05, 0.005, 0.3))
+EXACT_DATA = (("sideslip", 1.4, 1.0), ("roll", 3.2, 1.0), ("yaw_rate", 13.0, 1.0), ("lateral_acc_delay", 0.11, 1.0))
 #: fitted parameters that belong to the car (shared with the ride model), not to HandlingParameters
 CAR_FIELDS = frozenset(f.name for f in dataclasses.fields(ReferenceCar))
+#: bump-stop engagement (mm) out of reach in the J-turn: the upper end of the design range
+FREE_OF_BUMP_STOPS = 60.0
 
 
 def with_values(base: HandlingParameters, values: dict[str, float]) -> HandlingParameters:
@@ -51,60 +91,140 @@ def with_values(base: HandlingParameters, values: dict[str, float]) -> HandlingP
     return base.evolve(car=base.vehicle().evolve(**car), **own) if car else base.evolve(**own)
 
 
-def jturn(parameters: HandlingParameters) -> dict[str, float]:
-    """The Tab. 4 quantities of the reference design with *parameters*."""
+def held_steering_compliance(base: HandlingParameters) -> float:
+    """c_s (rad/N) that makes the reference design's K&C compliance steer :data:`COMPLIANCE_STEER`."""
+    model = Handling(base)
+    arm = float(model.linear_gains(model.space.reference).front_compliance[0]) - base.steering_compliance
+    return math.radians(COMPLIANCE_STEER * 1e-3) / 2.0 - arm
+
+
+def jturn(parameters: HandlingParameters, X: np.ndarray | None = None) -> dict[str, float]:
+    """The Tab. 4 quantities, the other J-turn indexes and the linear gains of design *X* (default the reference)."""
     model = Handling(parameters)
-    res = model.simulate(model.space.reference)
+    X = model.space.reference if X is None else X
+    res = model.simulate(X)
     if res.status[0] != "ok":
         raise RuntimeError(res.message[0])
     m = res.metrics
+    gains = model.linear_gains(X)
+    p = parameters
+    ay = float(m["lateral_acc"]["steady"][0])
+    r = float(m["yaw_rate"]["steady"][0])
+    secant = (p.handwheel_angle / p.steering_ratio - p.wheelbase * r / p.speed) / (ay / p.gravity)
+    rhs = model.right_hand_side(X)
+    jounce = float(np.max(np.abs(res.roll[0]))) * max(p.front_track, p.rear_track) / 2.0
     return {"sideslip": -math.degrees(m["sideslip"]["steady"][0]), "roll": math.degrees(m["roll"]["steady"][0]),
-            "yaw_rate": math.degrees(m["yaw_rate"]["steady"][0]),
-            "lateral_acc_delay": float(m["lateral_acc"]["delay"][0]),
-            "lateral_acc": float(m["lateral_acc"]["steady"][0]), "yaw_rate_delay": float(m["yaw_rate"]["delay"][0]),
+            "yaw_rate": math.degrees(r), "lateral_acc_delay": float(m["lateral_acc"]["delay"][0]),
+            "lateral_acc": ay, "yaw_rate_delay": float(m["yaw_rate"]["delay"][0]),
             "roll_angle_delay": float(m["roll"]["delay"][0]), "yaw_rate_overshoot": float(m["yaw_rate"]["overshoot"][0]),
-            "yaw_rate_response_time": float(m["yaw_rate"]["response_time"][0])}
+            "yaw_rate_response_time": float(m["yaw_rate"]["response_time"][0]),
+            "linear_yaw_gain": float(gains.yaw_rate[0]),
+            "linear_understeer_gradient": math.degrees(float(gains.understeer_gradient[0])) * p.gravity,
+            "secant_understeer_gradient": math.degrees(secant),
+            "compliance_steer": math.degrees(float(gains.front_compliance_steer[0])) * 1e3,
+            "largest_jounce": jounce, "bump_stop_engagement": float(np.min(rhs.d.bump_engagement[0]))}
 
 
-def table(values: dict[str, float]) -> str:
-    rows = [("Slip angle at c.g. β [deg]", "sideslip", "{:.2f}"), ("Roll angle θ [deg]", "roll", "{:.2f}"),
-            ("Steady-state yaw rate [deg/s]", "yaw_rate", "{:.2f}"),
-            ("Delay time D50-Acc-y [s]", "lateral_acc_delay", "{:.3f}")]
-    lines = [f"{'':32s} {'experimental':>12s} {'seed computed':>14s} {'chassisopt':>11s} {'error':>8s}"]
-    for label, key, fmt in rows:
-        err = 100.0 * (values[key] / TABLE_4[key] - 1.0)
-        lines.append(f"{label:32s} {TABLE_4_EXPERIMENT[key]:12g} {TABLE_4[key]:14g} "
-                     f"{fmt.format(values[key]):>11s} {err:+7.2f}%")
+def residuals(got: dict[str, float], data: tuple = DATA) -> np.ndarray:
+    """Relative error of every datum of *data* (default :data:`DATA`) over its tolerance."""
+    return np.array([(got[key] / value - 1.0) / tol for key, value, tol in data])
+
+
+def without_bump_stops(parameters: HandlingParameters) -> dict[str, float] | str:
+    """The J-turn of the reference design with both axles' bump stops engaged at :data:`FREE_OF_BUMP_STOPS` mm.
+
+    Returns the quantities of :func:`jturn`, or the failure message of a car that does not settle.
+    """
+    model = Handling(parameters)
+    X = model.space.reference.copy()
+    for axle in ("front", "rear"):
+        X[0, model.space.index(f"{axle}_bump_stop_engagement")] = FREE_OF_BUMP_STOPS
+    try:
+        return jturn(parameters, X)
+    except RuntimeError as exc:
+        return str(exc)
+
+
+def table(got: dict[str, float], free: dict[str, float] | str) -> str:
+    """Markdown of the calibration (docs/physics.md §3.5); *free* the car with its bump stops out of reach."""
+    if isinstance(free, str):
+        free = dict.fromkeys(got, math.nan)
+    rows = [("Sideslip at the CG β (magnitude)", "deg", "sideslip", "{:.2f}"),
+            ("Roll angle", "deg", "roll", "{:.2f}"),
+            ("Steady yaw rate", "deg/s", "yaw_rate", "{:.2f}"),
+            ("D50 of lateral acceleration", "s", "lateral_acc_delay", "{:.3f}")]
+    lines = ["| quantity | unit | Tab. 4 measured | Tab. 4 computed | chassisopt | error | stops at 60 mm |",
+             "|---|---|---:|---:|---:|---:|---:|"]
+    for label, unit, key, fmt in rows:
+        lo, hi = sorted((TABLE_4_EXPERIMENT[key], TABLE_4[key]))
+        err = 0.0 if lo <= got[key] <= hi else 100.0 * ((got[key] - hi) / hi if got[key] > hi else (got[key] - lo) / lo)
+        lines.append(f"| {label} | {unit} | {TABLE_4_EXPERIMENT[key]:g} | {TABLE_4[key]:g} | "
+                     f"{fmt.format(got[key])} | {err:+.1f} % | {fmt.format(free[key])} |")
+    err = 100.0 * (got["linear_yaw_gain"] / LINEAR_YAW_GAIN - 1.0)
+    lines.append(f"| Linear yaw-rate gain r/δ_H, 100 km/h | 1/s | {LINEAR_YAW_GAIN:g} (typical car) | | "
+                 f"{got['linear_yaw_gain']:.4f} | {err:+.1f} % | {free['linear_yaw_gain']:.4f} |")
+    lo, hi = COMPLIANCE_STEER_RANGE
+    lines.append(f"| Front K&C lateral-force compliance steer | deg/kN | {lo:g}-{hi:g} (typical car) | | "
+                 f"{got['compliance_steer']:.3f} | {'in range' if lo <= got['compliance_steer'] <= hi else 'outside'} | "
+                 f"{free['compliance_steer']:.3f} |")
+    for label, unit, key, fmt in (("Yaw-rate overshoot", "-", "yaw_rate_overshoot", "{:.3f}"),
+                                  ("Linear understeer gradient", "deg/g", "linear_understeer_gradient", "{:.2f}"),
+                                  ("Secant understeer gradient at the steady state", "deg/g",
+                                   "secant_understeer_gradient", "{:.2f}"),
+                                  ("Steady lateral acceleration", "m/s^2", "lateral_acc", "{:.3f}"),
+                                  ("Largest wheel jounce from roll", "mm", "largest_jounce", "{:.1f}")):
+        scale = 1e3 if key == "largest_jounce" else 1.0
+        lines.append(f"| {label} | {unit} | | | {fmt.format(got[key] * scale)} | | {fmt.format(free[key] * scale)} |")
     return "\n".join(lines)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--check", action="store_true", help="print the table of the current defaults only")
+    parser.add_argument("--check", action="store_true", help="print the tables of the current defaults only")
+    parser.add_argument("--exact", action="store_true",
+                        help="fit the four values of Tab. 4's computed column with four unknowns, the steering "
+                             "compliance free (how the shipped defaults are fitted)")
     args = parser.parse_args()
     base = HandlingParameters()
     start = time.perf_counter()
+    fitted, data = (EXACT_FITTED, EXACT_DATA) if args.exact else (FITTED, DATA)
     if not args.check:
-        keys = ("sideslip", "roll", "yaw_rate", "lateral_acc_delay")
-        x0 = np.array([getattr(base, name) for name, _, _ in FITTED])
-        scale = np.abs(x0) + np.array([1e-6, 0.01, 1e3, 0.01])
+        if not args.exact:
+            base = base.evolve(steering_compliance=held_steering_compliance(base))
+        x0 = np.array([min(max(getattr(base, f[0]), f[4]), f[5]) for f in fitted])
+        scale = np.array([f[3] for f in fitted])
+        lower, upper = np.array([f[4] for f in fitted]) / scale, np.array([f[5] for f in fitted]) / scale
+        seen = {"n": 0}
 
         def residual(z: np.ndarray) -> np.ndarray:
-            x = z * scale
-            got = jturn(with_values(base, {name: float(v) for (name, _, _), v in zip(FITTED, x)}))
-            return np.array([got[k] / TABLE_4[k] - 1.0 for k in keys])
+            seen["n"] += 1
+            values = {name: float(v) for (name, *_), v in zip(fitted, z * scale)}
+            try:
+                got = jturn(with_values(base, values))
+            except RuntimeError:
+                return np.full(len(data), 10.0)  # a car that fails the J-turn is far from every datum
+            r = residuals(got, data)
+            print(f"  {seen['n']:3d}: " + ", ".join(f"{k} {v:.5g}" for k, v in values.items())
+                  + f"; cost {0.5 * float(r @ r):.5g}", flush=True)
+            return r
 
-        fit = least_squares(residual, x0 / scale, diff_step=1e-3, xtol=1e-8, ftol=1e-8)
+        # the data are known to a few per cent: four significant digits of the parameters are plenty
+        fit = least_squares(residual, x0 / scale, diff_step=1e-3, xtol=1e-4, ftol=1e-4, bounds=(lower, upper))
         x = fit.x * scale
-        base = with_values(base, {name: float(v) for (name, _, _), v in zip(FITTED, x)})
-        print(f"fit: {fit.nfev} J-turns, {fit.message}")
-        for (name, unit, factor), value in zip(FITTED, x):
+        base = with_values(base, {name: float(v) for (name, *_), v in zip(fitted, x)})
+        print(f"fit: {seen['n']} J-turns, {fit.message}; cost {fit.cost:.4g}")
+        if not args.exact:
+            print(f"  steering_compliance = {base.steering_compliance:.6g}   "
+                  f"({math.degrees(base.steering_compliance) * 1e3:.4g} deg/kN of axle force, held)")
+        for (name, unit, factor, *_), value in zip(fitted, x):
             print(f"  {name} = {float(value):.6g}   ({value * factor:.4g} {unit})")
     got = jturn(base)
-    print(table(got))
-    print("other J-turn indexes of the reference car: "
-          + ", ".join(f"{k} {got[k]:.4g}" for k in ("lateral_acc", "yaw_rate_delay", "roll_angle_delay",
-                                                  "yaw_rate_overshoot", "yaw_rate_response_time")))
+    free = without_bump_stops(base)
+    print()
+    print(table(got, free))
+    if isinstance(free, str):
+        print(f"\nwith the bump stops at {FREE_OF_BUMP_STOPS:g} mm: {free}")
+    print(f"\nresiduals over tolerance: {np.array2string(residuals(got), precision=3)}")
     print(f"({time.perf_counter() - start:.1f} s)")
 
 

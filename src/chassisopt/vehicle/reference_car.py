@@ -113,7 +113,9 @@ class ReferenceCar:
     rear_arm_pivot_height: float = _p(0.33, "m", "E", "arm pivot height")
     rear_spring_lever_ratio: float = _p(0.70, "-", "E", "spring and damper seat lever over arm length (motion "
                                         "ratio, 0.6-0.9)")
-    rear_arm_pivot_x_stiffness: float = _p(5.0e6, "N/m", "E", "trailing-arm pivot bushing, longitudinal")
+    rear_arm_pivot_x_stiffness: float = _p(0.45e6, "N/m", "E/C", "trailing-arm pivot bushing, longitudinal: "
+                                           "a comfort (voided) bushing that puts the rear wheel-centre fore-aft "
+                                           "modes at 16.7 / 18.2 Hz (docs/physics.md §2.6)")
     rear_arm_pivot_z_stiffness: float = _p(5.0e6, "N/m", "E", "trailing-arm pivot bushing, vertical")
     subframe_cg_ahead_of_rear_axle: float = _p(0.45, "m", "E", "subframe CG ahead of the rear axle")
     subframe_cg_height: float = _p(0.33, "m", "E", "subframe CG height")
@@ -138,7 +140,7 @@ class ReferenceCar:
     rebound_stop_exponent: float = _p(3.0, "-", "E", "rebound stop exponent")
 
     # -- anti-roll bars (at the wheels, shared by the ride and handling models) --------------
-    front_anti_roll_bar: float = _p(10440.0, "N*m/rad", "calibration",
+    front_anti_roll_bar: float = _p(10438.0, "N*m/rad", "calibration",
                                     "front anti-roll bar: roll moment per radian of relative left/right wheel "
                                     "travel over the track, (z_left - z_right)/front_track, at the wheels "
                                     "(fitted to the seed's Tab. 4 roll angle by scripts/calibrate_handling.py)")
@@ -161,10 +163,15 @@ class ReferenceCar:
     damper_presliding_stiffness: float = _p(50e3, "N/m", "E", "Dahl pre-sliding stiffness k0 (50-300 N/mm)")
 
     # -- rubber bushings (seed Tab. 5): K, linear limit X_it, exponent i; X_max = X_it + range ---
-    lca_front_bushing_x_stiffness: float = _p(1.0e6, "N/m", "E", "LCA front bushing, axial (x)")
+    lca_front_bushing_x_stiffness: float = _p(0.5e6, "N/m", "E/C", "LCA front bushing, axial (x); the lower "
+                                              "end of Tab. 5, for the front fore-aft mode (docs/physics.md §2.6)")
     lca_front_bushing_y_stiffness: float = _p(7.0e6, "N/m", "E", "LCA front bushing, radial (y)")
-    lca_rear_bushing_x_stiffness: float = _p(0.6e6, "N/m", "E", "LCA rear bushing, x")
-    lca_rear_bushing_y_stiffness: float = _p(2.0e6, "N/m", "E", "LCA rear bushing, y")
+    lca_rear_bushing_x_stiffness: float = _p(0.3e6, "N/m", "E/C", "LCA rear (comfort) bushing, x; the lower end of "
+                                             "Tab. 5, for the front fore-aft mode (docs/physics.md §2.6)")
+    lca_rear_bushing_y_stiffness: float = _p(1.0e6, "N/m", "E/C", "LCA rear (comfort) bushing, y: the L-arm turns "
+                                             "about its front bushing under a fore-aft wheel force, so this rate "
+                                             "sets most of the wheel's fore-aft compliance; the lower end of "
+                                             "Tab. 5 (docs/physics.md §2.6)")
     subframe_front_mount_x_stiffness: float = _p(1.0e6, "N/m", "E", "subframe front mount, x")
     subframe_front_mount_z_stiffness: float = _p(2.0e6, "N/m", "E", "subframe front mount, z")
     subframe_rear_mount_x_stiffness: float = _p(1.0e6, "N/m", "E", "subframe rear mount, x")

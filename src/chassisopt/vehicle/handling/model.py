@@ -40,6 +40,10 @@ class LinearGains:
         Axle cornering stiffness at the static loads.
     front_compliance, rear_compliance : rad/N
         Steer per newton of axle lateral force.
+
+    See Also
+    --------
+    front_compliance_steer : the front's compliance as a K&C rig reports it.
     """
 
     yaw_rate: np.ndarray
@@ -51,6 +55,16 @@ class LinearGains:
     rear_cornering_stiffness: np.ndarray
     front_compliance: np.ndarray
     rear_compliance: np.ndarray
+
+    @property
+    def front_compliance_steer(self) -> np.ndarray:
+        """Lateral-force compliance steer of the front as a K&C rig measures it, rad/N, shape (n_designs,).
+
+        Each front wheel's steer per newton of lateral force at its own contact
+        patch, both wheels loaded alike: ``2 front_compliance`` (the steering
+        system sees the axle's force, each arm its wheel's).
+        """
+        return 2.0 * self.front_compliance
 
 
 @dataclass
