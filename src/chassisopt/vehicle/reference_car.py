@@ -140,7 +140,7 @@ class ReferenceCar:
     rebound_stop_exponent: float = _p(3.0, "-", "E", "rebound stop exponent")
 
     # -- anti-roll bars (at the wheels, shared by the ride and handling models) --------------
-    front_anti_roll_bar: float = _p(10438.0, "N*m/rad", "calibration",
+    front_anti_roll_bar: float = _p(10440.0, "N*m/rad", "calibration",
                                     "front anti-roll bar: roll moment per radian of relative left/right wheel "
                                     "travel over the track, (z_left - z_right)/front_track, at the wheels "
                                     "(fitted to the seed's Tab. 4 roll angle by scripts/calibrate_handling.py)")
