@@ -71,6 +71,12 @@ FITTED = (("tyre_friction_scale", "-", 1.0, 1.0, FRICTION_FLOOR, 1.5),
           ("front_anti_roll_bar", "kN*m/rad", 1e-3, 1e4, 0.0, FRONT_BAR_CEILING),
           ("rear_roll_steer", "-", 1.0, 0.1, -1.0, 1.0),
           ("steering_lag", "s", 1.0, 0.05, 0.005, 0.3))
+#: what the over-determined fit changes beside the held steering compliance: the lower arm's load share by
+#: the lever rule on the plan view (0.28/0.30, docs/physics.md §3.3) and the trailing arms' roll centre on the
+#: ground [M]; and where it starts (its optimum at FRICTION_FLOOR, so that a rerun checks it)
+OVERDETERMINED_HELD = {"lca_front_bushing_load_share": 0.9333, "rear_roll_centre_height": 0.0}
+OVERDETERMINED_START = {"tyre_friction_scale": 0.75, "front_anti_roll_bar": 28565.0, "rear_roll_steer": -0.3073,
+                        "steering_lag": 0.1248}
 #: ``--exact``: four unknowns for the four values of Tab. 4's computed column, the steering compliance free
 #: (the fit of the shipped defaults)
 EXACT_FITTED = (("steering_compliance", "deg/kN of axle force", math.degrees(1.0) * 1e3, 1e-5, 0.0, 1e-4),
@@ -190,6 +196,7 @@ def main() -> None:
     fitted, data = (EXACT_FITTED, EXACT_DATA) if args.exact else (FITTED, DATA)
     if not args.check:
         if not args.exact:
+            base = with_values(base.evolve(**OVERDETERMINED_HELD), OVERDETERMINED_START)
             base = base.evolve(steering_compliance=held_steering_compliance(base))
         x0 = np.array([min(max(getattr(base, f[0]), f[4]), f[5]) for f in fitted])
         scale = np.array([f[3] for f in fitted])

@@ -46,7 +46,8 @@ class HandlingParameters:
     Every field carries ``unit`` and ``source`` in its metadata
     (``dataclasses.fields(HandlingParameters)``): [S] cited source, [C]
     computed, [E] engineering estimate, [M] formula from memory, ``calibration``
-    fitted to the seed's Tab. 4 by ``scripts/calibrate_handling.py``.
+    fitted to the seed's Tab. 4 by ``scripts/calibrate_handling.py --exact``
+    (docs/physics.md §3.5).
 
     The vehicle data shared with the ride model are not copied here: they are
     read-only attributes of the same names that return the fields of the car
@@ -82,7 +83,10 @@ class HandlingParameters:
         τ_s of the handwheel-to-road-wheel lag (column, power steering, rack) [calibration, §3.5].
     steering_compliance : float, rad/N
         c_s: road-wheel steer per newton of front axle lateral force through the
-        steering system (aligning torque) [calibration, §3.3].
+        steering system (aligning torque) [calibration, §3.3]. With the lower
+        arm's bushings it gives a K&C lateral-force compliance steer of
+        1.16 deg/kN (``LinearGains.front_compliance_steer``), several times the
+        0.15-0.25 deg/kN of C-segment cars (docs/physics.md §3.5).
     front_roll_centre_height, rear_roll_centre_height : float, m
         0.08 / 0.12 [E, §3.5].
     front_roll_steer, rear_roll_steer : float, rad/rad
