@@ -60,7 +60,7 @@ DATA = (("sideslip", 1.4, 0.10), ("roll", 3.2, 0.10), ("yaw_rate", 13.0, 0.10), 
         ("lateral_acc_delay", 0.11, 0.10), ("lateral_acc_delay", 0.12, 0.10), ("linear_yaw_gain", LINEAR_YAW_GAIN, 0.15))
 #: Bounds of the over-determined fit. Unbounded, it ends at λ_μy = 0.664: the J-turn's 0.64 g at the front
 #: axle's limit, and the car drifts (does not settle) once its bump stops are out of reach. With
-#: λ_μy >= 0.75 it meets Tab. 4 within 10 % and the gain within 15 % (front bar 28.6 kN·m/rad, rear roll
+#: λ_μy >= 0.75 it meets Tab. 4 within 10 % and the gain within 15 % (front bar 28.5 kN·m/rad, rear roll
 #: steer -0.307, lag 0.125 s), but 6 of the 73 designs of the one-at-a-time sweep drift or spin; with
 #: λ_μy >= 0.80 and the bar <= 20 kN·m/rad the yaw rate is 13.5 % above 13 deg/s and 2 designs still fail.
 #: Neither is shipped (docs/physics.md §3.5).
