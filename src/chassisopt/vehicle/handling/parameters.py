@@ -46,7 +46,8 @@ class HandlingParameters:
     Every field carries ``unit`` and ``source`` in its metadata
     (``dataclasses.fields(HandlingParameters)``): [S] cited source, [C]
     computed, [E] engineering estimate, [M] formula from memory, ``calibration``
-    fitted to the seed's Tab. 4 by ``scripts/calibrate_handling.py``.
+    fitted to the seed's Tab. 4 by ``scripts/calibrate_handling.py --exact``
+    (docs/physics.md §3.5).
 
     The vehicle data shared with the ride model are not copied here: they are
     read-only attributes of the same names that return the fields of the car
@@ -82,7 +83,10 @@ class HandlingParameters:
         τ_s of the handwheel-to-road-wheel lag (column, power steering, rack) [calibration, §3.5].
     steering_compliance : float, rad/N
         c_s: road-wheel steer per newton of front axle lateral force through the
-        steering system (aligning torque) [calibration, §3.3].
+        steering system (aligning torque) [calibration, §3.3]. With the lower
+        arm's bushings it gives a K&C lateral-force compliance steer of
+        1.16 deg/kN (``LinearGains.front_compliance_steer``), several times the
+        0.15-0.25 deg/kN of C-segment cars (docs/physics.md §3.5).
     front_roll_centre_height, rear_roll_centre_height : float, m
         0.08 / 0.12 [E, §3.5].
     front_roll_steer, rear_roll_steer : float, rad/rad
@@ -127,12 +131,12 @@ class HandlingParameters:
     tyre_friction_scale: float = _p(1.0, "-", "E", "λ_μy")
     tyre_relaxation_scale: float = _p(1.0, "-", "E", "λ_σα")
     steering_ratio: float = _p(17.0, "-", "E", "overall steering ratio i_s")
-    steering_lag: float = _p(0.04623, "s", "calibration", "handwheel-to-road-wheel lag τ_s")
-    steering_compliance: float = _p(8.662e-6, "rad/N", "calibration", "steering-system compliance c_s")
+    steering_lag: float = _p(0.04732, "s", "calibration", "handwheel-to-road-wheel lag τ_s")
+    steering_compliance: float = _p(7.243e-6, "rad/N", "calibration", "steering-system compliance c_s")
     front_roll_centre_height: float = _p(0.08, "m", "E", "front roll-centre height")
     rear_roll_centre_height: float = _p(0.12, "m", "E", "rear roll-centre height")
     front_roll_steer: float = _p(0.06, "rad/rad", "E", "front roll steer ε_f")
-    rear_roll_steer: float = _p(-0.1216, "rad/rad", "calibration", "rear roll steer ε_r")
+    rear_roll_steer: float = _p(-0.1226, "rad/rad", "calibration", "rear roll steer ε_r")
     lca_front_bushing_load_share: float = _p(0.5, "-", "E", "share of the lateral force on the front bushing")
     lca_front_bushing_steer_lever: float = _p(0.10, "m", "E", "toe lever of the front bushing's deflection")
     lca_rear_bushing_steer_lever: float = _p(0.10, "m", "E", "toe lever of the rear bushing's deflection")
