@@ -284,7 +284,8 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
         "",
         "### The strongest progressive zones the documented rubber data allow",
         "",
-        "The same sweep of the 16 linear limits and exponents, over the 8 obstacle events, with",
+        f"The same sweep of the {len(strong.variables)} linear limits and exponents, over the {len(obstacles)} "
+        "obstacle events, with",
         "every bushing's F_max at the top of docs/physics.md §1.1 (10 kN, reference data 4-6 kN), the",
         "shortest progressive zone (X_max - X_it = 3 mm, as the reference) and the deepest pothole",
         f"of docs/physics.md §2.3 (80 mm, reference 60 mm); `strongest_bushing_data` in the benchmark, {strong_s:.0f} s:",

@@ -139,13 +139,17 @@ def test_example_spends_the_seeds_budget_of_exact_runs_the_recommended_way():
     example = Path(__file__).resolve().parents[1] / "examples" / "body_suspension.toml"
     study = Study.open(example)
     spec = study.spec
-    assert study.model.name == "full_car" and len(study.model.space) == 36
+    from chassisopt.templates import BODY_SUSPENSION_AT_REFERENCE
+
+    # the variables screening finds inert stay at the reference
+    assert study.model.name == "full_car" and len(study.model.space) == 36 - len(BODY_SUSPENSION_AT_REFERENCE) == 26
+    assert not set(BODY_SUSPENSION_AT_REFERENCE) & set(study.model.space.names)
     # the seed's 1024 + 100 + 200 exact runs, spent the recommended way: 512 + 100, 512 in infill rounds, 200
     assert (spec.doe.n, spec.doe.validation, spec.infill.budget, spec.verify.max_designs) == (512, 100, 512, 200)
     assert spec.doe.n + spec.doe.validation + spec.infill.budget + spec.verify.max_designs == 1024 + 100 + 200
     assert (spec.search.n, spec.search.method) == (10**6, "optimise")
     # every ride index may worsen by 5 %, every J-turn index stays within 5 % of its target
-    assert len(spec.constraints) == 40
+    assert len(spec.constraints) == 47
     targets = {o.name: o.target for o in study.objectives() if o.sense == "target"}
     assert len(targets) == 8
     for name, target in targets.items():
