@@ -94,7 +94,7 @@ def test_template_writes_a_sound_study(tmp_path, monkeypatch):
     (tmp_path / "study.toml").write_text(text)
     objectives = Study.open(tmp_path).objectives()
     by_name = {o.name: o for o in objectives}
-    assert len(objectives) == 40
+    assert len(objectives) == 47
     for name, value in expected.items():
         assert by_name[name].sense == "target" and by_name[name].target == pytest.approx(value, rel=1e-5)
     assert all(o.sense == "min" for o in objectives if not o.name.startswith("jturn_100."))
