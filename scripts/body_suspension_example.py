@@ -7,11 +7,11 @@ runs, 100 validation runs and 200 verified: 1324) spent the recommended way: 512
 Sobol runs, 100 validation runs, 512 in 8 infill rounds of 64 and 200 verified,
 with the optimising search on 10^6 candidates (``--infill 0 --n 1024 --method
 sample`` writes the seed's one-shot procedure), and constraints in the seed's
-way: with 40 objectives almost every candidate is non-dominated, so every ride
+way: with 47 objectives almost every candidate is non-dominated, so every ride
 index may be worse than the reference car's by at most ``--ride-slack`` and
 every J-turn index may leave its target by at most ``--jturn-slack``. The
 reference car's ride indexes are simulated here (exact model, one design, all
-nine conditions).
+conditions).
 
 Run::
 
