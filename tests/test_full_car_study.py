@@ -142,7 +142,7 @@ def test_example_spends_the_seeds_budget_of_exact_runs_the_recommended_way():
     from chassisopt.templates import BODY_SUSPENSION_AT_REFERENCE
 
     # the variables screening finds inert stay at the reference
-    assert study.model.name == "full_car" and len(study.model.space) == 36 - len(BODY_SUSPENSION_AT_REFERENCE) == 26
+    assert study.model.name == "full_car" and len(study.model.space) == 36 - len(BODY_SUSPENSION_AT_REFERENCE) == 24
     assert not set(BODY_SUSPENSION_AT_REFERENCE) & set(study.model.space.names)
     # the seed's 1024 + 100 + 200 exact runs, spent the recommended way: 512 + 100, 512 in infill rounds, 200
     assert (spec.doe.n, spec.doe.validation, spec.infill.budget, spec.verify.max_designs) == (512, 100, 512, 200)

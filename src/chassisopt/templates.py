@@ -13,14 +13,17 @@ from .studyfile import read_design_file
 
 __all__ = ["study_template", "body_suspension_study", "BODY_SUSPENSION_AT_REFERENCE"]
 
-#: The body-suspension variables that screening finds inert, ride and J-turn alike (no index moves by 1 %
-#: over their ranges: docs/full_car_sweep.md, docs/handling_sweep.md); the shipped example leaves them out.
+#: The body-suspension variables that screening finds inert, ride and J-turn alike; the shipped example leaves
+#: them out. The first ten move no index by 1 % over their admissible ranges (docs/full_car_sweep.md,
+#: docs/handling_sweep.md), the last two none over the example's ±30 % ranges (``chassisopt screen``,
+#: docs/full_car_changes.md).
 BODY_SUSPENSION_AT_REFERENCE = (
     "lca_front_bushing_y_exponent",
     "subframe_front_mount_x_linear_limit", "subframe_front_mount_x_exponent",
     "subframe_front_mount_z_stiffness", "subframe_front_mount_z_linear_limit", "subframe_front_mount_z_exponent",
     "subframe_rear_mount_x_linear_limit", "subframe_rear_mount_x_exponent",
     "subframe_rear_mount_z_linear_limit", "subframe_rear_mount_z_exponent",
+    "lca_front_bushing_y_linear_limit", "subframe_rear_mount_z_stiffness",
 )
 
 
@@ -262,8 +265,8 @@ def _without_variables(text: str, names: tuple[str, ...]) -> str:
     """*text* (a study template) without the ``[variables.<name>]`` tables of *names*, and a comment listing them."""
     blocks = text.split("\n\n")
     kept = [b for b in blocks if not any(b.startswith(f"[variables.{v}]\n") for v in names)]
-    note = ("# Left at the reference car's values (screening, docs/full_car_sweep.md and docs/handling_sweep.md: "
-            "no index moves by 1 % over their ranges):\n" + "\n".join(f"#   {v}" for v in names))
+    note = ("# Left at the reference car's values, as screening found them inert (no index moves by 1 % over "
+            "their ranges; docs/full_car_changes.md):\n" + "\n".join(f"#   {v}" for v in names))
     first = next(i for i, b in enumerate(kept) if b.startswith("[variables."))
     kept.insert(first, note)
     return "\n\n".join(kept)
