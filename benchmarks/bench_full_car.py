@@ -201,15 +201,19 @@ def strongest_bushing_data(model: FullCarRide):
 
     Every bushing's F_max at 10 kN with the shortest progressive zone (X_max - X_it = 3 mm)
     and the deepest pothole of docs/physics.md §2.3 (80 mm): the most the progressive zones can act
-    with rubber data in the documented ranges. Obstacle events only (the rough road deflects
-    the bushings least).
+    with rubber data in the documented ranges. Obstacle events at constant speed only (the
+    rough road deflects the bushings least; with these data the braking pothole drives the
+    progressive zones so hard that the model's explicit step diverges at the reference).
     """
     from chassisopt.vehicle.full_car.model import FullCarParameters
     from chassisopt.vehicle.reference_car import BUSHINGS
 
     car = model.car.evolve(bushing_progressive_range=3e-3, **{f"{b}_max_force": 10e3 for b in BUSHINGS})
     strong = FullCarRide(FullCarParameters(car=car, pothole_depth=0.08))
-    obstacles = [c.name for c in strong.conditions if c.parameters["kind"] != "rough"]
+    # the braking events are left out: with these data and the softer fore-aft bushings the braking
+    # pothole drives the progressive zones so hard that the explicit step diverges at the reference
+    obstacles = [c.name for c in strong.conditions
+                 if c.parameters["kind"] != "rough" and not c.name.startswith("braking_")]
     return variable_sweep(strong, conditions=obstacles, variables=_progressive_variables(strong))
 
 
@@ -284,8 +288,9 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
         "",
         "### The strongest progressive zones the documented rubber data allow",
         "",
-        f"The same sweep of the {len(strong.variables)} linear limits and exponents, over the {len(obstacles)} "
-        "obstacle events, with",
+        f"The same sweep of the {len(strong.variables)} linear limits and exponents, over the "
+        f"{sum(not n.startswith('braking_') for n in obstacles)} obstacle events at constant speed (with these "
+        "data the braking pothole diverges at the model's step, so the braking events are left out), with",
         "every bushing's F_max at the top of docs/physics.md §1.1 (10 kN, reference data 4-6 kN), the",
         "shortest progressive zone (X_max - X_it = 3 mm, as the reference) and the deepest pothole",
         f"of docs/physics.md §2.3 (80 mm, reference 60 mm); `strongest_bushing_data` in the benchmark, {strong_s:.0f} s:",
