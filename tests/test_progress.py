@@ -73,9 +73,10 @@ _SHORT_STUDY = "\n".join([
 ]) + "\n"
 
 
-def test_an_own_model_with_too_few_columns_is_said_in_one_line_before_the_design_of_experiments(tmp_path):
+@pytest.mark.parametrize("executor", ["serial", "processes"])
+def test_an_own_model_with_too_few_columns_is_said_in_one_line_before_the_design_of_experiments(tmp_path, executor):
     (tmp_path / "short_model.py").write_text(_SHORT_MODEL)
-    file = write_study(tmp_path, _SHORT_STUDY)
+    file = write_study(tmp_path, _SHORT_STUDY.replace('executor = "serial"', f'executor = "{executor}"'))
     result = CliRunner().invoke(app, ["run", str(file)])
     assert result.exit_code == 2, result.output
     errors = [line for line in result.output.splitlines() if line.startswith("error:")]
@@ -85,3 +86,22 @@ def test_an_own_model_with_too_few_columns_is_said_in_one_line_before_the_design
     # nothing of the design of experiments ran, and the wrong evaluation is not kept
     with Study.open(file).store(readonly=True) as store:
         assert store.status_counts() == {}
+
+
+def test_the_fit_runs_blas_on_one_thread(tmp_path, monkeypatch):
+    """Small matrices: BLAS threads only contend (the fit of a 3-variable model took 14 x longer with 2)."""
+    from threadpoolctl import threadpool_info
+
+    import chassisopt.study.stages as stages
+
+    seen = []
+    real = stages.compare_surrogates
+
+    def spy(*args, **kwargs):
+        seen.append({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(stages, "compare_surrogates", spy)
+    file = write_study(tmp_path, small_quarter_car_text("qc-blas"))
+    Study.open(file).run(until="fit")
+    assert seen == [{1}]

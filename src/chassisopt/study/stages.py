@@ -140,23 +140,21 @@ def simulate_stored(study: "Study", store: Store, executor: Executor, batch_size
     name = "simulate" if role is None else f"simulate_{role}"
     store.set_stage(name, "running", total=total)
     start = time.perf_counter()
-    # a Python function model: the reference design first, alone and in this process, so that a function
-    # whose output has the wrong number of columns is said in one line before any design of experiments
-    # runs (and that evaluation is not stored)
-    first = [i for i, r in enumerate(roles) if r == "reference"] \
-        if role is None and isinstance(study.model, FunctionModel) else []
-    rest = [i for i in range(len(keys)) if i not in set(first)]
-    checking = True
+    # a Python function model whose output has the wrong number of columns is said in one line: a batch
+    # failing on its shape waits (not stored) until the reference design's own verdict; a reference that
+    # fails on its shape stops the run, anything else lets the waiting batches be stored
+    references = {k for k, r in zip(keys, roles) if r == "reference"} \
+        if role is None and isinstance(study.model, FunctionModel) else set()
+    pending = bool(references) and not any((k, c) in done for k in references for c in conditions)
+    waiting: list[BatchRecord] = []
+
+    def shape_failures(rec: BatchRecord, among: set[str] | None = None) -> list[str]:
+        return [m for k, m, st in zip(rec.keys, rec.evaluation.message, rec.evaluation.status)
+                if st != "ok" and "returned shape" in m and (among is None or k in among)]
 
     with task(name, total, unit="evaluations", start=skipped) as progress:
-        def record(rec: BatchRecord) -> None:
+        def store_record(rec: BatchRecord) -> None:
             nonlocal finished, failed
-            if checking:
-                shape = [m for m, st in zip(rec.evaluation.message, rec.evaluation.status)
-                         if st != "ok" and "returned shape" in m]
-                if shape:
-                    raise ConfigError(f"{study.path}: study.model: on the reference design, {shape[0]}; give "
-                                      "one [indexes] table per column of the model's output, in order")
             store.put_evaluations(rec.condition, rec.keys, rec.evaluation.Y, rec.evaluation.status,
                                   rec.evaluation.message, rec.seconds)
             finished += len(rec.keys)
@@ -165,30 +163,46 @@ def simulate_stored(study: "Study", store: Store, executor: Executor, batch_size
             if on_batch is not None:
                 on_batch(rec, finished, total)
 
-        summary = SimulationSummary()
-        for rows in (first, rest) if first else (list(range(len(keys))),):
-            part_keys = [keys[i] for i in rows]
-            part = simulate(study.model, X[rows], part_keys, executor=None if checking and first else executor,
-                            done=done,
-                            batch_size=batch_size or study.spec.run.batch_size,
-                            timeout=timeout if timeout is not None else study.spec.run.timeout,
-                            on_batch=record)
-            summary = _merged(summary, part)
-            checking = False
-            done = done | {(k, c) for k in part_keys for c in conditions}
+        def record(rec: BatchRecord) -> None:
+            nonlocal pending
+            if pending and references & set(rec.keys):
+                wrong = shape_failures(rec, references)
+                if wrong:
+                    raise ConfigError(f"{study.path}: study.model: on the reference design, {wrong[0]}; give one "
+                                      "[indexes] table per column of the model's output, in order")
+                pending = False
+                for held in waiting:
+                    store_record(held)
+                waiting.clear()
+            if pending and shape_failures(rec):
+                waiting.append(rec)
+                return
+            store_record(rec)
+
+        summary = simulate(study.model, X, keys, executor=executor, done=done,
+                           batch_size=batch_size or study.spec.run.batch_size,
+                           timeout=timeout if timeout is not None else study.spec.run.timeout,
+                           on_batch=record)
+        for held in waiting:
+            store_record(held)
     store.set_stage(name, "done", total=total, **{f"n_{k}": v for k, v in store.status_counts().items()})
     if finished > skipped:
         record_time(store, name, time.perf_counter() - start)
     return summary, skipped
 
 
-def _merged(a: SimulationSummary, b: SimulationSummary) -> SimulationSummary:
-    """The counts of two simulations of one stage together."""
-    by_status = dict(a.by_status)
-    for k, v in b.by_status.items():
-        by_status[k] = by_status.get(k, 0) + v
-    return SimulationSummary(a.submitted + b.submitted, a.ok + b.ok, a.failed + b.failed, a.batches + b.batches,
-                             a.retried_batches + b.retried_batches, by_status)
+def one_blas_thread() -> Any:
+    """A context in which BLAS runs on one thread.
+
+    The surrogates' fits multiply small matrices (a few hundred runs by a few hundred
+    weights or kernel columns), where BLAS threads cost more in start-up and contention
+    than they gain: measured on 2 shared cores under load (load average 11), a neural
+    network on 256 runs of 3 variables and 2 outputs fitted in 65.6 s with OpenBLAS's 2
+    threads and 4.5 s with one, a kriging model in 112 s and 2.5 s.
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _reduce(study: "Study", store: Store, **_: object) -> ReductionRecord:
@@ -213,10 +227,11 @@ def _fit(study: "Study", store: Store, **_: object) -> FitRecord:
     if len(X_va) == 0:
         raise ConfigError(f"{study.path}: doe.validation: the fit needs validation designs that succeeded "
                           f"(got {study.spec.doe.validation} designs, {len(X_va)} ok); set doe.validation = 100")
-    cmp = compare_surrogates(X_tr, Y_tr, X_va, Y_va, kinds=study.spec.fit.kinds,
-                             params={k: dict(v) for k, v in study.spec.fit.params.items()}, names=names,
-                             lower=study.space.lower, upper=study.space.upper, cv_folds=study.spec.fit.folds,
-                             rng=study.spec.study.seed)
+    with one_blas_thread():
+        cmp = compare_surrogates(X_tr, Y_tr, X_va, Y_va, kinds=study.spec.fit.kinds,
+                                 params={k: dict(v) for k, v in study.spec.fit.params.items()}, names=names,
+                                 lower=study.space.lower, upper=study.space.upper, cv_folds=study.spec.fit.folds,
+                                 rng=study.spec.study.seed)
     chosen = cmp.surrogate_set()
     chosen.save(study.artifacts / "surrogates")
     summary = {k: {c: float(v) for c, v in cmp.summary.loc[k].items()} for k in cmp.kinds}
@@ -232,7 +247,8 @@ def _infill(study: "Study", store: Store, **options: Any) -> InfillRecord:
         study.simulate(store, options.get("executor") or study.executor(), options.get("batch_size"),
                        options.get("timeout"), options.get("on_batch"), role=role)
 
-    return run_infill(study, store, simulate=simulate, on_round=options.get("on_round"))
+    with one_blas_thread():  # the rounds refit the surrogates
+        return run_infill(study, store, simulate=simulate, on_round=options.get("on_round"))
 
 
 def _search(study: "Study", store: Store, **_: object) -> SearchRecord:
