@@ -135,8 +135,9 @@ def _print_stage_times(study, computed: list[str] | None = None) -> None:
 
 
 def _plural(n: int, noun: str) -> str:
-    """``1 running condition``, ``2 running conditions``."""
-    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+    from .study.results import plural
+
+    return plural(n, noun)
 
 
 def _print_summary(study, report) -> None:
@@ -281,9 +282,9 @@ def init_cmd(model: str = typer.Argument(..., help="built-in model name (see `ch
 def validate_cmd(study: Path = typer.Argument(..., help="study file or folder")) -> None:
     """Check a study file without running anything."""
     s = _open(study, execute=False)
-    typer.echo(f"{s.path}: ok - model {s.model.name}, {len(s.space)} variables, "
-               f"{_plural(len(s.model.conditions), 'running condition')}, {len(s.model.index_names)} indexes, "
-               f"{s.spec.doe.n} + {s.spec.doe.validation} designs")
+    from .study.results import validated_line
+
+    typer.echo(validated_line(s))
 
 
 @app.command("run")

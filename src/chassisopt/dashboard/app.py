@@ -208,10 +208,6 @@ def slider_step(span: float) -> float | None:
     return max(m * power for m in (1, 2, 5) if m * power <= raw * 1.000001)
 
 
-def _decimals(step: float) -> int:
-    return max(0, -math.floor(math.log10(step)))
-
-
 def _threshold_sliders(state: DashboardState) -> list:
     c = state.candidates()
     r = state.reader()
@@ -223,9 +219,6 @@ def _threshold_sliders(state: DashboardState) -> list:
         step = slider_step(row.hi - row.lo)
         start = [row.lo if row.lower is None else max(row.lower, row.lo),
                  row.hi if row.upper is None else min(row.upper, row.hi)]
-        if step is not None:
-            # values on the step's grid: the slider's number boxes show them whole
-            start = [min(max(float(f"{v:.{_decimals(step)}f}"), row.lo), row.hi) for v in start]
         out.append(html.Div([
             html.Div(f"{axis_label(row.output, r.units())} ({row.sense})", style={"fontSize": "12px"}),
             dcc.RangeSlider(id={"type": "threshold", "index": row.output}, min=row.lo, max=row.hi, step=step,
@@ -261,9 +254,9 @@ def setup_check(state: DashboardState, text: str) -> tuple[bool, str]:
         s = sf.check_study_text(text, state.file)
     except ChassisoptError as exc:
         return False, f"error: {exc}"
-    return True, (f"{s.path}: ok - model {s.model.name}, {len(s.space)} variables, {len(s.model.conditions)} "
-                  f"running conditions, {len(s.model.index_names)} indexes, {s.spec.doe.n} + "
-                  f"{s.spec.doe.validation} designs")
+    from ..study.results import validated_line
+
+    return True, validated_line(s)
 
 
 def setup_write(state: DashboardState, text: str, overwrite: bool) -> tuple[bool, str]:

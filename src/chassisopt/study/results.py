@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from .study import Study
 
 __all__ = ["StudyStatus", "StageResult", "RunReport", "study_status", "design_frame", "export_results", "funnel",
-           "EvaluationTable"]
+           "EvaluationTable", "plural", "validated_line"]
 
 #: ``(roles, keys, X, Y, status, message)`` as :meth:`chassisopt.store.Store.table` returns it
 EvaluationTable = tuple
@@ -78,6 +78,18 @@ class RunReport:
     seconds: float
     index_names: tuple[str, ...] = field(default_factory=tuple)
     stages: dict[str, object] = field(default_factory=dict)
+
+
+def plural(n: int, noun: str) -> str:
+    """``1 running condition``, ``2 running conditions``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
+def validated_line(study: "Study") -> str:
+    """What ``chassisopt validate`` prints for a study file that checks out."""
+    return (f"{study.path}: ok - model {study.model.name}, {len(study.space)} variables, "
+            f"{plural(len(study.model.conditions), 'running condition')}, {len(study.model.index_names)} indexes, "
+            f"{study.spec.doe.n} + {study.spec.doe.validation} designs")
 
 
 def study_status(study: "Study") -> StudyStatus:
