@@ -26,7 +26,6 @@ from chassisopt.dashboard import explore as E  # noqa: E402
 from chassisopt.dashboard import queries as dq  # noqa: E402
 from chassisopt.dashboard import studyform as sf  # noqa: E402
 from chassisopt.dashboard.state import DRAW_LINES, DashboardState  # noqa: E402
-from chassisopt.objectives import orient  # noqa: E402
 from chassisopt.report import open_study  # noqa: E402
 from chassisopt.report import query as q  # noqa: E402
 from chassisopt.report.figures import COLORS  # noqa: E402

@@ -32,7 +32,7 @@ from ..registry import BUILTIN_MODELS
 from ..report.figures import axis_label
 from . import queries as dq
 from . import studyform as sf
-from .explore import (brush_from_restyle, default_axes, parallel_columns, parallel_figure, pick_from_click,
+from .explore import (brush_from_restyle, parallel_columns, parallel_figure, pick_from_click,
                       picked_improvement, polygon_from_selection, scatter_figure, selected_table, selection_mask)
 from .state import DashboardState
 

@@ -19,7 +19,7 @@ from ...space import DesignSpace, Variable
 from ..integrate import integrate
 from ..reference_car import BUSHINGS, ReferenceCar
 from ..road_cache import RoadTableCache
-from .assembly import COORDINATES, NOISE_PATHS, WHEELS, Assembly, assemble
+from .assembly import COORDINATES, WHEELS, Assembly, assemble
 from .equations import (N_POS, N_STATES, STATE_NAMES, Braking, Designs, FullCarRHS, RoadTable, braking_equilibrium,
                         static_equilibrium)
 from .events import road_table
