@@ -134,7 +134,9 @@ def test_static_braking_equilibrium_matches_hand_calculation(model):
                                        pytest.param("braking_cleat_50", marks=pytest.mark.slow)])
 def test_seat_longitudinal_pp_converges_with_the_step(condition):
     coarse = FullCarRide().evaluate(FullCarRide().space.reference, condition=condition)
-    fine_model = FullCarRide(FullCarParameters(time_step=2.5e-4))
+    default = FullCarParameters()
+    fine_model = FullCarRide(FullCarParameters(time_step=default.time_step / 2,
+                                               braking_time_step=default.braking_time_step / 2))
     fine = fine_model.evaluate(fine_model.space.reference, condition=condition)
     assert coarse.status[0] == "ok" and fine.status[0] == "ok"
     j = fine_model.condition(condition).index_names.index(f"{condition}.seat_long_acc_pp")

@@ -69,6 +69,9 @@ class FullCarParameters:
     rough_road_duration: float = _p(30.0, "s", "E", "simulated time on the rough road (500 m at 60 km/h)")
     rough_road_discard: float = _p(3.0, "s", "E", "start left out of the rough-road indexes (fade-in, filters)")
     time_step: float = _p(5e-4, "s", "C", "RK4 step (convergence: see the tests)")
+    braking_time_step: float = _p(2.5e-4, "s", "C", "RK4 step of the braking events: braking preloads the "
+                                  "lower-arm bushings into their progressive zones, where the pothole's peaks "
+                                  "need half the step (convergence: see the tests)")
     sample_rate: float = _p(1000.0, "Hz", "S", "sampling of the index signals (ISO 2631 filters need >= 1 kHz)")
     road_grid_spacing: float = _p(1e-3, "m", "C", "grid of the tandem-cam road filter")
     seat_lowpass_frequency: float = _p(30.0, "Hz", "S", "zero-phase Butterworth low-pass before peak-to-peak")
@@ -108,7 +111,7 @@ class FullCarParameters:
                 raise ConfigError(f"{where}: {f.name} must be finite and >= 0 {f.metadata['unit']}, got {value!r}")
             object.__setattr__(self, f.name, float(value))
         for name in ("cleat_length", "pothole_length", "pothole_length_80", "pothole_length_120",
-                     "braking_deceleration", "brake_slip_limit", "brake_slip_release", "obstacle_duration", "rough_road_duration", "time_step",
+                     "braking_deceleration", "brake_slip_limit", "brake_slip_release", "obstacle_duration", "rough_road_duration", "time_step", "braking_time_step",
                      "road_grid_spacing", "seat_lowpass_frequency", "max_lift_off_time", "position_bound",
                      "velocity_bound", "force_bound"):
             if getattr(self, name) <= 0:
@@ -119,10 +122,12 @@ class FullCarParameters:
         if self.rough_road_discard >= self.rough_road_duration:
             raise ConfigError(f"{where}: rough_road_discard ({self.rough_road_discard:g} s) must be shorter "
                               f"than rough_road_duration ({self.rough_road_duration:g} s)")
-        ratio = 1.0 / (self.sample_rate * self.time_step) if self.sample_rate > 0 else 0.0
-        if self.sample_rate < 1000.0 or abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-            raise ConfigError(f"{where}: sample_rate must be >= 1000 Hz and 1/time_step ({1 / self.time_step:g} Hz) "
-                              f"divided by an integer, got {self.sample_rate:g} Hz")
+        for name in ("time_step", "braking_time_step"):
+            step = getattr(self, name)
+            ratio = 1.0 / (self.sample_rate * step) if self.sample_rate > 0 else 0.0
+            if self.sample_rate < 1000.0 or abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+                raise ConfigError(f"{where}: sample_rate must be >= 1000 Hz and 1/{name} ({1 / step:g} Hz) "
+                                  f"divided by an integer, got {self.sample_rate:g} Hz")
         if self.seat_lowpass_frequency >= self.sample_rate / 2:
             raise ConfigError(f"{where}: seat_lowpass_frequency must be below half the sample_rate, "
                               f"got {self.seat_lowpass_frequency:g} Hz")
@@ -369,7 +374,12 @@ class FullCarRide(Model):
     def cost(self, condition: str) -> float:
         """Relative CPU cost of one design in *condition*: its number of time steps."""
         duration = float(self.condition(condition).parameters["duration"])
-        return float(round(duration / self.parameter_set.time_step))
+        return float(round(duration / self.time_step(condition)))
+
+    def time_step(self, condition: str) -> float:
+        """RK4 step (s) of *condition*: ``braking_time_step`` for the braking events, else ``time_step``."""
+        p = self.parameter_set
+        return p.braking_time_step if self.condition(condition).name.startswith("braking_") else p.time_step
 
     # -- designs -----------------------------------------------------------------------
     def designs(self, X: np.ndarray) -> Designs:
@@ -411,7 +421,7 @@ class FullCarRide(Model):
         c = cond.parameters
         return road_table(
             self.car, kind=_ROAD_KIND[c["kind"]], speed_kmh=c["speed_kmh"], duration=c["duration"],
-            time_step=p.time_step, grid_spacing=p.road_grid_spacing, lead_time=p.obstacle_lead_time,
+            time_step=self.time_step(condition), grid_spacing=p.road_grid_spacing, lead_time=p.obstacle_lead_time,
             cleat_length=p.cleat_length, cleat_height=p.cleat_height,
             pothole_length=self.pothole_length(c["speed_kmh"]), pothole_depth=p.pothole_depth,
             side=p.one_sided_pothole_side, road_class=p.road_class, road_seed=p.road_seed, fade_in=p.road_fade_in)
@@ -444,13 +454,13 @@ class FullCarRide(Model):
         bound[50:58] = p.force_bound
         bound[58:62] = 5.0 * max(self.car.front_damper_friction, self.car.rear_damper_friction)
         return FullCarProblem(rhs=rhs, car=self.car, assembly=self.assembly, designs=d, road=road, y0=y0, ok=ok,
-                              time_step=p.time_step, state_bound=bound)
+                              time_step=self.time_step(condition), state_bound=bound)
 
     def recorder(self, prob: FullCarProblem, condition: str) -> EventRecorder:
         """The index recorder of *condition* for the designs of *prob*."""
         p = self.parameter_set
         kind = self.condition(condition).parameters["kind"]
-        every = int(round(1.0 / (p.sample_rate * p.time_step)))
+        every = int(round(1.0 / (p.sample_rate * prob.time_step)))
         n_records = prob.n_steps // every + 1
         # the static tyre loads follow from statics alone (60/40, left = right): the same for every design
         return EventRecorder(prob.designs.n, n_records, p.sample_rate, self.assembly.seat, self.car.gravity,
@@ -499,12 +509,12 @@ class FullCarRide(Model):
         prob = self._problem(d, condition.name)
         rec = self.recorder(prob, condition.name)
         rhs = prob.rhs
-        every = int(round(1.0 / (p.sample_rate * p.time_step)))
+        every = int(round(1.0 / (p.sample_rate * prob.time_step)))
 
         def outputs(t: float, y: np.ndarray, dy: np.ndarray) -> None:
             rec(t, y, dy, rhs)
 
-        res = integrate(rhs, prob.y0, dt=p.time_step, n_steps=prob.n_steps, outputs=outputs, record_every=every,
+        res = integrate(rhs, prob.y0, dt=prob.time_step, n_steps=prob.n_steps, outputs=outputs, record_every=every,
                         state_bound=prob.state_bound, check_every=10, state_names=STATE_NAMES)
         Y = self.reduce_indexes(rec, condition.name)
         return self._rows(Y, prob, rec, res.messages(), condition.name), rec
@@ -543,9 +553,9 @@ class FullCarRide(Model):
         p = self.parameter_set
         d = self.designs(X)
         prob = self._problem(d, cond.name)
-        every = int(round(1.0 / (p.sample_rate * p.time_step)))
-        t_end = prob.n_steps * p.time_step
-        times = np.arange(0, prob.n_steps + 1, every) * p.time_step
+        every = int(round(1.0 / (p.sample_rate * prob.time_step)))
+        t_end = prob.n_steps * prob.time_step
+        times = np.arange(0, prob.n_steps + 1, every) * prob.time_step
         rows, messages, recs = [], [], []
         for i in range(d.n):
             f = prob.design_rhs(i)
@@ -553,7 +563,7 @@ class FullCarRide(Model):
                             max_step=max_step)
             one = FullCarProblem(rhs=f.batch, car=self.car, assembly=self.assembly, designs=d.take(i),
                                  road=prob.road, y0=prob.y0[i:i + 1], ok=prob.ok[i:i + 1],
-                                 time_step=p.time_step, state_bound=prob.state_bound)
+                                 time_step=prob.time_step, state_bound=prob.state_bound)
             rec = self.recorder(one, cond.name)
             for t in times:
                 y = sol.sol(t).reshape(1, -1)
