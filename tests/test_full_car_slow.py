@@ -22,11 +22,11 @@ def sweep(model):
 
 
 #: The variables docs/full_car_sweep.md finds inert (< 1 % on every index): the subframe mounts' linear
-#: limits and exponents, the subframe front z mount's stiffness and the LCA front y bushing's exponent.
+#: limits and exponents, the subframe z mounts' stiffnesses and the LCA front y bushing's exponent.
 DOCUMENTED_INERT = sorted(
     [f"{b}_{w}" for b in ("subframe_front_mount_x", "subframe_front_mount_z", "subframe_rear_mount_x",
                           "subframe_rear_mount_z") for w in ("linear_limit", "exponent")]
-    + ["subframe_front_mount_z_stiffness", "lca_front_bushing_y_exponent"])
+    + ["subframe_front_mount_z_stiffness", "subframe_rear_mount_z_stiffness", "lca_front_bushing_y_exponent"])
 
 
 def test_sweep_matches_the_documented_table(sweep):
@@ -35,8 +35,8 @@ def test_sweep_matches_the_documented_table(sweep):
     assert sorted(sweep.inert(0.01)) == DOCUMENTED_INERT
 
 
-@pytest.mark.xfail(strict=True, reason="not met: the subframe mounts' linear limits and exponents, the subframe front "
-                   "z-mount stiffness and the LCA front y exponent move no index by 1 % (docs/full_car_sweep.md "
+@pytest.mark.xfail(strict=True, reason="not met: the subframe mounts' linear limits and exponents, the subframe "
+                   "z-mount stiffnesses and the LCA front y exponent move no index by 1 % (docs/full_car_sweep.md "
                    "says why)")
 def test_every_variable_moves_an_index_by_one_percent(sweep):
     """The issue's check: each of the 36 variables, swept over its range, moves some index by >= 1 %."""

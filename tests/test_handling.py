@@ -236,7 +236,7 @@ def test_how_the_jturn_depends_on_the_bump_stops(model, sweep):
 
 def test_fore_aft_modes_of_the_shared_car():
     """The wheel centres' fore-aft modes of the ride model's linearisation (the car both models share): rear
-    15-20 Hz, front 20.1 / 20.6 Hz (the lowest the seed's Tab. 5 bushing ranges allow, docs/physics.md §2.6);
+    15-20 Hz, front 20.2 / 20.7 Hz (the lowest the seed's Tab. 5 bushing ranges allow, docs/physics.md §2.6);
     both agree with hand models built from the hard points: the L-arm condensed on its yaw behind the
     knuckle's lever ratio (front), the trailing-arm pivot bushing alone (rear, wheels out of phase) and the
     body-mounts-subframe-pivots-wheels chain (rear, in phase)."""

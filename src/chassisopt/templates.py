@@ -14,9 +14,9 @@ from .studyfile import read_design_file
 __all__ = ["study_template", "body_suspension_study", "BODY_SUSPENSION_AT_REFERENCE"]
 
 #: The body-suspension variables that screening finds inert, ride and J-turn alike; the shipped example leaves
-#: them out. The first ten move no index by 1 % over their admissible ranges (docs/full_car_sweep.md,
-#: docs/handling_sweep.md), the last two none over the example's ±30 % ranges (``chassisopt screen``,
-#: docs/full_car_changes.md).
+#: them out. All but ``lca_front_bushing_y_linear_limit`` move no index by 1 % over their admissible ranges
+#: (docs/full_car_sweep.md, docs/handling_sweep.md); it and ``subframe_rear_mount_z_stiffness`` none over the
+#: example's ±30 % ranges (``chassisopt screen``, docs/full_car_changes.md).
 BODY_SUSPENSION_AT_REFERENCE = (
     "lca_front_bushing_y_exponent",
     "subframe_front_mount_x_linear_limit", "subframe_front_mount_x_exponent",

@@ -113,9 +113,10 @@ class ReferenceCar:
     rear_arm_pivot_height: float = _p(0.33, "m", "E", "arm pivot height")
     rear_spring_lever_ratio: float = _p(0.70, "-", "E", "spring and damper seat lever over arm length (motion "
                                         "ratio, 0.6-0.9)")
-    rear_arm_pivot_x_stiffness: float = _p(0.45e6, "N/m", "E/C", "trailing-arm pivot bushing, longitudinal: "
+    rear_arm_pivot_x_stiffness: float = _p(0.53e6, "N/m", "E/C", "trailing-arm pivot bushing, longitudinal: "
                                            "a comfort (voided) bushing that puts the rear wheel-centre fore-aft "
-                                           "modes at 16.7 / 18.2 Hz (docs/physics.md §2.6)")
+                                           "modes at 17.7 / 19.7 Hz and leaves the subframe mounts' x rates "
+                                           "a say in the ride (docs/physics.md §2.6)")
     rear_arm_pivot_z_stiffness: float = _p(5.0e6, "N/m", "E", "trailing-arm pivot bushing, vertical")
     subframe_cg_ahead_of_rear_axle: float = _p(0.45, "m", "E", "subframe CG ahead of the rear axle")
     subframe_cg_height: float = _p(0.33, "m", "E", "subframe CG height")
