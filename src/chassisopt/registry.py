@@ -94,7 +94,7 @@ BUILTIN_MODELS: dict[str, BuiltinModel] = {
         ),
         BuiltinModel(
             "full_car",
-            "Body-suspension study (seed section 7): full-car ride in 9 conditions and the J-turn, 36 variables",
+            "Body-suspension study (seed section 7): full-car ride in 11 conditions and the J-turn, 36 variables",
             "chassisopt.vehicle.body_suspension", "FullCar", "BodySuspensionParameters", doe_n=1024,
         ),
         BuiltinModel(

@@ -1,7 +1,8 @@
-"""The body-suspension study of the seed paper (its section 7): one car in all ten running conditions.
+"""The body-suspension study of the seed paper (its section 7): one car in all twelve running conditions.
 
 :class:`FullCar` is the ride model (:class:`~chassisopt.vehicle.full_car.FullCarRide`:
-cleats, potholes, one-sided potholes, rough road; 32 indexes, all minimised)
+cleats, potholes, one-sided potholes, rough road, braking over a pothole and a cleat; 39 indexes,
+all minimised)
 and the handling model (:class:`~chassisopt.vehicle.handling.Handling`: the
 ISO 7401 J-turn, 8 goal-programming indexes) side by side over the same 36
 design variables (:func:`chassisopt.vehicle.full_car.variables`), built from one
@@ -40,7 +41,7 @@ class BodySuspensionParameters:
     Parameters
     ----------
     ride : FullCarParameters
-        Events and numerics of the nine ride conditions (and the car).
+        Events and numerics of the eleven ride conditions (and the car).
     handling : HandlingParameters
         The J-turn, the tyre and the handling-only data (and the car).
     car_file : str
