@@ -479,9 +479,11 @@ def test_an_interrupted_run_leaves_no_process_of_the_solver(tmp_path, executor):
 
     write_escaping(tmp_path, modes=("hang",), timeout=300.0, executor=executor)
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+    # Ctrl-C as in a terminal: a shell's background job (a CI script run with &) inherits SIGINT ignored
     proc = subprocess.Popen([sys.executable, "-c", "from chassisopt.cli import main; main()", "run",
                              str(tmp_path), "--until", "simulate"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 60
         while len(_pids(tmp_path / "runs")) < 5 and time.monotonic() < deadline:  # the first run's tree is up

@@ -390,9 +390,13 @@ batch_size = 2
     time.sleep(5)
     alive = []
     for pid in workers:
+        # a zombie has ended: it waits only for its parent (init, or this process where an earlier test made
+        # it a child subreaper) to read its status
         try:
-            os.kill(pid, 0)
+            with open(f"/proc/{pid}/stat") as fh:
+                state = fh.read().rsplit(")", 1)[1].split()[0]
+        except FileNotFoundError:
+            continue
+        if state != "Z":
             alive.append(pid)
-        except ProcessLookupError:
-            pass
     assert alive == [], f"workers {alive} outlived their coordinator"
