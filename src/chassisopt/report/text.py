@@ -67,9 +67,10 @@ def describe_stage(name: str, info: dict) -> str:
         lines.append(f"Constraints on exact values: {constraint_sentence(rec)}")
         return "\n".join(lines)
     assert isinstance(rec, DecisionRecord)
-    ranking = (f"\nVerified designs that meet every constraint and are non-dominated among themselves: "
-               f"{len(rec.k_optimality)}, best k-optimality {rec.max_k_optimality} (the chosen design: "
-               f"{rec.chosen_k_optimality}); knee: verified design {rec.knee_row}")
+    ranking = (f"\nExact designs (verified, and the infill rounds' where there were some) that meet every "
+               f"constraint and are non-dominated among themselves: {len(rec.k_optimality)}, best k-optimality "
+               f"{rec.max_k_optimality} (the chosen design: {rec.chosen_k_optimality}); knee: exact design "
+               f"{rec.knee_row}")
     worse = ""
     if rec.regressions:
         worse = ("\nThe chosen design is worse than the reference in " + ", ".join(
