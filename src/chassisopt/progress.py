@@ -1,7 +1,7 @@
 """Progress of the long stages, with an estimate of the time left, and the wall time of each stage.
 
 A stage says what it does through :func:`task`; whoever runs it decides where that goes
-by installing a :class:`Reporter` (the command line installs one for the whole run):
+by installing a :class:`Reporter` (the command line installs one for the whole run)::
 
     with Reporter(sys.stderr):           # rich bars on a terminal, plain lines otherwise
         study.run()

@@ -63,10 +63,9 @@ __all__ = [
     "rubber_damping",
     "dynamic_stiffness_factor",
     "tyre_contact_force",
-    "FloatArray",
 ]
 
-#: The type of the laws' arrays, shared by the vehicle modules.
+# the type of the laws' arrays, shared by the vehicle modules
 FloatArray = NDArray[np.float64]
 
 
