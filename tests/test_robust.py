@@ -301,3 +301,16 @@ def test_check_front_reports_progress():
     with Reporter(out, rich=False, interval=0.0):
         check_front(f, X, F, tolerance=0.02, lower=np.zeros(3), upper=np.ones(3), rng=0)
     assert out.getvalue().strip().splitlines()[-1].startswith("robust: 50/50 designs (100 %), done in ")
+
+
+def test_a_given_gradient_replaces_the_differences():
+    X = np.random.default_rng(3).uniform([0.2, -0.5], [1.8, 2.5], size=(12, 2))
+    tol = np.array([0.01, 0.05])
+    counted = Counting(smooth)
+    given = sensitivity(counted, X, tol, bounds=SPACE, gradient=smooth_gradient)
+    assert all(shape[0] == len(X) for shape in counted.shapes)  # no perturbed designs predicted
+    differenced = sensitivity(smooth, X, tol, bounds=SPACE)
+    np.testing.assert_allclose(given.gradients, differenced.gradients, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(given.index, differenced.index, rtol=1e-6)
+    with pytest.raises(ConfigError, match="gradient"):
+        sensitivity(smooth, X, tol, bounds=SPACE, gradient=lambda X: np.zeros((len(X), 3)))

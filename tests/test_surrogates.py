@@ -340,3 +340,47 @@ def test_coefficient_of_prognosis_of_exact_model_is_one():
     y = 1 + X[:, 0] - 2 * X[:, 1]
     cop = coefficient_of_prognosis(LinearSurrogate(), X, y, n_folds=4, rng=0)
     np.testing.assert_allclose(cop, 1.0, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- gradients
+_GRADIENT_SETTINGS = [
+    ("linear", {}), ("quadratic", {}), ("kriging", {}),
+    ("kriging", {"kernel": "squared_exponential", "hyperparameters": "per_output", "trend": "linear"}),
+    ("kriging", {"trend": "zero"}), ("neural", {}),
+]
+
+
+@pytest.mark.parametrize("kind,params", _GRADIENT_SETTINGS)
+def test_gradient_equals_differences_of_the_prediction(kind, params):
+    lower, upper = np.array([0.0, 10.0, -1.0]), np.array([1.0, 20.0, 1.0])
+    X = sobol(48, lower, upper, 31)
+    Y = np.column_stack([np.sin(3 * X[:, 0]) + X[:, 1] ** 2 / 100, X[:, 0] * X[:, 2] + 0.1 * X[:, 1]])
+    model = make_surrogate(kind, **{**FAST[kind], **params}).fit(X, Y, lower=lower, upper=upper)
+    Xt = sobol(9, lower, upper, 32)
+    G = model.gradient(Xt)
+    assert G.shape == (9, 2, 3)
+    h = 1e-4 * (upper - lower)
+    D = np.empty_like(G)
+    for i in range(3):
+        step = np.zeros(3)
+        step[i] = h[i]
+        D[:, :, i] = (model.predict(Xt + step) - model.predict(Xt - step)) / (2 * h[i])
+    # in output units per variable unit: the 10-wide variable's slopes are a tenth of the unit one's scale
+    # (the differences carry rounding of order 1e-6 of the largest slope)
+    np.testing.assert_allclose(G, D, rtol=1e-5, atol=1e-5 * np.abs(D).max())
+
+
+def test_surrogate_set_gradient_takes_each_output_from_its_kind():
+    lower, upper = np.zeros(3), np.ones(3)
+    f = lambda X: np.column_stack([5 + X @ [1.0, 2.0, -1.0], 5 + np.sin(4 * X[:, 0]) * X[:, 1] + X[:, 2] ** 2])
+    X = sobol(40, lower, upper, 33)
+    lin = make_surrogate("linear").fit(X, f(X), lower=lower, upper=upper)
+    kri = make_surrogate("kriging", n_restarts=0).fit(X, f(X), lower=lower, upper=upper)
+    sset = SurrogateSet.from_choice({"linear": lin, "kriging": kri}, ["linear", "kriging"])
+    Xt = sobol(5, lower, upper, 34)
+    G = sset.gradient(Xt)
+    np.testing.assert_allclose(G[:, 0, :], np.broadcast_to([1.0, 2.0, -1.0], (5, 3)), rtol=1e-10)
+    np.testing.assert_allclose(G[:, 1, :], kri.gradient(Xt)[:, 1, :], rtol=1e-12)
+    np.testing.assert_allclose(sset.gradient(Xt, outputs=[1])[:, 0, :], G[:, 1, :], rtol=1e-12)
+    with pytest.raises(ConfigError, match="outputs holds 2"):
+        sset.gradient(Xt, outputs=[2])

@@ -318,8 +318,12 @@ def _robust(study: "Study", store: Store, **_: object) -> RobustRecord:
     def predict(X: np.ndarray) -> np.ndarray:
         return sset.predict(X)[:, cols]
 
+    def gradient(X: np.ndarray) -> np.ndarray:
+        return sset.gradient(X, outputs=cols)
+
     return check_front(predict, res.X, res.F, tolerance=study.spec.robust.tolerance, level=study.spec.robust.level,
-                       lower=study.space.lower, upper=study.space.upper, rng=study.spec.study.seed)
+                       lower=study.space.lower, upper=study.space.upper, rng=study.spec.study.seed,
+                       gradient=gradient)
 
 
 def _verify(study: "Study", store: Store, **options: Any) -> VerifyRecord:

@@ -53,6 +53,7 @@ class PolynomialSurrogate(Surrogate):
     """
 
     degree: ClassVar[int] = 1
+    analytic_gradient: ClassVar[bool] = True
     predict_chunk_size: ClassVar[int] = 16384
 
     ridge: float
@@ -120,6 +121,15 @@ class PolynomialSurrogate(Surrogate):
             W = (V @ self.quadratic_form_.reshape(d, d * k)).reshape(len(V), d, k)
             out += np.einsum("mi,mik->mk", V, W)
         return out, None
+
+    def _gradient(self, U: np.ndarray) -> np.ndarray:
+        V = 2.0 * U - 1.0
+        d = V.shape[1]
+        k = self.coef_.shape[1]
+        G = np.broadcast_to(self.coef_[1:d + 1], (len(V), d, k)).copy()
+        if self.degree >= 2:  # ∇(vᵀAv) = 2 A v, A symmetric
+            G += 2.0 * (V @ self.quadratic_form_.reshape(d, d * k)).reshape(len(V), d, k)
+        return 2.0 * np.transpose(G, (0, 2, 1))  # dv/du = 2
 
     def _get_state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         return {"coef_": self.coef_, "powers_": self.powers_}, {"rank_": self.rank_}

@@ -165,6 +165,8 @@ class Surrogate(ABC):
     kind: ClassVar[str] = ""
     #: Whether ``predict(..., return_std=True)`` is available.
     supports_std: ClassVar[bool] = False
+    #: Whether :meth:`gradient` is analytic (else central differences of the prediction).
+    analytic_gradient: ClassVar[bool] = False
     #: Rows predicted at once; bounds the memory of :meth:`predict`.
     predict_chunk_size: ClassVar[int] = 65536
 
@@ -229,6 +231,21 @@ class Surrogate(ABC):
     @abstractmethod
     def _set_state(self, arrays: Mapping[str, np.ndarray], info: Mapping[str, Any]) -> None:
         """Restore what :meth:`_get_state` returned."""
+
+    def _gradient(self, U: np.ndarray) -> np.ndarray:
+        """Standardised ``∂z/∂u`` (m, k, d) in the unit cube: central differences of :meth:`_predict`.
+
+        Kinds with an analytic gradient override it and set ``analytic_gradient``.
+        """
+        m, d = U.shape
+        h = 1e-4
+        P = np.repeat(U[:, None, :], 2 * d, axis=1)
+        rows = np.arange(d)
+        P[:, 2 * rows, rows] += h
+        P[:, 2 * rows + 1, rows] -= h
+        Z, _ = self._predict(P.reshape(m * 2 * d, d), False)
+        Z = Z.reshape(m, d, 2, -1)
+        return np.transpose((Z[:, :, 0, :] - Z[:, :, 1, :]) / (2 * h), (0, 2, 1))
 
     def _cv_params(self) -> dict[str, Any]:
         """Hyper-parameter changes for the refits of a cross-validation.
@@ -351,6 +368,39 @@ class Surrogate(ABC):
             if std is not None:
                 std[start:stop] = s * self.y_scale_
         return (mean, std) if return_std else mean
+
+    def gradient(self, X: Any) -> np.ndarray:
+        """The gradient of the predicted mean with respect to the design variables.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_designs, n_vars)
+            Designs in the variables' units.
+
+        Returns
+        -------
+        ndarray of shape (n_designs, n_outputs, n_vars)
+            ``∂y_j/∂x_i`` in output units per variable unit: analytic for the linear, quadratic
+            and kriging kinds, central differences of the prediction (step 10^-4 of each range)
+            for the others.
+        """
+        where = f"{type(self).__name__}.gradient"
+        self._check_fitted("gradient")
+        X = _as_2d(where, "X", X, columns="n_vars")
+        if X.shape[1] != self.n_features_in_:
+            raise ConfigError(f"{where}: X has {X.shape[1]} columns (design variables), expected "
+                              f"{self.n_features_in_} as in fit")
+        _check_finite(where, "X", X, fix="take gradients at finite designs only")
+        n, d = X.shape
+        span = self.upper_ - self.lower_
+        out = np.empty((n, self.n_outputs_, d))
+        # differences predict 2 d rows per design
+        step = max(1, int(self.predict_chunk_size) // (1 if self.analytic_gradient else 2 * d))
+        for start in range(0, n, step):
+            stop = min(n, start + step)
+            G = self._gradient((X[start:stop] - self.lower_) / span)
+            out[start:stop] = G * self.y_scale_[None, :, None] / span[None, None, :]
+        return out
 
     def _std_available(self) -> bool:
         return type(self).supports_std

@@ -245,6 +245,7 @@ class KrigingSurrogate(Surrogate):
 
     kind: ClassVar[str] = "kriging"
     supports_std: ClassVar[bool] = True
+    analytic_gradient: ClassVar[bool] = True
     predict_chunk_size: ClassVar[int] = 256  # an (m, n_runs) kernel block that stays in cache
 
     def __init__(self, *, kernel: str = "matern52", hyperparameters: str = "shared", trend: str = "constant",
@@ -463,6 +464,27 @@ class KrigingSurrogate(Surrogate):
                 np.maximum(var, 0.0, out=var)
                 std[:, cols] = np.sqrt(var[:, None] * self.sigma2_[cols][None, :])
         return mean, std
+
+    def _gradient(self, U: np.ndarray) -> np.ndarray:
+        # ∂r(v, x_i)/∂v_l = -G_i (v_l - x_il) / ell_l^2 with G = -r'(s)/s: one correlation pass
+        # and two products per group, against 2 d passes for central differences
+        V = U - self.center_
+        m, d = V.shape
+        k = self.n_outputs_
+        out = np.zeros((m, k, d))
+        if self.trend == "linear":
+            out += self.beta_[1:].T[None]
+        n = self.X_fit_.shape[0]
+        for g in range(self.length_scales_.shape[0]):
+            cols = np.nonzero(self.groups_ == g)[0]
+            ell2 = self.length_scales_[g] ** 2
+            ell = self.length_scales_[g]
+            _, G = _correlation(_sq_dist(V / ell, self.X_fit_ / ell), self.kernel, with_grad=True)
+            alpha = self.alpha_[:, cols]
+            GA = G @ alpha  # (m, kc)
+            GX = (G @ (alpha[:, :, None] * self.X_fit_[:, None, :]).reshape(n, len(cols) * d)).reshape(m, len(cols), d)
+            out[:, cols, :] -= (V[:, None, :] * GA[:, :, None] - GX) / ell2
+        return out
 
     # ---------------------------------------------------------------- state
     def _get_state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:

@@ -433,6 +433,30 @@ class SurrogateSet:
                 out[start:stop, targets] = m[:, sources]
         return (out, std) if return_std else out
 
+    def gradient(self, X: Any, *, outputs: Sequence[int] | None = None) -> np.ndarray:
+        """``∂y_j/∂x_i`` of every output (or of *outputs*, by position) from its chosen surrogate.
+
+        Returns
+        -------
+        ndarray of shape (n_designs, n_outputs, n_vars)
+            See :meth:`Surrogate.gradient`.
+        """
+        where = "SurrogateSet.gradient"
+        X = _as_2d(where, "X", X, columns="n_vars")
+        if X.shape[1] != self.n_features_in_:
+            raise ConfigError(f"{where}: X has {X.shape[1]} columns (design variables), expected {self.n_features_in_}")
+        wanted = list(range(self.n_outputs_)) if outputs is None else [int(j) for j in outputs]
+        for j in wanted:
+            if not 0 <= j < self.n_outputs_:
+                raise ConfigError(f"{where}: outputs holds {j}, outside the {self.n_outputs_} outputs")
+        out = np.empty((X.shape[0], len(wanted), X.shape[1]))
+        for key, sur in self.surrogates.items():
+            targets = [t for t, j in enumerate(wanted) if self.columns[j][0] == key]
+            if targets:
+                sources = [self.columns[wanted[t]][1] for t in targets]
+                out[:, targets, :] = sur.gradient(X)[:, sources, :]
+        return out
+
     def save(self, directory: str | Path) -> Path:
         """Write ``surrogate_set.json`` and one sub-folder (``.npz`` + ``.json``) per surrogate."""
         folder = Path(directory)
