@@ -237,3 +237,22 @@ def test_a_share_of_the_batch_lands_where_the_decision_aims():
         infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4, aim_share=1.5)
     with pytest.raises(ConfigError, match="infill.Aim: reference"):
         Aim(np.array([0.0, 1.0]), np.array([1.0, 0.0]))
+    with pytest.raises(ConfigError, match="augment must be a number >= 0, got -1"):
+        Aim(np.array([0.0, 1.0]), np.array([1.0, 1.0]), augment=-1)
+
+
+def test_two_aims_share_the_aimed_designs():
+    from chassisopt.infill import Aim
+    from chassisopt.optimise import achievement
+
+    X, Y, ok = _initial()
+    state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, rng=1)
+    # two aspirations on the exact front (f2 = 1 - sqrt(f1)), each far from the Sobol designs' best
+    aims = (Aim(np.array([0.36, 0.4]), np.array([1.0, 1.0])), Aim(np.array([0.04, 0.8]), np.array([1.0, 1.0])))
+    best = {}
+    for share in (0.0, 0.4):
+        result, _ = infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=5, aim=aims,
+                                 aim_share=share, **FAST)
+        best[share] = [achievement(result.Y_added, aim.reference, aim.scale).min() for aim in aims]
+    for j in range(2):  # one aimed design each lands nearer its aspiration
+        assert best[0.4][j] < 0.1 and best[0.4][j] < best[0.0][j]

@@ -230,17 +230,24 @@ def test_the_rounds_aim_at_the_study_files_pick():
     objectives = (Objective("a"), Objective("b", sense="max"), Objective("c", sense="target", target=2.0))
     y_ref = np.array([4.0, 5.0, 0.0])
     fallback = np.array([9.0, 9.0, 9.0])
-    aim = decision_aim(DecideSpec(pick="balanced"), y_ref, names, objectives, fallback)
+    aim, mean = decision_aim(DecideSpec(pick="balanced"), y_ref, names, objectives, fallback)
     np.testing.assert_allclose(aim.reference, [4.0, -5.0, 2.0])
     np.testing.assert_allclose(aim.scale, [4.0, 5.0, 2.0])
     assert aim.weights is None
     # its achievement is the balanced pick's criterion: the largest loss against the reference, per unit of it
-    Y = np.array([[3.0, 4.0, 2.0], [5.0, 6.0, 2.0]])  # 25 % better and 20 % worse; 25 % worse and 20 % better
+    Y = np.array([[3.0, 4.0, 2.0], [5.0, 6.0, 2.0], [3.0, 6.0, 2.0]])
+    # 25 % better and 20 % worse; 25 % worse and 20 % better; 25 % and 20 % better
     F = np.column_stack([Y[:, 0], -Y[:, 1], np.abs(Y[:, 2] - 2.0)])
-    np.testing.assert_allclose(achievement(F, aim.reference, aim.scale), [0.2, 0.25], atol=1e-3)
-    aim = decision_aim(DecideSpec(pick="reference", reference={"a": 1.0, "b": 7.0}), y_ref, names, objectives,
-                       fallback)
+    np.testing.assert_allclose(achievement(F, aim.reference, aim.scale), [0.2, 0.25, -0.2], atol=1e-3)
+    # the mean pick's aim: the sum of the losses and the worst once more; every row meets c's target,
+    # from which the reference is 2 away (a loss of -1 each): sums -1.05, -0.95, -1.45
+    np.testing.assert_allclose(achievement(F, mean.reference, mean.scale, augment=mean.augment),
+                               [0.2 - 1.05, 0.25 - 0.95, -0.2 - 1.45], atol=1e-12)
+    assert [a.augment for a in decision_aim(DecideSpec(pick="mean"), y_ref, names, objectives, fallback)] == [1.0, 1e-4]
+    (aim,) = decision_aim(DecideSpec(pick="reference", reference={"a": 1.0, "b": 7.0}), y_ref, names, objectives,
+                          fallback)
     np.testing.assert_allclose(aim.reference, [1.0, -7.0, 2.0])
-    aim = decision_aim(DecideSpec(pick="index", index="b"), np.array([0.0, 5.0, 1.0]), names, objectives, fallback)
+    (aim,) = decision_aim(DecideSpec(pick="index", index="b"), np.array([0.0, 5.0, 1.0]), names, objectives,
+                          fallback)
     np.testing.assert_allclose(aim.scale, [9.0, 5.0, 2.0])
     assert aim.weights[1] == 1.0 and aim.weights[0] < 0.01

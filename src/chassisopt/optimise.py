@@ -165,13 +165,14 @@ def reference_directions(n_objectives: int, n_directions: int, *,
 
 
 # ----------------------------------------------------------------------------- achievement function
-def achievement(F: np.ndarray, reference: np.ndarray, scale: np.ndarray, weights: np.ndarray | None = None
-                ) -> np.ndarray:
+def achievement(F: np.ndarray, reference: np.ndarray, scale: np.ndarray, weights: np.ndarray | None = None,
+                augment: float = _AUGMENT) -> np.ndarray:
     """Augmented achievement scalarising function of oriented objectives (smaller is better).
 
     ``s(f) = max_j w_j (f_j - z_j) / s_j + ρ Σ_j w_j (f_j - z_j) / s_j`` with the
     aspiration point ``z``, per-objective scales ``s`` (ideal to nadir) and
-    ``ρ = 1e-4``. Negative where every objective beats the aspiration point.
+    ``ρ = augment`` (default 1e-4: the worst objective decides; 1: the sum does, the worst
+    counted once more). Negative where every objective beats the aspiration point.
 
     Parameters
     ----------
@@ -182,6 +183,8 @@ def achievement(F: np.ndarray, reference: np.ndarray, scale: np.ndarray, weights
         Positive.
     weights : ndarray of shape (n_objectives,), optional
         Positive (default: all 1).
+    augment : float
+        ``ρ``, at least 0.
 
     Returns
     -------
@@ -189,7 +192,7 @@ def achievement(F: np.ndarray, reference: np.ndarray, scale: np.ndarray, weights
     """
     w = np.ones(F.shape[1]) if weights is None else np.asarray(weights, dtype=float)
     D = w * (F - reference) / scale
-    return D.max(axis=1) + _AUGMENT * D.sum(axis=1)
+    return D.max(axis=1) + augment * D.sum(axis=1)
 
 
 @dataclass(frozen=True)
@@ -232,7 +235,7 @@ def _check_vector(where: str, name: str, value: object, k: int, *, positive: boo
 
 
 def _refine_one(prob: _Problem, u0: np.ndarray, z: np.ndarray, scale: np.ndarray, w: np.ndarray,
-                max_iter: int, step: float, radius: float | None) -> np.ndarray:
+                max_iter: int, step: float, radius: float | None, augment: float = _AUGMENT) -> np.ndarray:
     """SLSQP on ``min t  s.t.  w_j (f_j(u) - z_j)/s_j <= t,  g(u) <= 0,  0 <= u <= 1`` (``|u - u0| <= radius``)."""
     d = u0.size
     m = z.size
@@ -262,16 +265,16 @@ def _refine_one(prob: _Problem, u0: np.ndarray, z: np.ndarray, scale: np.ndarray
         D, G, _, _ = values(v[:-1])
         # ρ Σ D joins every row so that the epigraph is the augmented achievement function
         # the margin keeps SLSQP's tolerated violations (1e-10..1e-8) on the feasible side
-        return np.concatenate([v[-1] - D - _AUGMENT * D.sum(), -G - _MARGIN])
+        return np.concatenate([v[-1] - D - augment * D.sum(), -G - _MARGIN])
 
     def cons_jac(v: np.ndarray) -> np.ndarray:
         _, _, JD, JG = values(v[:-1])
-        top = np.hstack([-(JD + _AUGMENT * JD.sum(axis=0)), np.ones((m, 1))])
+        top = np.hstack([-(JD + augment * JD.sum(axis=0)), np.ones((m, 1))])
         bottom = np.hstack([-JG, np.zeros((JG.shape[0], 1))])
         return np.vstack([top, bottom])
 
     D0, _, _, _ = values(u0)
-    v0 = np.append(u0, float(D0.max() + _AUGMENT * D0.sum()))
+    v0 = np.append(u0, float(D0.max() + augment * D0.sum()))
     lo, hi = (np.zeros(d), np.ones(d)) if radius is None else \
         (np.maximum(u0 - radius, 0.0), np.minimum(u0 + radius, 1.0))
     bounds = list(zip(lo.tolist(), hi.tolist())) + [(None, None)]
@@ -286,7 +289,8 @@ def _refine_one(prob: _Problem, u0: np.ndarray, z: np.ndarray, scale: np.ndarray
 def refine(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, index_names: Sequence[str],
            objectives: Sequence[Objective], constraints: Sequence[Constraint] = (), *, X0: np.ndarray,
            reference: np.ndarray, scale: np.ndarray, weights: np.ndarray | None = None,
-           radius: float | None = None, max_iter: int = 100, step: float = 1e-6) -> Refinement:
+           radius: float | None = None, max_iter: int = 100, step: float = 1e-6,
+           augment: float = _AUGMENT) -> Refinement:
     """Move designs toward an aspiration point on a predictor, within the bounds and constraints.
 
     Each start minimises :func:`achievement` by SLSQP; the result replaces the
@@ -316,6 +320,8 @@ def refine(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
         SLSQP iterations per start.
     step : float, keyword-only
         Finite-difference step on the unit cube.
+    augment : float, keyword-only
+        ``ρ`` of :func:`achievement`.
 
     Returns
     -------
@@ -331,12 +337,15 @@ def refine(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
     X0 = space.validate(np.atleast_2d(np.asarray(X0, dtype=float)), where=f"{where}: X0")
     U0 = space.to_unit(X0)
     _, _, F0, G0 = prob.evaluate(U0)
-    before = achievement(F0, z, s, w)
     if radius is not None and not (np.isfinite(radius) and radius > 0):
         raise ConfigError(f"{where}: radius must be a positive number (unit cube) or None, got {radius!r}")
-    U1 = np.array([_refine_one(prob, u, z, s, w, max_iter, step, radius) for u in U0]) if len(U0) else U0
+    if not (np.isfinite(augment) and augment >= 0):
+        raise ConfigError(f"{where}: augment must be a number >= 0, got {augment!r}")
+    before = achievement(F0, z, s, w, augment)
+    U1 = np.array([_refine_one(prob, u, z, s, w, max_iter, step, radius, augment) for u in U0]) \
+        if len(U0) else U0
     X1, Y1, F1, G1 = prob.evaluate(U1)
-    after = achievement(F1, z, s, w)
+    after = achievement(F1, z, s, w, augment)
     feasible1 = (G1 <= 0).all(axis=1) & np.isfinite(F1).all(axis=1)
     better = feasible1 & (after < before)
     keep_start = ~better

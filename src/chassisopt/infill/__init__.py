@@ -20,9 +20,10 @@ the predicted and verified fronts agree (:class:`StopCriterion`):
    the surrogates are uncertain compete with those predicted good;
 4. where the decision lands: a share of the batch (``aim_share``) minimises the
    pick's own criterion (:class:`Aim`, an achievement function: the balanced
-   pick's worst-case improvement over the reference design, or the distance to
-   an aspiration point) on the optimistic bound, with the constraints, from the
-   predicted and the verified designs best by it;
+   pick's worst-case improvement over the reference design and the mean pick's
+   mean improvement, half the share each, or the distance to an aspiration point)
+   on the optimistic bound, with the constraints, from the predicted and the
+   verified designs best by it;
 5. the batch: the local steps and the aimed designs, then greedily the global design
    that adds the most hypervolume to the verified front and the designs
    already picked, with the reference point 1.1 times what the pool and the

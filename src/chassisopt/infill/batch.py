@@ -183,17 +183,18 @@ def _aimed(bound: Callable[[np.ndarray], np.ndarray], space: DesignSpace, index_
         return np.empty((0, len(space)))
     starts, radii = [], []
     if len(predicted_X):
-        starts.append(predicted_X[int(np.argmin(achievement(predicted_F, aim.reference, aim.scale, aim.weights)))])
+        starts.append(predicted_X[int(np.argmin(achievement(predicted_F, aim.reference, aim.scale, aim.weights,
+                                                            aim.augment)))])
         radii.append(None)
     if rows.size:
         F = orient(state.Y[rows], index_names, objectives)
-        order = rows[np.argsort(achievement(F, aim.reference, aim.scale, aim.weights), kind="stable")]
+        order = rows[np.argsort(achievement(F, aim.reference, aim.scale, aim.weights, aim.augment), kind="stable")]
         for r in order[: n - len(starts)]:
             starts.append(state.X[r])
             radii.append(radius)
     out = []
     for x0, rad in zip(starts, radii):
         r = refine(bound, space, index_names, objectives, constraints, X0=x0[None], reference=aim.reference,
-                   scale=aim.scale, weights=aim.weights, radius=rad)
+                   scale=aim.scale, weights=aim.weights, radius=rad, augment=aim.augment)
         out.append(r.X[0])
     return np.array(out).reshape(-1, len(space))

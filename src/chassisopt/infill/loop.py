@@ -26,7 +26,7 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                  constraints: Sequence[Constraint] = (), *, per_round: int,
                  stop: StopCriterion = StopCriterion(), kappa: float = 1.0, n_candidates: int = 2**16,
                  n_generations: int = 100, pop_size: int | None = None, min_spacing: float = 1e-3,
-                 local_radius: float = 0.1, aim: Aim | None = None, aim_share: float = 0.25,
+                 local_radius: float = 0.1, aim: Aim | Sequence[Aim] | None = None, aim_share: float = 0.25,
                  aim_radius: float = 0.25, stall_tolerance: float | None = 0.0025,
                  weights: np.ndarray | None = None) -> tuple[RoundResult, InfillState]:
     """One infill round: fit, search, pick *per_round* designs, run them, measure.
@@ -60,13 +60,15 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     local_radius : float, keyword-only
         How far (unit cube, in every variable) a local step may move from
         the verified design it starts at.
-    aim : Aim, optional, keyword-only
+    aim : Aim or sequence of Aim, optional, keyword-only
         The decision's own criterion (default: the achievement toward the initial
         front's ideal point with its ranges as scales, the balanced pick of
         :func:`front_scores`). A share *aim_share* of the batch (one design at
         least) minimises it on the optimistic bound, with the constraints on the
         predicted means: from the predicted front's design best by it (over the
         whole box) and from the verified designs best by it (within *aim_radius*).
+        Several aims (the balanced and the mean pick) share those designs, the
+        first taking what does not divide evenly.
     aim_share : float, keyword-only
         Share of the batch aimed at the decision (0: none).
     aim_radius : float, keyword-only
@@ -120,12 +122,15 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     optimistic = kappa > 0 and _has_std(predictor, Xok)
     bound = _Optimistic(predictor, index_names, objectives, kappa) if optimistic else mean
     # where the decision would land: its own criterion minimised on the optimistic bound
-    target = aim if aim is not None else Aim(state.lower, state.upper - state.lower, weights)
+    targets = [Aim(state.lower, state.upper - state.lower, weights)] if aim is None else \
+        ([aim] if isinstance(aim, Aim) else list(aim))
     feasible_front = predicted.n_feasible > 0 and len(predicted.X) > 0
-    aimed_X = _aimed(bound, space, index_names, objectives, constraints, state, rows,
-                     predicted.X if feasible_front else np.empty((0, len(space))),
-                     predicted.F if feasible_front else np.empty((0, len(objectives))), n_aim, target,
-                     aim_radius)
+    counts = [n_aim // len(targets) + (1 if t < n_aim % len(targets) else 0) for t in range(len(targets))]
+    aimed_X = np.vstack([np.empty((0, len(space)))] + [
+        _aimed(bound, space, index_names, objectives, constraints, state, rows,
+               predicted.X if feasible_front else np.empty((0, len(space))),
+               predicted.F if feasible_front else np.empty((0, len(objectives))), count, target, aim_radius)
+        for target, count in zip(targets, counts) if count])
     pools_X = [local_X, aimed_X]
     first = list(range(len(local_X) + len(aimed_X)))
     pools_X.append(predicted.X)

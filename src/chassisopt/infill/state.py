@@ -60,12 +60,15 @@ class Aim:
     *weights*. The balanced pick of :func:`chassisopt.decide.choose_design` (the
     largest worst-case improvement over the reference design) is the aim whose
     reference is the reference design's oriented objectives and whose scale is
-    their magnitude; an aspiration point is the aim of the ``reference`` pick.
+    their magnitude; an aspiration point is the aim of the ``reference`` pick. With
+    *augment* 1 the sum of the scaled losses decides (the worst counted once more): the
+    aim of the mean pick, the largest mean improvement over the reference design.
     """
 
     reference: np.ndarray
     scale: np.ndarray
     weights: np.ndarray | None = None
+    augment: float = 1e-4
 
     def __post_init__(self) -> None:
         ref = np.asarray(self.reference, dtype=float).ravel()
@@ -78,8 +81,12 @@ class Aim:
             if w.shape != ref.shape or not (np.isfinite(w) & (w > 0)).all():
                 raise ConfigError(f"infill.Aim: weights must be {ref.size} positive numbers, got {w.tolist()}")
             object.__setattr__(self, "weights", w)
+        if isinstance(self.augment, bool) or not isinstance(self.augment, (int, float, np.integer, np.floating)) \
+                or not (np.isfinite(self.augment) and self.augment >= 0):
+            raise ConfigError(f"infill.Aim: augment must be a number >= 0, got {self.augment!r}")
         object.__setattr__(self, "reference", ref)
         object.__setattr__(self, "scale", scale)
+        object.__setattr__(self, "augment", float(self.augment))
 
 
 @dataclass(frozen=True)

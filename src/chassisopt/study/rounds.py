@@ -160,13 +160,16 @@ def _round_info(result: RoundResult) -> dict:
 
 
 def decision_aim(decide: Any, y_ref: np.ndarray, names: Sequence[str], objectives: Sequence[Objective],
-                 fallback_scale: np.ndarray) -> Aim:
-    """The ``[decide]`` pick as the achievement function the rounds aim at.
+                 fallback_scale: np.ndarray) -> tuple[Aim, ...]:
+    """The ``[decide]`` pick as the achievement functions the rounds aim at.
 
     ``balanced`` and ``mean``: the reference design's oriented objectives as the
     aspiration point and their magnitudes as scales, so that the achievement is the
-    largest loss against the reference in % of it (the balanced pick's criterion;
-    the mean pick has no achievement form and takes the same aim). ``reference``: the
+    largest loss against the reference in % of it (the balanced pick's criterion),
+    and the same with the sum of the losses deciding (``augment`` 1: the mean pick's
+    criterion, the worst loss counted once more); both are aimed at, the pick's own
+    first, since the summary reports both the pick and the verified design with the
+    largest mean improvement. ``reference``: the
     aspiration values given, the reference design's elsewhere. ``weights``: the
     weights on the balanced aim; ``index``: that objective weighted a thousand times
     the others. A target objective is scaled by its target (by the reference's value
@@ -197,7 +200,10 @@ def decision_aim(decide: Any, y_ref: np.ndarray, names: Sequence[str], objective
         weights = np.where(w > 0, w, 1e-3 * max(w.max(), 1.0))
     elif decide.pick == "index" and decide.index in obj_names:
         weights = np.where(np.array(obj_names) == decide.index, 1.0, 1e-3)
-    return Aim(z, scale, weights)
+    if decide.pick in ("balanced", "mean"):
+        balanced, mean = Aim(z, scale), Aim(z, scale, augment=1.0)
+        return (mean, balanced) if decide.pick == "mean" else (balanced, mean)
+    return (Aim(z, scale, weights),)
 
 
 def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
