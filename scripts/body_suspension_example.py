@@ -42,6 +42,9 @@ def main() -> None:
     parser.add_argument("--verify", type=int, default=200, help="Pareto designs verified with the exact model")
     parser.add_argument("--ride-slack", type=float, default=0.05, help="share a ride index may worsen")
     parser.add_argument("--jturn-slack", type=float, default=0.05, help="share a J-turn index may leave its target")
+    parser.add_argument("--score-gain", type=float, default=0.0,
+                        help="[infill.stop] score_gain (default 0: spend the whole budget, so that the example "
+                             "compares with the one-shot procedure at equal exact runs)")
     parser.add_argument("--all-variables", action="store_true",
                         help="keep the variables screening found inert (default: left at the reference)")
     parser.add_argument("--name", default="body-suspension")
@@ -51,6 +54,7 @@ def main() -> None:
     text = body_suspension_study(name=args.name, n=args.n, validation=args.validation, candidates=args.candidates,
                                  verify=args.verify, ride_slack=args.ride_slack, jturn_slack=args.jturn_slack,
                                  infill=args.infill, per_round=args.per_round, method=args.method,
+                                 score_gain=args.score_gain,
                                  at_reference=() if args.all_variables else BODY_SUSPENSION_AT_REFERENCE)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding="utf-8")

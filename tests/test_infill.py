@@ -256,3 +256,15 @@ def test_two_aims_share_the_aimed_designs():
         best[share] = [achievement(result.Y_added, aim.reference, aim.scale).min() for aim in aims]
     for j in range(2):  # one aimed design each lands nearer its aspiration
         assert best[0.4][j] < 0.1 and best[0.4][j] < best[0.0][j]
+
+
+def test_a_front_of_one_design_does_not_scale_the_objectives():
+    from chassisopt.objectives import Constraint
+
+    X, Y, ok = _initial()
+    best = int(np.argmin(Y[:, 0] + Y[:, 1]))
+    # constraints only that design meets: the verified front is that design alone
+    tight = (Constraint(NAMES[0], max=float(Y[best, 0])), Constraint(NAMES[1], max=float(Y[best, 1])))
+    state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, tight, rng=1)
+    np.testing.assert_allclose(state.lower, Y[ok].min(axis=0))
+    np.testing.assert_allclose(state.upper, Y[ok].max(axis=0))

@@ -202,6 +202,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "round ...",
         "verification_error = 1.0 # ... and the round's designs were predicted within this mean |error| "
         "(% of each index's range)",
+        "score_gain = 0.005       # beyond 4 objectives, instead of the hypervolume: what the balanced and the mean "
+        "pick reach improves by less than this share of the objectives' initial range",
         "",
         "[search]",
         f"{'method = ' + json.dumps(method):<25s}# sample: the seed's Sobol candidates | optimise: then NSGA-III "
@@ -228,7 +230,7 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
 def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, validation: int = 100, candidates: int = 1_000_000,
                verify: int = 200, ride_slack: float = 0.05, jturn_slack: float = 0.05,
                executor: str = "processes", infill: int | None = None, per_round: int | None = None,
-               method: str = "optimise", at_reference: tuple[str, ...] = ()) -> str:
+               method: str = "optimise", at_reference: tuple[str, ...] = (), score_gain: float | None = None) -> str:
     """The body-suspension study file: ``chassisopt init full_car`` with the constraints of
     :func:`chassisopt.vehicle.body_suspension.reference_constraints` (the reference car simulated once).
 
@@ -237,6 +239,7 @@ def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, valid
     (``python scripts/body_suspension_example.py``). The variables named in
     *at_reference* are left out of the design space (a study keeps a variable it does not
     list at the model's reference), as a user does with those that screening found inert.
+    *score_gain* replaces ``[infill.stop] score_gain`` (0: the rounds spend the whole budget).
 
     Raises
     ------
@@ -250,6 +253,8 @@ def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, valid
                           executor=executor, infill=infill, per_round=per_round, method=method)
     if at_reference:
         text = _without_variables(text, at_reference)
+    if score_gain is not None:
+        text = text.replace("score_gain = 0.005       #", f"{f'score_gain = {score_gain:g}':<25s}#", 1)
     head, tail = text.split("[constraints]\n", 1)
     tail = tail.split("\n\n", 1)[1]  # drop the template's commented example
     body = "\n".join(reference_constraints(FullCar(), ride_slack, jturn_slack))
