@@ -23,17 +23,28 @@ def kriging_fit(space: DesignSpace, **params: Any) -> FitFunction:
     ``n_restarts`` restarts; each later one starts from the last fit's length
     scales and nuggets without restarts (one L-BFGS-B run).
 
+    The defaults suit the first rounds, where the runs are few for the variables:
+    a linear trend, so that the prediction follows the runs' slopes to the box's
+    boundary instead of falling back to their mean, and length scales of at most 3
+    on the unit cube. With 64 runs in 12 variables the likelihood otherwise sets
+    the length scales of most of DTLZ2's distance variables at their bound of 100,
+    as if they did not matter, and the rounds do not move them toward the front;
+    with both, ``benchmarks/bench_method.py`` measures in ``docs/guide/performance.md``
+    what changed.
+
     Parameters
     ----------
     space : DesignSpace
         Its bounds scale the inputs.
     **params
         :class:`~chassisopt.surrogates.kriging.KrigingSurrogate` parameters
-        (default ``hyperparameters="per_output"``, ``random_state=0``).
+        (default ``hyperparameters="per_output"``, ``trend="linear"``,
+        ``length_scale_bounds=(0.01, 3.0)``, ``random_state=0``).
     """
     from ..surrogates.kriging import KrigingSurrogate
 
-    base = {"hyperparameters": "per_output", "random_state": 0, **params}
+    base = {"hyperparameters": "per_output", "trend": "linear", "length_scale_bounds": (1e-2, 3.0),
+            "random_state": 0, **params}
 
     def fit(X: np.ndarray, Y: np.ndarray, warm: Mapping[str, Any] | None) -> tuple[Any, Mapping[str, Any]]:
         kw = dict(base)
