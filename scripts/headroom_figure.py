@@ -6,7 +6,7 @@ For each study (read-only: nothing of its folder is imported), every exact desig
 decision chooses from (the verified designs and the infill rounds' own) that meets
 every constraint on its exact values is a point: its mean Δ% against the reference
 over the indexes to minimise (negative is better) against its worst Δ% over them.
-The designs of experiments that meet every constraint are drawn in grey, the chosen
+The designs of experiments that meet every constraint are drawn as crosses (where any do), the chosen
 design and the design with the largest mean improvement are marked. The figure
 shows how far beyond its own design of experiments each procedure reached, with the
 same constraints, and prints the figures it draws.
@@ -67,15 +67,16 @@ def main() -> None:
     import matplotlib.pyplot as plt
 
     labels = args.labels or [None] * len(args.studies)
-    fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=120)
+    fig, ax = plt.subplots(figsize=(8.0, 6.4), dpi=120)
     colours = ["tab:orange", "tab:blue", "tab:green", "tab:purple"]
     for k, (path, label) in enumerate(zip(args.studies, labels)):
         p = study_points(path)
         label = label or p["name"]
         c = colours[k % len(colours)]
-        ax.scatter(p["doe_mean"], p["doe_worst"], s=8, marker="x", color=c, alpha=0.35,
-                   label=f"{label}: design of experiments ({p['n_doe_meets']} of {p['n_doe']} meet the constraints)")
-        ax.scatter(p["mean"], p["worst"], s=14, color=c, alpha=0.8,
+        if p["n_doe_meets"]:
+            ax.scatter(p["doe_mean"], p["doe_worst"], s=8, marker="x", color=c, alpha=0.35,
+                       label=f"{label}: design of experiments ({p['n_doe_meets']} of {p['n_doe']})")
+        ax.scatter(p["mean"], p["worst"], s=14, color=c, alpha=0.8, zorder=3 - k,
                    label=f"{label}: verified and infill designs ({p['n_meets']} of {p['n_exact']})")
         ax.scatter(*p["chosen"], s=120, marker="*", color=c, edgecolor="black", zorder=5,
                    label=f"{label}: chosen (balanced) {p['chosen'][0]:+.2f} %")
@@ -92,10 +93,10 @@ def main() -> None:
     ax.set_xlabel("mean Δ% over the indexes to minimise (negative is better)")
     ax.set_ylabel("worst Δ% over them")
     ax.set_title("Exact designs meeting every constraint, against the reference car", fontsize=10)
-    ax.legend(fontsize=6.5, loc="upper left")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
     fig.tight_layout()
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.out)
+    fig.savefig(args.out, bbox_inches="tight")
     print(f"wrote {args.out}")
 
 
