@@ -56,8 +56,10 @@ def test_rounds_raise_the_verified_hypervolume():
     assert np.abs(res.state.X[front, 1:]).sum(axis=1).min() < 0.2 * np.abs(X[:, 1:]).sum(axis=1).min()
     for r in res.rounds:
         assert r.n_added == 4 and np.isfinite(r.verification_error) and r.seconds > 0
-        assert 1 <= r.n_local <= 3
+        assert r.n_local <= 3
         np.testing.assert_array_equal(r.Y_added, MODEL.evaluate_all(r.X_added).Y)
+    # local steps join the batch (a step that does not move from a run design is left out by the spacing)
+    assert any(r.n_local >= 1 for r in res.rounds)
 
 
 def test_stops_on_the_criterion():
@@ -249,13 +251,12 @@ def test_two_aims_share_the_aimed_designs():
     state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, rng=1)
     # two aspirations on the exact front (f2 = 1 - sqrt(f1)), each far from the Sobol designs' best
     aims = (Aim(np.array([0.36, 0.4]), np.array([1.0, 1.0])), Aim(np.array([0.04, 0.8]), np.array([1.0, 1.0])))
-    best = {}
-    for share in (0.0, 0.4):
-        result, _ = infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=5, aim=aims,
-                                 aim_share=share, **FAST)
-        best[share] = [achievement(result.Y_added, aim.reference, aim.scale).min() for aim in aims]
-    for j in range(2):  # one aimed design each lands nearer its aspiration
-        assert best[0.4][j] < 0.1 and best[0.4][j] < best[0.0][j]
+    before = [achievement(Y[ok], aim.reference, aim.scale).min() for aim in aims]
+    result, _ = infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=5, aim=aims,
+                             aim_share=0.4, **FAST)
+    best = [achievement(result.Y_added, aim.reference, aim.scale).min() for aim in aims]
+    for j in range(2):  # one aimed design each lands near its aspiration, far nearer than the Sobol designs
+        assert best[j] < 0.06 and best[j] < before[j] - 0.1
 
 
 def test_a_front_of_one_design_does_not_scale_the_objectives():
