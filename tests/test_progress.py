@@ -21,6 +21,20 @@ def test_time_left_is_the_rate_so_far_applied_to_the_work_left():
     assert [format_seconds(s) for s in (4.24, 42.4, 192.0, 3900.0)] == ["4.2 s", "42 s", "3 min 12 s", "1 h 05 min"]
 
 
+def test_the_first_units_set_up_does_not_lengthen_the_estimate(monkeypatch):
+    import chassisopt.progress as progress
+
+    clock = [100.0]
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: clock[0])
+    with task("optimise", 200, unit="generations") as t:
+        clock[0] += 6.0  # the first generation carries the set-up: 6 s
+        t.update(1)
+        assert t.left == pytest.approx(6.0 * 199)  # one unit: the rate so far
+        clock[0] += 0.1  # then 0.1 s a generation
+        t.update(2)
+        assert t.left == pytest.approx(0.1 * 198)  # not 3.05 s a generation, about 10 min
+
+
 def test_plain_lines_say_count_share_and_time_left_and_nothing_without_a_reporter(capsys):
     with task("simulate", 10, unit="evaluations") as t:  # no reporter installed: silent
         t.advance(5)

@@ -72,6 +72,7 @@ class Task:
         #: what the task is doing now (shown before the fields), e.g. the surrogate kind being fitted
         self.doing = ""
         self._handle: Any = None
+        self._first: tuple[float, int] | None = None  # time and count of the first update that did work
 
     @property
     def elapsed(self) -> float:
@@ -79,7 +80,15 @@ class Task:
 
     @property
     def left(self) -> float:
-        """Seconds left at the rate of this call's work."""
+        """Seconds left at the rate of this call's work.
+
+        From the second update on, the rate is that since the first one: the first unit
+        of a task often carries its set-up (worker processes starting, an optimiser's first
+        population), which would make the first estimates many times too long.
+        """
+        if self._first is not None and self.done > self._first[1]:
+            at, done = self._first
+            return time_left(time.perf_counter() - at, self.done - done, self.total - done)
         return time_left(self.elapsed, self.done - self.start_done, self.total - self.start_done)
 
     def advance(self, n: int = 1, **fields: Any) -> None:
@@ -89,6 +98,8 @@ class Task:
     def update(self, done: int, *, total: int | None = None, **fields: Any) -> None:
         """``done`` units done so far (optionally a new *total*)."""
         self.done = int(done)
+        if self._first is None and self.done > self.start_done:
+            self._first = (time.perf_counter(), self.done)
         if total is not None:
             self.total = int(total)
         self.fields.update(fields)
