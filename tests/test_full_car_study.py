@@ -148,6 +148,8 @@ def test_example_spends_the_seeds_budget_of_exact_runs_the_recommended_way():
     assert (spec.doe.n, spec.doe.validation, spec.infill.budget, spec.verify.max_designs) == (512, 100, 512, 200)
     assert spec.doe.n + spec.doe.validation + spec.infill.budget + spec.verify.max_designs == 1024 + 100 + 200
     assert (spec.search.n, spec.search.method) == (10**6, "optimise")
+    # the rounds spend their budget: the example compares with the one-shot procedure at equal exact runs
+    assert spec.infill.stop.score_gain == 0
     # every ride index may worsen by 5 %, every J-turn index stays within 5 % of its target
     assert len(spec.constraints) == 47
     targets = {o.name: o.target for o in study.objectives() if o.sense == "target"}
