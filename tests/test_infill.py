@@ -269,3 +269,25 @@ def test_a_front_of_one_design_does_not_scale_the_objectives():
     state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, tight, rng=1)
     np.testing.assert_allclose(state.lower, Y[ok].min(axis=0))
     np.testing.assert_allclose(state.upper, Y[ok].max(axis=0))
+
+
+def test_a_constraint_margin_keeps_the_aimed_designs_inside_the_threshold():
+    from chassisopt.infill import Aim
+    from chassisopt.objectives import Constraint
+
+    X, Y, ok = _initial()
+    limit = (Constraint("f1", max=0.3),)
+    state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, limit, rng=1)
+    # an aspiration beyond the threshold: the aimed designs lean on f1 <= 0.3
+    aim = Aim(np.array([0.5, 0.0]), np.array([1.0, 1.0]))
+    f1 = {}
+    for margin in (0.0, 0.2):
+        result, _ = infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, limit, per_round=4, aim=aim,
+                                 aim_share=0.5, constraint_margin=margin, **FAST)
+        aimed = slice(result.n_local, result.n_local + 2)
+        f1[margin] = result.Y_predicted[aimed, 0]
+    # a refinement that cannot reach the tighter threshold keeps its start (a verified design, inside 0.3)
+    assert (f1[0.2] <= 0.3 * 0.8 + 1e-6).any() and (f1[0.2] <= 0.3 + 1e-6).all()
+    assert f1[0.0].max() > 0.3 * 0.8  # without it they go up to the threshold itself
+    with pytest.raises(ConfigError, match="constraint_margin must be in"):
+        infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, limit, per_round=4, constraint_margin=1.5)

@@ -339,6 +339,8 @@ class InfillSpec(_Strict):
                          "where the surrogates give one (0: predicted means only)")
     candidates: int = Field(65_536, ge=1_024, le=10_000_000, description="Sobol candidates seeding each round")
     generations: int = Field(100, ge=1, le=100_000, description="NSGA-III generations per round")
+    constraint_margin: float = Field(0.0, ge=0.0, lt=1.0, description="share of each index threshold that the "
+                                     "local steps and the aimed designs keep inside it on the predictions")
     stop: InfillStopSpec = Field(default_factory=InfillStopSpec)
 
 

@@ -196,6 +196,7 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "# kappa = 1.0            # standard deviations of the optimistic bound, where the surrogates give one",
         "# candidates = 65536     # Sobol candidates seeding each round's optimiser",
         "# generations = 100      # NSGA-III generations per round",
+        "# constraint_margin = 0.0 # share of each index threshold the local steps and aimed designs keep inside it",
         "",
         "[infill.stop]",
         "hypervolume_gain = 0.005 # stop when the verified front's hypervolume grows by less than this share in a "

@@ -28,7 +28,8 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                  n_generations: int = 100, pop_size: int | None = None, min_spacing: float = 1e-3,
                  local_radius: float = 0.1, aim: Aim | Sequence[Aim] | None = None, aim_share: float = 0.25,
                  aim_radius: float = 0.25, stall_tolerance: float | None = 0.0025,
-                 weights: np.ndarray | None = None) -> tuple[RoundResult, InfillState]:
+                 weights: np.ndarray | None = None, constraint_margin: float = 0.0
+                 ) -> tuple[RoundResult, InfillState]:
     """One infill round: fit, search, pick *per_round* designs, run them, measure.
 
     Parameters
@@ -75,6 +76,11 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         Unit-cube distance a verified start of the aim may move in every variable.
     weights : ndarray of shape (n_objectives,), optional, keyword-only
         Of the default aim.
+    constraint_margin : float, keyword-only
+        Share of each index threshold (of its magnitude) that the local steps and the
+        aimed designs keep inside it on the predicted means, so that designs the
+        refinement puts on a constraint's boundary meet it on their exact values despite
+        the prediction error (0: the thresholds themselves).
 
     Returns
     -------
@@ -91,6 +97,9 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
             raise ConfigError(f"{where}: {name} must be in (0, 1] (unit cube), got {value!r}")
     if not (np.isfinite(aim_share) and 0 <= aim_share <= 1):
         raise ConfigError(f"{where}: aim_share must be in [0, 1] (share of the batch), got {aim_share!r}")
+    if not (np.isfinite(constraint_margin) and 0 <= constraint_margin < 1):
+        raise ConfigError(f"{where}: constraint_margin must be in [0, 1) (share of each threshold), "
+                          f"got {constraint_margin!r}")
     start = time.perf_counter()
     index_names = tuple(index_names)
     objectives = tuple(objectives)
@@ -110,7 +119,8 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     rows = verified_front(state.X, state.Y, state.ok, space, index_names, objectives, constraints)
     n_aim = min(max(round(aim_share * per_round), 1), per_round - 1) if per_round >= 2 and aim_share > 0 else 0
     n_local = _local_share(state.source_gain, per_round - n_aim) if per_round - n_aim >= 2 else 0
-    local_X = _local_steps(mean, space, index_names, objectives, constraints, state, rows, n_local,
+    inner = _inside(constraints, index_names, constraint_margin)
+    local_X = _local_steps(mean, space, index_names, objectives, inner, state, rows, n_local,
                            local_radius, direction_seed)
     try:
         seeds = search(mean, space, index_names, objectives, constraints, n=int(n_candidates), rng=search_seed).X
@@ -127,7 +137,7 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     feasible_front = predicted.n_feasible > 0 and len(predicted.X) > 0
     counts = [n_aim // len(targets) + (1 if t < n_aim % len(targets) else 0) for t in range(len(targets))]
     aimed_X = np.vstack([np.empty((0, len(space)))] + [
-        _aimed(bound, space, index_names, objectives, constraints, state, rows,
+        _aimed(bound, space, index_names, objectives, inner, state, rows,
                predicted.X if feasible_front else np.empty((0, len(space))),
                predicted.F if feasible_front else np.empty((0, len(objectives))), count, target, aim_radius)
         for target, count in zip(targets, counts) if count])
@@ -211,6 +221,23 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     new_state = replace(state, X=X_all, Y=Y_all, ok=ok_all, rounds_done=state.rounds_done + 1, hypervolume=hv,
                         warm=warm, source_gain=source_gain)
     return result, new_state
+
+
+def _inside(constraints: Sequence[Constraint], index_names: Sequence[str], margin: float) -> tuple[Constraint, ...]:
+    """The index constraints moved *margin* of each threshold's magnitude inside (a band no narrower than a point)."""
+    if margin == 0:
+        return tuple(constraints)
+    out = []
+    for c in constraints:
+        if c.name not in index_names:  # a design variable's bound is met exactly
+            out.append(c)
+            continue
+        hi = None if c.max is None else c.max - margin * abs(c.max)
+        lo = None if c.min is None else c.min + margin * abs(c.min)
+        if hi is not None and lo is not None and lo > hi:
+            lo = hi = 0.5 * (c.min + c.max)
+        out.append(Constraint(c.name, max=hi, min=lo))
+    return tuple(out)
 
 
 def infill(evaluate: EvaluateFunction, X: np.ndarray, Y: np.ndarray, ok: np.ndarray, fit: FitFunction,

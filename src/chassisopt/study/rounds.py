@@ -268,7 +268,8 @@ def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
             n = min(spec.per_round, spec.budget - (state.n_runs - state.n_initial))
             result, state = infill_round(state, evaluate, fit, space, names, objectives, constraints, per_round=n,
                                          stop=stop, kappa=spec.kappa, n_candidates=spec.candidates,
-                                         n_generations=spec.generations, aim=aim)
+                                         n_generations=spec.generations, aim=aim,
+                                         constraint_margin=spec.constraint_margin)
             _save_state(folder, state, result, digest)
             rounds.append(_round_info(result))
             progress.update(state.n_runs - state.n_initial, rounds=len(rounds))
