@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from chassisopt.decide import improvements
 from chassisopt.objectives import feasible
 from chassisopt.report import open_study, query
 from chassisopt.study.rounds import decision_designs
@@ -30,9 +31,7 @@ def _changes(r, X: np.ndarray, Y: np.ndarray, ok: np.ndarray) -> tuple[np.ndarra
     """Mean and worst Δ% over the minimised indexes, and whether each design meets every constraint."""
     names = list(r.model.index_names)
     ref = query.reference_values(r).to_numpy()
-    cols = [names.index(o.name) for o in r.study.objectives() if o.sense == "min"]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        delta = 100.0 * (Y[:, cols] - ref[cols]) / np.abs(ref[cols])
+    delta = -improvements(Y, ref, names, [o for o in r.study.objectives() if o.sense == "min"])
     meets = feasible(r.study.constraints(), X, Y, names, r.space.names, ok & np.isfinite(Y).all(axis=1))
     return delta.mean(axis=1), delta.max(axis=1), meets
 

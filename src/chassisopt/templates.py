@@ -54,7 +54,7 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
                    validation: int | None = None, seed: int = 1, executor: str = "processes",
                    candidates: int = 1_000_000, verify: int = 200, reference_from: str | Path | None = None,
                    study_folder: str | Path = ".", infill: int | None = None, per_round: int | None = None,
-                   method: str = "optimise") -> str:
+                   method: str = "optimise", score_gain: float = 0.005) -> str:
     """The text of a study file for built-in model *model_name*, every variable and condition listed.
 
     With *reference_from* (a design file, e.g. the ``chosen.toml`` of a report), the study reads its
@@ -63,7 +63,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
     The search optimises on the surrogates (*method* ``"optimise"``) and *infill* exact runs
     (default: as many as the design of experiments) are spent in rounds of *per_round*
     (default: an eighth of them, at least 8) after the first fit; ``infill=0`` and
-    ``method="sample"`` write the seed's one-shot procedure.
+    ``method="sample"`` write the seed's one-shot procedure; *score_gain* is ``[infill.stop]
+    score_gain`` (0: the rounds spend the whole budget).
     """
     entry = builtin_model(model_name)
     model: Model = entry.build()
@@ -203,7 +204,7 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "round ...",
         "verification_error = 1.0 # ... and the round's designs were predicted within this mean |error| "
         "(% of each index's range)",
-        "score_gain = 0.005       # beyond 4 objectives, instead of the hypervolume: what the balanced and the mean "
+        f"{f'score_gain = {score_gain:g}':<25s}# beyond 4 objectives, instead of the hypervolume: what the balanced and the mean "
         "pick reach improves by less than this share of the objectives' initial range",
         "",
         "[search]",
@@ -231,7 +232,7 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
 def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, validation: int = 100, candidates: int = 1_000_000,
                verify: int = 200, ride_slack: float = 0.05, jturn_slack: float = 0.05,
                executor: str = "processes", infill: int | None = None, per_round: int | None = None,
-               method: str = "optimise", at_reference: tuple[str, ...] = (), score_gain: float | None = None) -> str:
+               method: str = "optimise", at_reference: tuple[str, ...] = (), score_gain: float = 0.005) -> str:
     """The body-suspension study file: ``chassisopt init full_car`` with the constraints of
     :func:`chassisopt.vehicle.body_suspension.reference_constraints` (the reference car simulated once).
 
@@ -240,7 +241,7 @@ def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, valid
     (``python scripts/body_suspension_example.py``). The variables named in
     *at_reference* are left out of the design space (a study keeps a variable it does not
     list at the model's reference), as a user does with those that screening found inert.
-    *score_gain* replaces ``[infill.stop] score_gain`` (0: the rounds spend the whole budget).
+    *score_gain* is ``[infill.stop] score_gain`` (0: the rounds spend the whole budget).
 
     Raises
     ------
@@ -251,11 +252,10 @@ def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, valid
 
     _check_variable_names(at_reference, FullCar().space.names)
     text = study_template("full_car", name=name, n=n, validation=validation, candidates=candidates, verify=verify,
-                          executor=executor, infill=infill, per_round=per_round, method=method)
+                          executor=executor, infill=infill, per_round=per_round, method=method,
+                          score_gain=score_gain)
     if at_reference:
         text = _without_variables(text, at_reference)
-    if score_gain is not None:
-        text = text.replace("score_gain = 0.005       #", f"{f'score_gain = {score_gain:g}':<25s}#", 1)
     head, tail = text.split("[constraints]\n", 1)
     tail = tail.split("\n\n", 1)[1]  # drop the template's commented example
     body = "\n".join(reference_constraints(FullCar(), ride_slack, jturn_slack))
