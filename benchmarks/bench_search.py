@@ -7,7 +7,8 @@ objectives and constraints of a study whose search has run (the body-suspension 
 chunks, applies the constraints and keeps the Pareto set in the streaming archive; with
 ``--optimise`` (the default), NSGA-III then runs from that front and the designs nearest
 the ideal point are refined (:func:`chassisopt.front.optimise_front`), as the search stage's
-``method = "optimise"`` does. Prints the wall time of each part and the peak memory.
+``method = "optimise"`` does. Prints the wall time of each part and the peak memory (the process's
+maximum resident set size; nothing is traced, as tracing slows the optimiser's Python several-fold).
 
     python benchmarks/bench_search.py [--n 1000000] [--objectives 10] [--study examples-run/body]
 """
@@ -17,7 +18,6 @@ from __future__ import annotations
 import argparse
 import resource
 import time
-import tracemalloc
 
 import numpy as np
 
@@ -65,36 +65,30 @@ def main() -> None:
     constraints = [Constraint(names[-2], max=float(np.quantile(cand[:, -2], 0.67))),
                    Constraint(names[-1], min=float(np.quantile(cand[:, -1], 0.33)))]
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    tracemalloc.start()
     t0 = time.perf_counter()
     res = search(nn.predict, space, names, objectives, constraints, n=args.n, rng=4)
     t_search = time.perf_counter() - t0
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     print(f"surrogate: MLP fitted on {args.runs} runs x {args.vars} variables x {k} outputs in {t_fit:.1f} s; "
           f"prediction {1e6 * per:.2f} us/design")
     print(f"search: {args.n:,} candidates, {args.objectives} objectives, 2 constraints: {res.n_feasible:,} feasible, "
           f"{len(res.ids):,} Pareto-optimal")
     print(f"wall time {t_search:.1f} s (prediction alone about {per * args.n:.1f} s); "
-          f"peak traced memory {peak / 2**20:.0f} MiB; process max RSS {max(rss0, rss1) / 1024:.0f} MiB")
+          f"process max RSS {max(rss0, rss1) / 1024:.0f} MiB")
     if args.generations:
         _optimise(nn.predict, space, names, objectives, constraints, res, args.generations, t_search)
 
 
 def _optimise(predict, space, names, objectives, constraints, res, generations: int, t_search: float) -> None:
-    tracemalloc.start()
+    # not traced: tracemalloc slows the optimiser's many small Python objects about 3-fold
     t0 = time.perf_counter()
     found = optimise_front(predict, space, names, objectives, constraints, res, n_generations=generations, rng=5)
     t_opt = time.perf_counter() - t0
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     print(f"optimiser: NSGA-III {generations} generations from the front + refinement of {len(found.refined)} "
           f"designs: {found.n_predictions:,} predictions, front {len(found.ids):,} designs "
           f"({found.n_optimised:,} found by the optimiser) in {t_opt:.1f} s")
-    print(f"search + optimiser: {t_search + t_opt:.1f} s wall; peak traced memory {peak / 2**20:.0f} MiB; "
-          f"process max RSS {rss / 1024:.0f} MiB")
+    print(f"search + optimiser: {t_search + t_opt:.1f} s wall; process max RSS {rss / 1024:.0f} MiB")
 
 
 def study_bench(args) -> None:
@@ -108,18 +102,15 @@ def study_bench(args) -> None:
     constraints = list(study.constraints())
     sset = study.surrogates()
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    tracemalloc.start()
     t0 = time.perf_counter()
-    res = search(sset.predict, study.space, names, objectives, constraints, n=args.n, rng=4)
+    res = search(sset.predict, study.space, names, objectives, constraints, n=args.n, rng=4,
+                 stages=sset.output_stages())
     t_search = time.perf_counter() - t0
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     print(f"study {study.spec.study.name}: {len(study.space)} variables, {len(objectives)} objectives, "
           f"{len(constraints)} constraints, surrogates {sset!r}")
     print(f"search: {args.n:,} candidates: {res.n_feasible:,} feasible, {len(res.ids):,} Pareto-optimal in "
-          f"{t_search:.1f} s; peak traced memory {peak / 2**20:.0f} MiB; process max RSS "
-          f"{max(rss0, rss1) / 1024:.0f} MiB")
+          f"{t_search:.1f} s; process max RSS {max(rss0, rss1) / 1024:.0f} MiB")
     if args.generations:
         _optimise(sset.predict, study.space, names, objectives, constraints, res, args.generations, t_search)
 

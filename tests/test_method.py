@@ -67,6 +67,64 @@ def test_empty_feasible_set_says_which_constraints_bind_and_by_how_much():
     assert inf.relax_alone[1] == np.inf
 
 
+def _sets(seed=3):
+    # a cheap linear surrogate for the constrained index and kriging with one length scale per output
+    from chassisopt.surrogates import SurrogateSet, make_surrogate
+    rng = np.random.default_rng(seed)
+    X = rng.random((60, 2))
+    Y = np.column_stack([X[:, 0], 1 - X[:, 0] ** 2 + X[:, 1], np.sin(3 * X[:, 1]) + X[:, 0], X[:, 1]])
+    lin = make_surrogate("linear").fit(X, Y, lower=SPACE.lower, upper=SPACE.upper)
+    kr = make_surrogate("kriging", hyperparameters="per_output", n_restarts=0).fit(
+        X, Y, lower=SPACE.lower, upper=SPACE.upper)
+    return SurrogateSet({"kriging": kr, "linear": lin}, [("kriging", 0), ("kriging", 1), ("kriging", 2),
+                                                         ("linear", 3)], names=["f1", "f2", "h", "g"])
+
+
+class _Counting:
+    """A SurrogateSet's predict that counts the rows predicted for each output."""
+
+    def __init__(self, sset):
+        self.sset, self.rows = sset, np.zeros(sset.n_outputs_, int)
+
+    def __call__(self, X, outputs=None):
+        self.rows[list(range(self.sset.n_outputs_)) if outputs is None else list(outputs)] += len(X)
+        return self.sset.predict(X, outputs=outputs)
+
+
+def test_a_staged_search_finds_the_same_front_predicting_only_what_the_constraints_leave():
+    sset = _sets()
+    # the linear output first, then each kriging length-scale group
+    assert sset.output_stages()[0] == [3] and sorted(sum(sset.output_stages(), [])) == [0, 1, 2, 3]
+    args = (SPACE, list(sset.names), [Objective("f1"), Objective("f2")],
+            [Constraint("g", max=0.3), Constraint("h", max=1.0), Constraint("x", min=0.1)])
+    full, staged = _Counting(sset), _Counting(sset)
+    a = search(full, *args, n=2 ** 13, chunk=2048, rng=1, cloud=64)
+    b = search(staged, *args, n=2 ** 13, chunk=2048, rng=1, cloud=64, stages=sset.output_stages())
+    assert a.n_feasible == b.n_feasible and 0 < b.n_feasible < b.n_candidates
+    np.testing.assert_array_equal(a.ids, b.ids)
+    np.testing.assert_allclose(b.Y, a.Y, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(b.cloud_Y, a.cloud_Y, rtol=1e-9, atol=1e-12)
+    # g (max 0.3) is predicted for the candidates with x >= 0.1, h for those that also meet g,
+    # and f1, f2 (objectives only) for the feasible ones and the cloud
+    n_cloud = len(b.cloud_X)
+    assert full.rows.tolist() == [2 ** 13] * 4
+    assert n_cloud == 64
+    assert staged.rows[3] < 0.95 * 2 ** 13 + n_cloud and staged.rows[2] < 0.4 * 2 ** 13 + n_cloud
+    assert staged.rows[0] == staged.rows[1] == b.n_feasible + n_cloud
+
+
+def test_a_staged_search_that_finds_nothing_feasible_says_the_same_as_a_full_one():
+    sset = _sets()
+    args = (SPACE, list(sset.names), [Objective("f1")], [Constraint("g", max=-0.2), Constraint("f1", max=0.5)])
+    with pytest.raises(InfeasibleError) as full:
+        search(sset.predict, *args, n=4096, rng=1)
+    with pytest.raises(InfeasibleError) as staged:
+        search(sset.predict, *args, n=4096, rng=np.random.default_rng(1), stages=sset.output_stages())
+    with pytest.raises(InfeasibleError) as again:
+        search(sset.predict, *args, n=4096, rng=1, stages=sset.output_stages())
+    assert str(staged.value) == str(again.value) == str(full.value)
+
+
 def test_unknown_constraint_name_suggests():
     with pytest.raises(ConfigError, match="did you mean 'f1'"):
         search(_predict, SPACE, ["f1", "f2", "g"], [Objective("f1")], [Constraint("f11", max=1)], n=16)

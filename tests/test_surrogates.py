@@ -299,6 +299,30 @@ def test_auto_measure_threshold():
     assert choose_measures(Y, np.array([10.0, 10.0, 6.0])) == ("relative", "range", "relative")
 
 
+@pytest.mark.parametrize("kind,params", [("linear", {}), ("quadratic", {}), ("neural", {"random_state": 0}),
+                                         ("kriging", {"n_restarts": 0}),
+                                         ("kriging", {"n_restarts": 0, "hyperparameters": "per_output"})])
+def test_predicting_some_outputs_gives_those_columns_of_the_whole_prediction(kind, params):
+    rng = np.random.default_rng(4)
+    X = rng.random((40, 3))
+    Y = np.column_stack([X @ [1.0, -2.0, 0.5], np.sin(3 * X[:, 0]) + X[:, 2] ** 2, X[:, 1] * X[:, 2]])
+    sur = make_surrogate(kind, **params).fit(X, Y, lower=np.zeros(3), upper=np.ones(3))
+    Xc = rng.random((300, 3))
+    whole = sur.predict(Xc)
+    for outputs in ([2], [2, 0], [1, 2, 0]):
+        np.testing.assert_array_equal(sur.predict(Xc, outputs=outputs), whole[:, outputs])
+    if sur._std_available():
+        m, s = sur.predict(Xc, return_std=True)
+        m2, s2 = sur.predict(Xc, return_std=True, outputs=[2, 0])
+        np.testing.assert_array_equal(m2, m[:, [2, 0]])
+        np.testing.assert_array_equal(s2, s[:, [2, 0]])
+    groups = sur.output_groups()
+    assert sorted(sum(groups, [])) == [0, 1, 2]
+    assert len(groups) == (3 if params.get("hyperparameters") == "per_output" else 1)
+    with pytest.raises(ConfigError, match="outputs must be positions among the 3 outputs"):
+        sur.predict(Xc, outputs=[3])
+
+
 def test_compare_choose_and_surrogate_set(tmp_path):
     lower, upper = np.zeros(3), np.ones(3)
     f = lambda X: np.column_stack([5 + X @ [1.0, 2.0, -1.0],

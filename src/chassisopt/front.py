@@ -21,6 +21,7 @@ from .optimise import achievement, optimise, refine
 from .pareto import nondominated
 from .search import SearchResult
 from .space import DesignSpace
+from .threads import one_blas_thread
 
 __all__ = ["OptimisedFront", "optimise_front"]
 
@@ -73,6 +74,13 @@ def optimise_front(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpa
         Front designs refined toward the ideal point (0: none).
     rng : None, int or Generator, keyword-only
     """
+    with one_blas_thread():  # populations of tens to hundreds of designs
+        return _optimise_front(predict, space, index_names, objectives, constraints, candidates,
+                               n_generations=n_generations, pop_size=pop_size, n_refine=n_refine, rng=rng)
+
+
+def _optimise_front(predict, space, index_names, objectives, constraints, candidates, *, n_generations, pop_size,
+                    n_refine, rng) -> OptimisedFront:
     start = time.perf_counter()
     gen = np.random.default_rng(rng)
     opt = optimise(predict, space, index_names, objectives, constraints, seeds=candidates.X, pop_size=pop_size,

@@ -10,6 +10,7 @@ fronts, never the candidate set.
 
 from __future__ import annotations
 
+import copy
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -160,10 +161,62 @@ def _consolidate(parts):
     return (F[keep], *(np.concatenate([p[i] for p in parts])[keep] for i in (1, 2, 3)))
 
 
+def _checked(Y: np.ndarray, X: np.ndarray, index_names: Sequence[str]) -> np.ndarray:
+    Y = np.asarray(Y, dtype=float)
+    if Y.shape != (X.shape[0], len(index_names)):
+        raise ConfigError(f"search: predictor returned shape {Y.shape}, expected ({X.shape[0]}, "
+                          f"{len(index_names)})")
+    return Y
+
+
+class _Staged:
+    """A chunk's indexes predicted group by group, each candidate only while it meets every constraint so far."""
+
+    def __init__(self, predict, n_indexes: int, stages, constraints, columns) -> None:
+        self.predict, self.n_indexes = predict, n_indexes
+        groups = [[int(c) for c in group] for group in stages]
+        listed = [c for group in groups for c in group]
+        if len(set(listed)) != len(listed) or any(not 0 <= c < n_indexes for c in listed):
+            raise ConfigError(f"search.stages: must name each of the {n_indexes} index columns at most once, "
+                              f"got {groups!r}")
+        rest = [c for c in range(n_indexes) if c not in set(listed)]
+        on_index = {col for kind, col in columns if kind == "index"}
+        # groups that a constraint reads first, in the given order; the others once, for the survivors
+        self.groups = [g for g in groups if on_index & set(g)] + \
+            [[c for g in groups if not on_index & set(g) for c in g] + rest]
+        self.groups = [g for g in self.groups if g]
+        self.checks = [[(c, col) for c, (kind, col) in zip(constraints, columns) if kind == "index" and col in g]
+                       for g in self.groups]
+        self.on_variables = [(c, col) for c, (kind, col) in zip(constraints, columns) if kind == "variable"]
+
+    def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        m = X.shape[0]
+        Y = np.full((m, self.n_indexes), np.nan)
+        alive = np.ones(m, dtype=bool)
+        for c, col in self.on_variables:
+            alive &= c.violation(X[:, col]) <= 0
+        for group, checks in zip(self.groups, self.checks):
+            rows = np.flatnonzero(alive)
+            if not rows.size:
+                break
+            part = np.asarray(self.predict(X[rows], outputs=group), dtype=float)
+            if part.shape != (rows.size, len(group)):
+                raise ConfigError(f"search: predictor returned shape {part.shape} for outputs {group}, "
+                                  f"expected ({rows.size}, {len(group)})")
+            Y[np.ix_(rows, group)] = part
+            keep = np.isfinite(part).all(axis=1)
+            for c, col in checks:
+                keep &= c.violation(Y[rows, col]) <= 0
+            alive[rows] = keep
+        return Y, alive
+
+
 def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, index_names: Sequence[str],
            objectives: Sequence[Objective], constraints: Sequence[Constraint] = (), *,
            n: int = 1_000_000, chunk: int = 65_536, cloud: int = CLOUD,
-           rng: int | np.random.Generator | None = None, units: dict[str, str] | None = None) -> SearchResult:
+           rng: int | np.random.Generator | None = None, units: dict[str, str] | None = None,
+           stages: Sequence[Sequence[int]] | None = None,
+           on_chunk: Callable[[int], None] | None = None) -> SearchResult:
     """Search *n* Sobol candidates for the constrained Pareto set on a predictor.
 
     Parameters
@@ -186,6 +239,15 @@ def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
     rng : None, int or Generator, keyword-only
     units : dict of str to str, optional, keyword-only
         Unit of each index or variable, for the infeasibility message.
+    stages : sequence of sequences of int, optional, keyword-only
+        Groups of index columns that ``predict(X, outputs=columns)`` computes apart,
+        cheapest first (:meth:`~chassisopt.surrogates.SurrogateSet.output_stages`). The
+        search then predicts a chunk's candidates group by group, drops a candidate as
+        soon as it misses a constraint, and predicts the indexes that only objectives use
+        for the survivors alone: the same result, for a fraction of the predictions when
+        the constraints cut hard. Without it every index of every candidate is predicted.
+    on_chunk : callable, optional, keyword-only
+        Called with the number of candidates of each chunk once it is searched (progress).
 
     Raises
     ------
@@ -207,6 +269,7 @@ def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
         else:
             raise ConfigError(f"constraints: {c.name!r} is neither an index nor a design variable"
                               f"{suggest(c.name, index_names + space.names)}")
+    first_rng = copy.deepcopy(rng)  # the full pass behind an infeasibility message draws the same candidates
     rng = np.random.default_rng(rng)
     # chunk fronts are merged only when they pile up: with many objectives most feasible
     # candidates are Pareto-optimal, and one large filter is far cheaper than one per chunk
@@ -221,16 +284,19 @@ def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
     scale = np.ones(n_con)
     cloud_every = max(1, n // max(cloud, 1))
     cloud_X, cloud_Y = [], []
+    staged = None if stages is None else _Staged(predict, len(index_names), stages, constraints, columns)
     for offset, X in candidates(space, n, chunk, rng):
-        Y = np.asarray(predict(X), dtype=float)
-        if Y.shape != (X.shape[0], len(index_names)):
-            raise ConfigError(f"search: predictor returned shape {Y.shape}, expected ({X.shape[0]}, "
-                              f"{len(index_names)})")
         take = np.arange((-offset) % cloud_every, X.shape[0], cloud_every)
-        cloud_X.append(X[take])
-        cloud_Y.append(Y[take])
-        ok = np.isfinite(Y).all(axis=1)
-        if n_con:
+        if staged is not None:
+            Y, ok = staged(X)
+            cloud_X.append(X[take])
+            cloud_Y.append(_checked(predict(X[take]), X[take], index_names))
+        else:
+            Y = _checked(predict(X), X, index_names)
+            cloud_X.append(X[take])
+            cloud_Y.append(Y[take])
+            ok = np.isfinite(Y).all(axis=1)
+        if n_con and staged is None:
             V = np.empty((X.shape[0], n_con))
             for j, (c, (kind, col)) in enumerate(zip(constraints, columns)):
                 V[:, j] = c.violation(Y[:, col] if kind == "index" else X[:, col])
@@ -249,6 +315,8 @@ def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
             i = int(np.argmin(worst))
             if worst[i] < closest[0]:
                 closest = (float(worst[i]), V[i].copy())
+        if on_chunk is not None:
+            on_chunk(X.shape[0])
         n_feasible += int(ok.sum())
         if not ok.any():
             continue
@@ -263,6 +331,10 @@ def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
             consolidate_at = max(consolidate_at, 2 * held)
     if n_feasible == 0 and not n_con:
         raise ConfigError(f"search: the surrogates predicted no finite value for any of the {n:,} candidates")
+    if n_feasible == 0 and staged is not None:
+        # the staged pass skipped what the message needs (every constraint of every candidate)
+        return search(predict, space, index_names, objectives, constraints, n=n, chunk=chunk, cloud=cloud,
+                      rng=first_rng, units=units)
     if n_feasible == 0:
         units = units or {}
         raise InfeasibleError(Infeasibility(tuple(c.name for c in constraints), violated / n, relax_alone,

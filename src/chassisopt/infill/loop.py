@@ -123,7 +123,10 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     local_X = _local_steps(mean, space, index_names, objectives, inner, state, rows, n_local,
                            local_radius, direction_seed)
     try:
-        seeds = search(mean, space, index_names, objectives, constraints, n=int(n_candidates), rng=search_seed).X
+        # a SurrogateSet predicts its outputs group by group, dropping candidates as constraints fail
+        staged = getattr(predictor, "output_stages", None)
+        seeds = search(predictor.predict if staged else mean, space, index_names, objectives, constraints,
+                       n=int(n_candidates), rng=search_seed, stages=staged() if staged else None).X
     except InfeasibleError:
         seeds = None
     stall = {"stall_tolerance": stall_tolerance, "stall_generations": max(10, int(n_generations) // 5)}

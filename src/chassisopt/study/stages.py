@@ -49,6 +49,7 @@ from ..store import Store, design_key
 from ..surrogates import compare_surrogates
 from ..verify import select_for_verification, verify_front
 from ..front import optimise_front
+from ..threads import one_blas_thread
 from .build import code_digest
 from .rounds import decision_designs, run_infill
 
@@ -209,20 +210,6 @@ def _check_some_design_complete(store: Store, keys: Mapping[str, None], conditio
                           f"{first.status}: {first.message}")
 
 
-def one_blas_thread() -> Any:
-    """A context in which BLAS runs on one thread.
-
-    The surrogates' fits multiply small matrices (a few hundred runs by a few hundred
-    weights or kernel columns), where BLAS threads cost more in start-up and contention
-    than they gain: measured on 2 shared cores under load (load average 11), a neural
-    network on 256 runs of 3 variables and 2 outputs fitted in 65.6 s with OpenBLAS's 2
-    threads and 4.5 s with one, a kriging model in 112 s and 2.5 s.
-    """
-    from threadpoolctl import threadpool_limits
-
-    return threadpool_limits(limits=1, user_api="blas")
-
-
 def _reduce(study: "Study", store: Store, **_: object) -> ReductionRecord:
     objectives = study.objectives()
     names = [o.name for o in objectives]
@@ -281,13 +268,8 @@ def _search(study: "Study", store: Store, **_: object) -> SearchRecord:
     spec = study.spec.search
     objectives, constraints = study.kept_objectives(store), study.constraints()
     with task("search", spec.n, unit="candidates") as progress:
-        def predict(X: np.ndarray) -> np.ndarray:
-            Y = sset.predict(X)
-            progress.advance(len(X))
-            return Y
-
-        res = search(predict, study.space, names, objectives, constraints, n=spec.n, chunk=spec.chunk, rng=seed,
-                     units=units)
+        res = search(sset.predict, study.space, names, objectives, constraints, n=spec.n, chunk=spec.chunk,
+                     rng=seed, units=units, stages=sset.output_stages(), on_chunk=progress.advance)
     if spec.method == "sample":
         return SearchRecord(outputs=list(names), objectives=list(res.objective_names),
                             n_candidates=res.n_candidates, n_feasible=res.n_feasible, n_front=int(len(res.ids)),

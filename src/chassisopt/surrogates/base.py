@@ -41,7 +41,7 @@ import inspect
 import json
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -169,6 +169,9 @@ class Surrogate(ABC):
     analytic_gradient: ClassVar[bool] = False
     #: Rows predicted at once; bounds the memory of :meth:`predict`.
     predict_chunk_size: ClassVar[int] = 65536
+    #: Rank of the cost of a prediction per design among the kinds (0: cheapest); a search that
+    #: drops candidates as constraints fail predicts the cheaper kinds' outputs first.
+    prediction_cost: ClassVar[int] = 0
 
     # ---------------------------------------------------------------- parameters
     @classmethod
@@ -231,6 +234,12 @@ class Surrogate(ABC):
     @abstractmethod
     def _set_state(self, arrays: Mapping[str, np.ndarray], info: Mapping[str, Any]) -> None:
         """Restore what :meth:`_get_state` returned."""
+
+    def _predict_outputs(self, U: np.ndarray, return_std: bool, outputs: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray | None]:
+        """:meth:`_predict` of the outputs at positions *outputs* only; kinds that can skip the others override it."""
+        m, s = self._predict(U, return_std)
+        return m[:, outputs], (None if s is None else s[:, outputs])
 
     def _gradient(self, U: np.ndarray) -> np.ndarray:
         """Standardised ``∂z/∂u`` (m, k, d) in the unit cube: central differences of :meth:`_predict`.
@@ -322,7 +331,8 @@ class Surrogate(ABC):
         self.n_features_in_ = d  # set last: marks the surrogate as fitted
         return self
 
-    def predict(self, X: Any, return_std: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+    def predict(self, X: Any, return_std: bool = False, *, outputs: Sequence[int] | None = None
+                ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         """Predict the outputs of designs.
 
         Parameters
@@ -333,10 +343,15 @@ class Surrogate(ABC):
         return_std : bool
             Also return the predictive standard deviation (kinds with
             ``supports_std``: kriging; neural with an ensemble).
+        outputs : sequence of int, optional, keyword-only
+            Only these outputs (by position), in this order; kinds whose outputs
+            are computed separately (kriging's hyper-parameter groups, see
+            :meth:`output_groups`) then compute only those.
 
         Returns
         -------
         Y : ndarray of shape (n_designs, n_outputs)
+            Or (n_designs, len(outputs)).
         std : ndarray of shape (n_designs, n_outputs)
             Only with ``return_std=True``; in the outputs' units.
 
@@ -355,19 +370,35 @@ class Surrogate(ABC):
             raise ConfigError(f"{where}: X has {X.shape[1]} columns (design variables), expected "
                               f"{self.n_features_in_} as in fit")
         _check_finite(where, "X", X, fix="predict only finite designs")
+        cols = np.arange(self.n_outputs_) if outputs is None else self._output_positions(where, outputs)
         n = X.shape[0]
-        mean = np.empty((n, self.n_outputs_))
-        std = np.empty((n, self.n_outputs_)) if return_std else None
+        mean = np.empty((n, len(cols)))
+        std = np.empty((n, len(cols))) if return_std else None
         span = self.upper_ - self.lower_
         step = max(1, int(self.predict_chunk_size))
+        y_scale, y_mean = self.y_scale_[cols], self.y_mean_[cols]
         for start in range(0, n, step):
             stop = min(n, start + step)
             U = (X[start:stop] - self.lower_) / span
-            m, s = self._predict(U, return_std)
-            mean[start:stop] = m * self.y_scale_ + self.y_mean_
+            m, s = self._predict(U, return_std) if outputs is None else self._predict_outputs(U, return_std, cols)
+            mean[start:stop] = m * y_scale + y_mean
             if std is not None:
-                std[start:stop] = s * self.y_scale_
+                std[start:stop] = s * y_scale
         return (mean, std) if return_std else mean
+
+    def _output_positions(self, where: str, outputs: Sequence[int]) -> np.ndarray:
+        cols = np.asarray(outputs)
+        if cols.ndim != 1 or not np.issubdtype(cols.dtype, np.integer) or \
+                (cols.size and not (0 <= cols.min() and cols.max() < self.n_outputs_)):
+            raise ConfigError(f"{where}: outputs must be positions among the {self.n_outputs_} outputs, "
+                              f"got {list(outputs)!r}")
+        return cols.astype(np.intp)
+
+    def output_groups(self) -> list[list[int]]:
+        """Outputs (by position) computed together: :meth:`predict` with ``outputs`` costs about
+        the same for any subset of one group. One group of all outputs unless a kind says otherwise."""
+        self._check_fitted("output_groups")
+        return [list(range(self.n_outputs_))]
 
     def gradient(self, X: Any) -> np.ndarray:
         """The gradient of the predicted mean with respect to the design variables.

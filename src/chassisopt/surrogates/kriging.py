@@ -55,17 +55,22 @@ _FAILED = 1e10  # objective returned where the correlation matrix is not positiv
 
 
 # --------------------------------------------------------------------------- kernels
-def _sq_dist(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+def _right_terms(B: np.ndarray) -> np.ndarray:
+    """The rows of *B* augmented as ``[b, 1, |b|^2]``: the right-hand factor of :func:`_sq_dist`."""
+    b = np.einsum("ij,ij->i", B, B)[:, None]
+    return np.hstack([B, np.ones_like(b), b])
+
+
+def _sq_dist(A: np.ndarray, B: np.ndarray | None = None, *, right: np.ndarray | None = None) -> np.ndarray:
     """Squared Euclidean distances between rows, shape (len(A), len(B)).
 
     ``|a|^2 + |b|^2 - 2 a.b`` as one matrix product of augmented arrays, so
-    the (len(A), len(B)) result is written once and clipped once.
+    the (len(A), len(B)) result is written once and clipped once. *right* is
+    ``_right_terms(B)`` computed beforehand (the training side of a prediction).
     """
     a = np.einsum("ij,ij->i", A, A)[:, None]
-    b = np.einsum("ij,ij->i", B, B)[:, None]
     A_aug = np.hstack([-2.0 * A, a, np.ones_like(a)])
-    B_aug = np.hstack([B, np.ones_like(b), b])
-    S2 = A_aug @ B_aug.T
+    S2 = A_aug @ (_right_terms(B) if right is None else right).T
     np.maximum(S2, 0.0, out=S2)
     return S2
 
@@ -244,6 +249,7 @@ class KrigingSurrogate(Surrogate):
     """
 
     kind: ClassVar[str] = "kriging"
+    prediction_cost: ClassVar[int] = 3
     supports_std: ClassVar[bool] = True
     analytic_gradient: ClassVar[bool] = True
     predict_chunk_size: ClassVar[int] = 256  # an (m, n_runs) kernel block that stays in cache
@@ -442,18 +448,35 @@ class KrigingSurrogate(Surrogate):
                 "optimize": False, "n_restarts": 0}
 
     # ---------------------------------------------------------------- predict
+    def _right(self, g: int) -> np.ndarray:
+        # the training side of the distances of hyper-parameter group g, once per fit (small
+        # batches, as an optimiser's, otherwise spend most of their time recomputing it)
+        cache = self.__dict__.setdefault("_right_terms_", {})
+        if g not in cache:
+            cache[g] = _right_terms(self.X_fit_ / self.length_scales_[g])
+        return cache[g]
+
     def _predict(self, U: np.ndarray, return_std: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        return self._predict_outputs(U, return_std, np.arange(self.n_outputs_))
+
+    def _predict_outputs(self, U: np.ndarray, return_std: bool, outputs: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray | None]:
+        # only the hyper-parameter groups that hold the asked outputs are computed, each one whole,
+        # so that an output comes out bit for bit as in the prediction of every output
         V = U - self.center_
         m = V.shape[0]
-        k = self.n_outputs_
         f = _trend_basis(V, self.trend)
-        mean = f @ self.beta_ if self.beta_.shape[0] else np.zeros((m, k))
-        std = np.empty((m, k)) if return_std else None
-        for g in range(self.length_scales_.shape[0]):
-            cols = np.nonzero(self.groups_ == g)[0]
+        trend = f @ self.beta_ if self.beta_.shape[0] else np.zeros((m, self.n_outputs_))
+        mean = np.empty((m, len(outputs)))
+        std = np.empty((m, len(outputs))) if return_std else None
+        groups = self.groups_[outputs]
+        for g in np.unique(groups):
+            at = np.nonzero(groups == g)[0]
+            members = np.nonzero(self.groups_ == g)[0]
+            pick = np.searchsorted(members, outputs[at])
             ell = self.length_scales_[g]
-            r, _ = _correlation(_sq_dist(V / ell, self.X_fit_ / ell), self.kernel)
-            mean[:, cols] += r @ self.alpha_[:, cols]
+            r, _ = _correlation(_sq_dist(V / ell, right=self._right(g)), self.kernel)
+            mean[:, at] = (trend[:, members] + r @ self.alpha_[:, members])[:, pick]
             if return_std:
                 v = linalg.solve_triangular(self.L_[g], r.T, lower=True, check_finite=False)
                 var = 1.0 - np.einsum("ij,ij->j", v, v)
@@ -462,8 +485,13 @@ class KrigingSurrogate(Surrogate):
                     w = linalg.solve_triangular(self.Gc_[g], u, lower=True, check_finite=False)
                     var += np.einsum("ij,ij->j", w, w)
                 np.maximum(var, 0.0, out=var)
-                std[:, cols] = np.sqrt(var[:, None] * self.sigma2_[cols][None, :])
+                std[:, at] = np.sqrt(var[:, None] * self.sigma2_[outputs[at]][None, :])
         return mean, std
+
+    def output_groups(self) -> list[list[int]]:
+        """The outputs that share a correlation pass: one group per set of fitted length scales."""
+        return [np.nonzero(self.groups_ == g)[0].tolist() for g in range(self.length_scales_.shape[0])
+                if (self.groups_ == g).any()]
 
     def _gradient(self, U: np.ndarray) -> np.ndarray:
         # ∂r(v, x_i)/∂v_l = -G_i (v_l - x_il) / ell_l^2 with G = -r'(s)/s: one correlation pass
@@ -479,7 +507,7 @@ class KrigingSurrogate(Surrogate):
             cols = np.nonzero(self.groups_ == g)[0]
             ell2 = self.length_scales_[g] ** 2
             ell = self.length_scales_[g]
-            _, G = _correlation(_sq_dist(V / ell, self.X_fit_ / ell), self.kernel, with_grad=True)
+            _, G = _correlation(_sq_dist(V / ell, right=self._right(g)), self.kernel, with_grad=True)
             alpha = self.alpha_[:, cols]
             GA = G @ alpha  # (m, kc)
             GX = (G @ (alpha[:, :, None] * self.X_fit_[:, None, :]).reshape(n, len(cols) * d)).reshape(m, len(cols), d)
@@ -494,6 +522,7 @@ class KrigingSurrogate(Surrogate):
         return arrays, {"n_evaluations_": self.n_evaluations_}
 
     def _set_state(self, arrays: Mapping[str, np.ndarray], info: Mapping[str, Any]) -> None:
+        self.__dict__.pop("_right_terms_", None)
         for name, value in arrays.items():
             setattr(self, name, value)
         self.n_evaluations_ = int(info["n_evaluations_"])

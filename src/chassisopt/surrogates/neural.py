@@ -180,6 +180,7 @@ class NeuralSurrogate(Surrogate):
     """
 
     kind: ClassVar[str] = "neural"
+    prediction_cost: ClassVar[int] = 2
     supports_std: ClassVar[bool] = True
     predict_chunk_size: ClassVar[int] = 32768
 

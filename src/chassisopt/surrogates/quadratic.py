@@ -39,6 +39,7 @@ class QuadraticSurrogate(PolynomialSurrogate):
     """
 
     kind: ClassVar[str] = "quadratic"
+    prediction_cost: ClassVar[int] = 1
     degree: ClassVar[int] = 2
 
     def __init__(self, *, ridge: float = 0.0) -> None:

@@ -384,9 +384,9 @@ class SurrogateSet:
         counts = {key: self.choice.count(key) for key in self.surrogates}
         return f"SurrogateSet({self.n_outputs_} outputs: " + ", ".join(f"{k} x{c}" for k, c in counts.items()) + ")"
 
-    def predict(self, X: Any, *, chunk_size: int = 65536, return_std: bool = False
-                ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
-        """Predict every output from its chosen surrogate.
+    def predict(self, X: Any, *, chunk_size: int = 65536, return_std: bool = False,
+                outputs: Sequence[int] | None = None) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """Predict every output (or those at positions *outputs*, in that order) from its chosen surrogate.
 
         Parameters
         ----------
@@ -397,10 +397,14 @@ class SurrogateSet:
             candidates.
         return_std : bool
             Also return the predictive std (every chosen surrogate must have one).
+        outputs : sequence of int, optional
+            Positions of the outputs to predict; the surrogates behind the others
+            are not called (see :meth:`output_stages`).
 
         Returns
         -------
         Y : ndarray of shape (n_designs, n_outputs)
+            Or (n_designs, len(outputs)).
         std : ndarray of shape (n_designs, n_outputs), only with ``return_std``
         """
         where = "SurrogateSet.predict"
@@ -414,24 +418,52 @@ class SurrogateSet:
                 if not sur._std_available():
                     raise ConfigError(f"{where}: return_std=True, but surrogate {key!r} has no std "
                                       f"({sur._std_unavailable_reason()})")
+        wanted = self._positions(where, outputs)
         n = X.shape[0]
-        out = np.empty((n, self.n_outputs_))
-        std = np.empty((n, self.n_outputs_)) if return_std else None
+        out = np.empty((n, len(wanted)))
+        std = np.empty((n, len(wanted))) if return_std else None
         plan = []
         for key, sur in self.surrogates.items():
-            targets = np.array([j for j, (k, _) in enumerate(self.columns) if k == key])
-            sources = np.array([c for k, c in self.columns if k == key])
-            plan.append((sur, targets, sources))
+            targets = np.array([t for t, j in enumerate(wanted) if self.columns[j][0] == key], dtype=np.intp)
+            if targets.size:
+                sources = np.array([self.columns[wanted[t]][1] for t in targets], dtype=np.intp)
+                # all of a surrogate's outputs at once unless only some are asked for
+                whole = outputs is None and len(sources) == sur.n_outputs_ and (sources == np.arange(len(sources))).all()
+                plan.append((sur, targets, None if whole else sources))
         for start in range(0, n, int(chunk_size)):
             stop = min(n, start + int(chunk_size))
             for sur, targets, sources in plan:
                 if return_std:
-                    m, s = sur.predict(X[start:stop], return_std=True)
-                    std[start:stop, targets] = s[:, sources]
+                    m, s = sur.predict(X[start:stop], return_std=True, outputs=sources)
+                    std[start:stop, targets] = s
                 else:
-                    m = sur.predict(X[start:stop])
-                out[start:stop, targets] = m[:, sources]
+                    m = sur.predict(X[start:stop], outputs=sources)
+                out[start:stop, targets] = m
         return (out, std) if return_std else out
+
+    def _positions(self, where: str, outputs: Sequence[int] | None) -> list[int]:
+        if outputs is None:
+            return list(range(self.n_outputs_))
+        wanted = [int(j) for j in outputs]
+        for j in wanted:
+            if not 0 <= j < self.n_outputs_:
+                raise ConfigError(f"{where}: outputs holds {j}, outside the {self.n_outputs_} outputs")
+        return wanted
+
+    def output_stages(self) -> list[list[int]]:
+        """The outputs (by position) in groups that :meth:`predict` computes apart, cheapest first.
+
+        One group per surrogate, or per hyper-parameter group of a kriging; ordered by
+        the kinds' ``prediction_cost``. A search that drops candidates as soon as a
+        constraint fails predicts the groups in this order.
+        """
+        stages = []
+        for rank, (key, sur) in enumerate(self.surrogates.items()):
+            for group in sur.output_groups():
+                members = [j for j, (k, c) in enumerate(self.columns) if k == key and c in group]
+                if members:
+                    stages.append((type(sur).prediction_cost, rank, members))
+        return [members for _, _, members in sorted(stages, key=lambda t: (t[0], t[1]))]
 
     def gradient(self, X: Any, *, outputs: Sequence[int] | None = None) -> np.ndarray:
         """``∂y_j/∂x_i`` of every output (or of *outputs*, by position) from its chosen surrogate.
@@ -445,10 +477,7 @@ class SurrogateSet:
         X = _as_2d(where, "X", X, columns="n_vars")
         if X.shape[1] != self.n_features_in_:
             raise ConfigError(f"{where}: X has {X.shape[1]} columns (design variables), expected {self.n_features_in_}")
-        wanted = list(range(self.n_outputs_)) if outputs is None else [int(j) for j in outputs]
-        for j in wanted:
-            if not 0 <= j < self.n_outputs_:
-                raise ConfigError(f"{where}: outputs holds {j}, outside the {self.n_outputs_} outputs")
+        wanted = self._positions(where, outputs)
         out = np.empty((X.shape[0], len(wanted), X.shape[1]))
         for key, sur in self.surrogates.items():
             targets = [t for t, j in enumerate(wanted) if self.columns[j][0] == key]
