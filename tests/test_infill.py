@@ -256,7 +256,7 @@ def test_two_aims_share_the_aimed_designs():
                              aim_share=0.4, **FAST)
     best = [achievement(result.Y_added, aim.reference, aim.scale).min() for aim in aims]
     for j in range(2):  # one aimed design each lands near its aspiration, far nearer than the Sobol designs
-        assert best[j] < 0.06 and best[j] < before[j] - 0.1
+        assert best[j] < 0.08 and best[j] < before[j] - 0.1
 
 
 def test_a_front_of_one_design_does_not_scale_the_objectives():

@@ -327,16 +327,16 @@ class InfillSpec(_Strict):
     """``[infill]``: infill rounds after the first fit (:mod:`chassisopt.infill`).
 
     Each round refits the surrogates on every exact run so far, searches them, runs
-    *per_round* designs exactly (on the predicted front, where the surrogates are
-    uncertain, where the decision would land) and adds them. Rounds stop when *budget*
-    exact runs are spent or when ``[infill.stop]`` holds. ``budget = 0`` (the default of
+    *per_round* designs exactly (on the predicted front, where the decision would land,
+    and with ``kappa > 0`` where the surrogates are uncertain) and adds them. Rounds
+    stop when *budget* exact runs are spent or when ``[infill.stop]`` holds. ``budget = 0`` (the default of
     a study file without the table) keeps the seed's one-shot use of the exact runs.
     """
 
     budget: int = Field(0, ge=0, le=1_000_000, description="exact runs the rounds may spend (0: no rounds)")
     per_round: int = Field(32, ge=1, le=100_000)
-    kappa: float = Field(1.0, ge=0.0, le=10.0, description="standard deviations of the optimistic bound "
-                         "where the surrogates give one (0: predicted means only)")
+    kappa: float = Field(0.0, ge=0.0, le=10.0, description="standard deviations of the optimistic bound "
+                         "where the surrogates give one (0, the default: predicted means only)")
     candidates: int = Field(65_536, ge=1_024, le=10_000_000, description="Sobol candidates seeding each round")
     generations: int = Field(100, ge=1, le=100_000, description="NSGA-III generations per round")
     constraint_margin: float = Field(0.0, ge=0.0, lt=1.0, description="share of each index threshold that the "

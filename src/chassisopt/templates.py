@@ -192,9 +192,9 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "[infill]",
         f"{f'budget = {infill}':<25s}# exact runs spent in rounds after the first fit (0: the seed's one-shot "
         "procedure)",
-        f"{f'per_round = {per_round}':<25s}# designs per round: on the predicted front, where the surrogates "
-        "are uncertain, where the pick lands",
-        "# kappa = 1.0            # standard deviations of the optimistic bound, where the surrogates give one",
+        f"{f'per_round = {per_round}':<25s}# designs per round: on the predicted front, near the verified "
+        "front, where the pick lands",
+        "# kappa = 0.0            # standard deviations of an optimistic bound, where the surrogates give one (0: means)",
         "# candidates = 65536     # Sobol candidates seeding each round's optimiser",
         "# generations = 100      # NSGA-III generations per round",
         "# constraint_margin = 0.0 # share of each index threshold the local steps and aimed designs keep inside it",

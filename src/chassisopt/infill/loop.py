@@ -24,7 +24,7 @@ from .state import (_POOL_PER_DESIGN, Aim, EvaluateFunction, FitFunction, Infill
 def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunction, space: DesignSpace,
                  index_names: Sequence[str], objectives: Sequence[Objective],
                  constraints: Sequence[Constraint] = (), *, per_round: int,
-                 stop: StopCriterion = StopCriterion(), kappa: float = 1.0, n_candidates: int = 2**16,
+                 stop: StopCriterion = StopCriterion(), kappa: float = 0.0, n_candidates: int = 2**16,
                  n_generations: int = 100, pop_size: int | None = None, min_spacing: float = 1e-3,
                  local_radius: float = 0.1, aim: Aim | Sequence[Aim] | None = None, aim_share: float = 0.25,
                  aim_radius: float = 0.25, stall_tolerance: float | None = 0.0025,
@@ -48,7 +48,13 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         Designs to run in this round.
     stop : StopCriterion, keyword-only
     kappa : float, keyword-only
-        Standard deviations of the optimistic bound (0: means only).
+        Standard deviations of an optimistic bound (0, the default: means only). Where
+        the predictor gives a standard deviation, ``kappa > 0`` adds the front of
+        ``mean - kappa * std`` (oriented) to the pool and aims the decision's designs
+        at it. ``benchmarks/bench_method.py`` measured the means alone ahead at every
+        budget on DTLZ2 (hypervolume 0.839 against 0.790 at 256 runs, median of 3 seeds)
+        and level on ZDT1 and the linear quarter car: with batches of a few designs in
+        6-12 variables the bound spends them far from the front.
     n_candidates : int, keyword-only
         Sobol candidates of the search that seeds the optimiser.
     n_generations, pop_size : keyword-only
