@@ -17,7 +17,9 @@ Run::
 
     python scripts/body_suspension_example.py                      # the example
     python scripts/body_suspension_example.py --n 128 --validation 32 --candidates 100000 \\
-        --verify 30 --output studies/body-small/study.toml           # a reduced study
+        --verify 30 --output studies/body-small/study.toml           # a smaller budget
+    python scripts/body_suspension_example.py --only front_spring_stiffness rear_spring_stiffness \
+        --output studies/springs/study.toml                           # a reduced design space
 """
 
 from __future__ import annotations
@@ -29,6 +31,13 @@ from pathlib import Path
 from chassisopt.templates import BODY_SUSPENSION_AT_REFERENCE, body_suspension_study
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the reduced study's variables: springs, bump stops and dampers of both axles
+SUSPENSION = tuple(f"{axle}_{what}" for axle in ("front", "rear") for what in (
+    "spring_stiffness", "bump_stop_engagement", "bump_stop_exponent", "damper_bump_low_speed_ratio",
+    "damper_rebound_low_speed_ratio", "damper_high_speed_ratio"))
+REDUCED = {"only": list(SUSPENSION), "n": 128, "validation": 32, "infill": 128, "per_round": 32, "verify": 40,
+           "candidates": 100_000, "name": "body-suspension-reduced",
+           "output": ROOT / "examples" / "body_suspension_reduced.toml"}
 
 
 def main() -> None:
@@ -47,15 +56,31 @@ def main() -> None:
                              "compares with the one-shot procedure at equal exact runs)")
     parser.add_argument("--all-variables", action="store_true",
                         help="keep the variables screening found inert (default: left at the reference)")
+    parser.add_argument("--only", nargs="+", metavar="VARIABLE",
+                        help="a reduced study: these variables only, every other at the reference")
+    parser.add_argument("--reduced", action="store_true",
+                        help="the reduced study of the headroom figure (sets the options above; see the text)")
     parser.add_argument("--name", default="body-suspension")
     parser.add_argument("--output", type=Path, default=ROOT / "examples" / "body_suspension.toml")
     args = parser.parse_args()
+    if args.reduced:
+        vars(args).update(REDUCED)
     start = time.perf_counter()
+    at_reference = () if args.all_variables else BODY_SUSPENSION_AT_REFERENCE
+    if args.only:
+        from chassisopt.vehicle.body_suspension import FullCar
+
+        names = FullCar().space.names
+        unknown = [v for v in args.only if v not in names]
+        if unknown:
+            raise SystemExit(f"--only: {', '.join(unknown)} not a variable of full_car; its variables: "
+                             f"{', '.join(names)}")
+        at_reference = tuple(v for v in names if v not in args.only)
     text = body_suspension_study(name=args.name, n=args.n, validation=args.validation, candidates=args.candidates,
                                  verify=args.verify, ride_slack=args.ride_slack, jturn_slack=args.jturn_slack,
                                  infill=args.infill, per_round=args.per_round, method=args.method,
                                  score_gain=args.score_gain,
-                                 at_reference=() if args.all_variables else BODY_SUSPENSION_AT_REFERENCE)
+                                 at_reference=at_reference, reduced=bool(args.only))
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(text, encoding="utf-8")
     print(f"wrote {args.output} ({time.perf_counter() - start:.1f} s)")

@@ -1,6 +1,7 @@
 """Draw the headroom figure: every exact design of studies that ran, by mean and worst change against the reference.
 
     python scripts/headroom_figure.py STUDY [STUDY ...] [--labels A B] [--out docs/images/headroom.png]
+    python scripts/headroom_figure.py --attainable EXACT.json [--local LOCAL.json] STUDY [--out docs/images/headroom_exact.png]
 
 For each study (read-only: nothing of its folder is imported), every exact design the
 decision chooses from (the verified designs and the infill rounds' own) that meets
@@ -10,6 +11,12 @@ The designs of experiments that meet every constraint are drawn as crosses (wher
 design and the design with the largest mean improvement are marked. The figure
 shows how far beyond its own design of experiments each procedure reached, with the
 same constraints, and prints the figures it draws.
+
+With ``--attainable``, the figure is the best mean Δ% of the designs that meet every
+constraint against the exact runs spent: the long optimisation on the exact model of
+``scripts/headroom_exact.py`` (its JSON file) and the method on the same study, after its
+design of experiments, its infill rounds and its verification; a second file, of its
+``--local`` search from the best designs known, is drawn as the best value found.
 """
 
 from __future__ import annotations
@@ -54,12 +61,110 @@ def study_points(path: Path) -> dict:
                 "n_doe_meets": int(doe_meets.sum())}
 
 
+def best_design(path: Path) -> np.ndarray | None:
+    """The study's exact design (verified or infill) meeting every constraint with the best mean Δ%."""
+    with open_study(path) as r:
+        ver = r.record("verify")
+        if ver is None:
+            return None
+        X, _, ok, Y = decision_designs(r.study, r.store, ver.X, ver.Y_exact, ver.ok)
+        mean, _, meets = _changes(r, X, Y, ok)
+        return X[int(np.nanargmin(np.where(meets, mean, np.nan)))] if meets.any() else None
+
+
+def method_steps(path: Path) -> dict:
+    """Best mean Δ% among the designs meeting every constraint after each step of the method, by exact runs."""
+    with open_study(path) as r:
+        ver, dec = r.record("verify"), r.record("decide")
+        if ver is None or dec is None:
+            raise SystemExit(f"{path}: the study has not reached its decision yet; run it first")
+        X, _, ok, Y = decision_designs(r.study, r.store, ver.X, ver.Y_exact, ver.ok)
+        mean, worst, meets = _changes(r, X, Y, ok)
+        steps, n_runs, best = [], 0, np.inf
+        for role in ("reference", "train", "validation"):
+            _, _, Xr, Yr, status, _ = r.table(role)
+            if len(Xr):
+                m, _, ok_r = _changes(r, Xr, Yr, np.asarray(status) == "ok")
+                best = min([best, *m[ok_r]])
+                n_runs += len(Xr)
+        steps.append(("design of experiments", n_runs, best))
+        n_verify = len(ver.X)
+        infill = slice(n_verify, len(X))
+        if len(X) > n_verify:
+            best = min([best, *mean[infill][meets[infill]]])
+            steps.append(("infill rounds", n_runs + len(X) - n_verify, best))
+        best = min([best, *mean[:n_verify][meets[:n_verify]]])
+        steps.append(("verified", n_runs + len(X), best))
+        return {"name": r.study.spec.study.name, "steps": steps, "chosen": float(mean[dec.chosen_row])}
+
+
+def attainable(exact: Path, study: Path, out: Path, local: Path | None = None) -> None:
+    import json
+
+    import matplotlib
+    import matplotlib.ticker
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = json.loads(exact.read_text())
+    runs = [h["runs"] for h in data["history"]]
+    best = [h["best_mean"] for h in data["history"]]
+    m = method_steps(study)
+    fig, ax = plt.subplots(figsize=(8.0, 5.0), dpi=120)
+    ax.step(runs, best, where="post", color="tab:grey",
+            label=f"long optimisation on the exact model ({data['optimiser']}): {best[-1]:+.2f} % "
+                  f"after {runs[-1]} runs")
+    xs = [n for _, n, _ in m["steps"]]
+    ys = [b for _, _, b in m["steps"]]
+    ax.plot(xs, ys, "o-", color="tab:blue", label=f"the method: {ys[-1]:+.2f} % after {xs[-1]} runs")
+    for (what, n, b) in m["steps"]:
+        ax.annotate(what, (n, b), textcoords="offset points", xytext=(6, 6), fontsize=7)
+    ax.scatter([xs[-1]], [m["chosen"]], marker="*", s=120, color="tab:blue", edgecolor="black", zorder=5,
+               label=f"the method's chosen design (balanced): {m['chosen']:+.2f} %")
+    overall = best[-1]
+    if local is not None:
+        more = json.loads(local.read_text())
+        b = more["best"]["mean"]
+        overall = min(overall, b)
+        ax.axhline(b, color="tab:red", ls="--", lw=1.0,
+                   label=f"then a local search on the exact model from the best designs found: {b:+.2f} % "
+                         f"({more['history'][-1]['runs']} more runs)")
+    ax.axhline(0.0, color="grey", lw=0.8)
+    ax.set_xscale("log")
+    ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_xticks([100, 200, 500, 1000, 2000, 5000])
+    ax.set_xlabel("exact runs")
+    ax.set_ylabel("best mean Δ% over the indexes to minimise,\ndesigns meeting every constraint (negative is better)")
+    ax.set_title(f"{m['name']}: {len(data['variables'])} variables", fontsize=10)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=1, frameon=False)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, bbox_inches="tight")
+    share = ys[-1] / overall if overall < 0 else float("nan")
+    print(f"long optimisation: {best[-1]:+.3f} % after {runs[-1]} exact runs; best found {overall:+.3f} %; the method: "
+          + ", ".join(f"{what} {b:+.3f} % at {n} runs" for what, n, b in m["steps"])
+          + f"; chosen (balanced) {m['chosen']:+.3f} %; the method reaches {100 * share:.0f} % of the best "
+          f"mean improvement found with {100 * xs[-1] / runs[-1]:.0f} % of the genetic algorithm's runs")
+    print(f"wrote {out}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("studies", nargs="+", type=Path)
     ap.add_argument("--labels", nargs="+")
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "images" / "headroom.png")
+    ap.add_argument("--attainable", type=Path, metavar="EXACT.json",
+                    help="the file of scripts/headroom_exact.py: draw the method on STUDY against it")
+    ap.add_argument("--local", type=Path, metavar="LOCAL.json", help="with --attainable: the file of its --local run")
+    ap.add_argument("--out", type=Path)
     args = ap.parse_args()
+    if args.attainable:
+        if len(args.studies) != 1:
+            raise SystemExit("--attainable takes one study, the one the long optimisation ran on")
+        return attainable(args.attainable, args.studies[0], args.out or ROOT / "docs" / "images" / "headroom_exact.png",
+                          args.local)
+    args.out = args.out or ROOT / "docs" / "images" / "headroom.png"
     import matplotlib
 
     matplotlib.use("Agg")

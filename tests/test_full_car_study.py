@@ -167,7 +167,10 @@ def test_template_leaves_screened_variables_at_reference(tmp_path):
     # the ride model's template (the body-suspension one adds the J-turn and its reference run)
     text = templates._without_variables(study_template("full_car_ride", n=16, validation=4), fixed)
     assert "[variables.subframe_front_mount_z_stiffness]" not in text and "[variables.front_spring_stiffness]" in text
-    assert "#   lca_front_bushing_x_exponent" in text
+    assert "#   lca_front_bushing_x_exponent" in text and "as screening found them inert" in text
+    # a study reduced on purpose says so instead
+    reduced = templates._without_variables(study_template("full_car_ride", n=16, validation=4), fixed, reduced=True)
+    assert "to reduce the study:" in reduced and "screening" not in reduced.split("[variables.")[0].split("Left at")[1]
     path = tmp_path / "study.toml"
     path.write_text(text, encoding="utf-8")
     study = Study.open(path)

@@ -232,7 +232,8 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
 def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, validation: int = 100, candidates: int = 1_000_000,
                verify: int = 200, ride_slack: float = 0.05, jturn_slack: float = 0.05,
                executor: str = "processes", infill: int | None = None, per_round: int | None = None,
-               method: str = "optimise", at_reference: tuple[str, ...] = (), score_gain: float = 0.005) -> str:
+               method: str = "optimise", at_reference: tuple[str, ...] = (), score_gain: float = 0.005,
+               reduced: bool = False) -> str:
     """The body-suspension study file: ``chassisopt init full_car`` with the constraints of
     :func:`chassisopt.vehicle.body_suspension.reference_constraints` (the reference car simulated once).
 
@@ -242,6 +243,8 @@ def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, valid
     *at_reference* are left out of the design space (a study keeps a variable it does not
     list at the model's reference), as a user does with those that screening found inert.
     *score_gain* is ``[infill.stop] score_gain`` (0: the rounds spend the whole budget).
+    With *reduced* the file says that the variables at the reference were left out to
+    reduce the study, not because screening found them inert.
 
     Raises
     ------
@@ -255,7 +258,7 @@ def body_suspension_study(*, name: str = "body-suspension", n: int = 1024, valid
                           executor=executor, infill=infill, per_round=per_round, method=method,
                           score_gain=score_gain)
     if at_reference:
-        text = _without_variables(text, at_reference)
+        text = _without_variables(text, at_reference, reduced=reduced)
     head, tail = text.split("[constraints]\n", 1)
     tail = tail.split("\n\n", 1)[1]  # drop the template's commented example
     body = "\n".join(reference_constraints(FullCar(), ride_slack, jturn_slack))
@@ -269,12 +272,13 @@ def _check_variable_names(names: tuple[str, ...], valid: tuple[str, ...]) -> Non
                           f"{suggest(unknown[0], valid)}")
 
 
-def _without_variables(text: str, names: tuple[str, ...]) -> str:
+def _without_variables(text: str, names: tuple[str, ...], *, reduced: bool = False) -> str:
     """*text* (a study template) without the ``[variables.<name>]`` tables of *names*, and a comment listing them."""
     blocks = text.split("\n\n")
     kept = [b for b in blocks if not any(b.startswith(f"[variables.{v}]\n") for v in names)]
-    note = ("# Left at the reference car's values, as screening found them inert (no index moves by 1 % over "
-            "their ranges; docs/full_car_changes.md):\n" + "\n".join(f"#   {v}" for v in names))
+    why = "to reduce the study" if reduced else \
+        "as screening found them inert (no index moves by 1 % over their ranges; docs/full_car_changes.md)"
+    note = f"# Left at the reference car's values, {why}:\n" + "\n".join(f"#   {v}" for v in names)
     first = next(i for i, b in enumerate(kept) if b.startswith("[variables."))
     kept.insert(first, note)
     return "\n\n".join(kept)
