@@ -18,7 +18,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "chassisopt"
 
 #: top-level module or sub-package -> layer; a module may import its own layer or a lower one
 LAYERS: dict[str, int] = {
-    "errors": 0, "space": 0, "objectives": 0, "_version": 0, "data": 0, "progress": 0,
+    "errors": 0, "space": 0, "objectives": 0, "_version": 0, "data": 0, "progress": 0, "threads": 0,
     "doe": 1, "pareto": 1, "surrogates": 1, "store": 1, "iso2631": 1,
     "simulate": 2,
     "vehicle": 3, "problems": 3, "registry": 3,
