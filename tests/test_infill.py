@@ -18,6 +18,7 @@ from chassisopt.infill import (
     verified_front,
 )
 from chassisopt.objectives import Constraint, Objective
+from chassisopt.pareto import nondominated
 from chassisopt.problems import ZDT1
 
 MODEL = ZDT1(n_vars=3)
@@ -269,6 +270,29 @@ def test_a_front_of_one_design_does_not_scale_the_objectives():
     state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, tight, rng=1)
     np.testing.assert_allclose(state.lower, Y[ok].min(axis=0))
     np.testing.assert_allclose(state.upper, Y[ok].max(axis=0))
+
+
+def test_a_front_of_fewer_designs_than_objectives_does_not_scale_them():
+    from chassisopt.objectives import Constraint
+    from chassisopt.problems import problem
+
+    model = problem("dtlz2")
+    names = list(model.index_names)
+    objectives = [Objective(n) for n in names]
+    X = design_of_experiments(model.space, 64, rng=3).train
+    ev = model.evaluate_all(X)
+    Y, ok = ev.Y, ev.ok
+    order = np.argsort(Y.sum(axis=1))
+    # constraints that two designs meet: two designs cannot give three objectives a range each
+    limits = tuple(Constraint(n, max=float(Y[order[:2], j].max())) for j, n in enumerate(names))
+    assert ((Y <= Y[order[:2]].max(axis=0)).all(axis=1)).sum() == 2
+    state = start_infill(X, Y, ok, model.space, names, objectives, limits, rng=1)
+    np.testing.assert_allclose(state.lower, Y[ok].min(axis=0))
+    np.testing.assert_allclose(state.upper, Y[ok].max(axis=0))
+    # with every design feasible, the front itself scales them
+    state = start_infill(X, Y, ok, model.space, names, objectives, rng=1)
+    front = Y[nondominated(Y)]
+    np.testing.assert_allclose(state.lower, front.min(axis=0))
 
 
 def test_a_constraint_margin_keeps_the_aimed_designs_inside_the_threshold():

@@ -106,7 +106,8 @@ class InfillState:
     lower, upper : ndarray of shape (n_objectives,)
         Normalisation of the oriented objectives, fixed from the initial
         verified front (ideal, nadir), so that hypervolumes compare across rounds;
-        from every successful run when that front has fewer than two designs.
+        from every successful run when that front has fewer designs than there are
+        objectives (or fewer than two).
     hypervolume : float
         Of the verified front on the normalised objectives (reference 1.1).
     seed : int
@@ -332,9 +333,10 @@ def start_infill(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, space: DesignSpac
     else:
         seed = int(np.random.default_rng(rng).integers(0, 2**31 - 1))
     rows = verified_front(X, Y, ok, space, index_names, objectives, constraints)
-    if rows.size < 2:
-        # no feasible run yet, or one (often the reference design alone, when tight constraints hold
-        # every index near it): a front with no extent cannot scale the objectives, the successful runs can
+    if rows.size < max(2, len(objectives)):
+        # no feasible run yet, or a few (often the reference design alone, when tight constraints hold
+        # every index near it): a front of fewer designs than objectives gives most objectives a range
+        # between two designs only, which can be any size; the successful runs span the design space
         rows = np.flatnonzero(ok)
     F = orient(Y[rows], index_names, objectives)
     lower, upper = F.min(axis=0), F.max(axis=0)
