@@ -244,8 +244,10 @@ def search(predict: Callable[[np.ndarray], np.ndarray], space: DesignSpace, inde
         cheapest first (:meth:`~chassisopt.surrogates.SurrogateSet.output_stages`). The
         search then predicts a chunk's candidates group by group, drops a candidate as
         soon as it misses a constraint, and predicts the indexes that only objectives use
-        for the survivors alone: the same result, for a fraction of the predictions when
-        the constraints cut hard. Without it every index of every candidate is predicted.
+        for the survivors alone: the same feasible candidates and front (their values equal
+        to rounding: a kriging prediction depends in its last digits on the rows predicted
+        with it), for a fraction of the predictions when the constraints cut hard. Without
+        it every index of every candidate is predicted.
     on_chunk : callable, optional, keyword-only
         Called with the number of candidates of each chunk once it is searched (progress).
 
