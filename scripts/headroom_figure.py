@@ -43,13 +43,18 @@ def _changes(r, X: np.ndarray, Y: np.ndarray, ok: np.ndarray) -> tuple[np.ndarra
     return delta.mean(axis=1), delta.max(axis=1), meets
 
 
+def _decided(r, path: Path):
+    """The verify and decide records, and every exact design the decision chooses from with its changes."""
+    ver, dec = r.record("verify"), r.record("decide")
+    if ver is None or dec is None:
+        raise SystemExit(f"{path}: the study has not reached its decision yet; run it first")
+    X, _, ok, Y = decision_designs(r.study, r.store, ver.X, ver.Y_exact, ver.ok)
+    return ver, dec, X, (*_changes(r, X, Y, ok),)
+
+
 def study_points(path: Path) -> dict:
     with open_study(path) as r:
-        ver, dec = r.record("verify"), r.record("decide")
-        if ver is None or dec is None:
-            raise SystemExit(f"{path}: the study has not reached its decision yet; run it first")
-        X, _, ok, Y = decision_designs(r.study, r.store, ver.X, ver.Y_exact, ver.ok)
-        mean, worst, meets = _changes(r, X, Y, ok)
+        _, dec, X, (mean, worst, meets) = _decided(r, path)
         _, _, X_doe, Y_doe, status, _ = r.table("train")
         doe_mean, doe_worst, doe_meets = _changes(r, X_doe, Y_doe, np.asarray(status) == "ok")
         best = int(np.nanargmin(np.where(meets, mean, np.nan))) if meets.any() else None
@@ -64,22 +69,14 @@ def study_points(path: Path) -> dict:
 def best_design(path: Path) -> np.ndarray | None:
     """The study's exact design (verified or infill) meeting every constraint with the best mean Δ%."""
     with open_study(path) as r:
-        ver = r.record("verify")
-        if ver is None:
-            return None
-        X, _, ok, Y = decision_designs(r.study, r.store, ver.X, ver.Y_exact, ver.ok)
-        mean, _, meets = _changes(r, X, Y, ok)
+        _, _, X, (mean, _, meets) = _decided(r, path)
         return X[int(np.nanargmin(np.where(meets, mean, np.nan)))] if meets.any() else None
 
 
 def method_steps(path: Path) -> dict:
     """Best mean Δ% among the designs meeting every constraint after each step of the method, by exact runs."""
     with open_study(path) as r:
-        ver, dec = r.record("verify"), r.record("decide")
-        if ver is None or dec is None:
-            raise SystemExit(f"{path}: the study has not reached its decision yet; run it first")
-        X, _, ok, Y = decision_designs(r.study, r.store, ver.X, ver.Y_exact, ver.ok)
-        mean, worst, meets = _changes(r, X, Y, ok)
+        ver, dec, X, (mean, _, meets) = _decided(r, path)
         steps, n_runs, best = [], 0, np.inf
         for role in ("reference", "train", "validation"):
             _, _, Xr, Yr, status, _ = r.table(role)
