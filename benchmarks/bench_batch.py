@@ -13,7 +13,9 @@ interleaved in rounds so that the machine's other load hits both alike:
    index computed, the work folder removed.
 
 It prints the wall and CPU time per evaluation of each, and the adapter's
-overhead (adapter - bare) per evaluation, which the issue bounds at 20 ms.
+overhead (adapter - bare) per evaluation, which the issue bounds at 20 ms; then
+how long a solver that hangs (``sleep 60``) takes to come back as a timeout
+with a time limit of 2 s.
 CPU time is this process's (``time.process_time``) plus its finished children's
 (``os.times``).
 
@@ -100,6 +102,12 @@ def main() -> None:
               f"(ratio adapter/bare wall {a_wall / b_wall:.2f})")
         left = list((study / "runs" / "static").iterdir())
         print(f"  work folders left behind: {len(left)}")
+        hung = BatchModel(["sleep", "60"], space, [ExternalCondition("static", (index,))],
+                          [OutputFile("out.txt", "key_value")], folder=study, links={}, timeout=2.0, keep="failed")
+        start = time.perf_counter()
+        ev = hung.evaluate(X[:1], condition="static")
+        print(f"  a solver that hangs, time limit 2 s: status {ev.status[0]}, back after "
+              f"{time.perf_counter() - start:.2f} s")
 
 
 if __name__ == "__main__":

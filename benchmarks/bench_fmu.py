@@ -8,7 +8,11 @@ plus the reference in the obstacle conditions (``--rough`` adds the 30 s ISO
 relative difference of every index (the issue bounds it at 1 %), the index
 where it is largest, and the wall time per evaluation (one design, one
 condition) of the FMU in its worker process against the built-in model's time
-per design in one vectorised call on the same designs.
+per design in one vectorised call on the same designs. Then the wall time from
+the start of a run that stalls (the fixture FMU's ``stall_time``: it stops
+advancing) to its ``timeout`` status, and of one that hangs in native code
+(``hang_time``) until its worker is killed, with a time limit of 0.5 s (the
+kill comes after the limit and a grace for the worker to answer itself).
 
 Usage::
 
@@ -99,6 +103,25 @@ def main() -> None:
                 where = max(worst)[1]
                 print(f"  FMI {version} {interface:15s} max |rel| {100 * np.nanmax(r):.3f} % (at {where}), "
                       f"mean {100 * np.nanmean(r):.3f} %, failed {n_failed}; {per_eval * 1e3:.0f} ms per evaluation")
+        stall_timeout(Path(tmp), car, space)
+
+
+def stall_timeout(tmp: Path, car: QuarterCar, space) -> None:
+    """How long a stalled and a hung run take to come back as timeouts, against their 0.5 s time limit."""
+    fmu = build_quarter_car_fmu(tmp / "stall", fmi_version="2.0")
+    cleat = conditions(car, ("cleat_30",))[0]
+    bad = [ExternalCondition(what, cleat.indexes, parameters={f"{what}_time": 0.05}, stop_time=1.5,
+                             inputs=cleat.inputs) for what in ("stall", "hang")]
+    model = FmuModel(fmu, space, [cleat, *bad], links=LINKS, output_interval=2.5e-4,
+                     parameters={"internal_step": 2.5e-4}, timeout=0.5)
+    for what in ("stall", "hang"):
+        model.evaluate(space.reference, condition="cleat_30")  # a started worker
+        start = time.perf_counter()
+        ev = model.evaluate(space.reference, condition=what)
+        took = time.perf_counter() - start
+        print(f"a run that {what}s at 0.05 s of 1.5 s, time limit 0.5 s: status {ev.status[0]} "
+              f"({ev.message[0][:60]}...), back after {took:.2f} s")
+    model.close()
 
 
 if __name__ == "__main__":

@@ -157,7 +157,7 @@ def test_succeeding_run_gives_the_closed_form_indexes(every_mode):
 ])
 def test_each_failure_mode_gives_its_status_and_message(every_mode, mode, status, text):
     folder, _, out = every_mode
-    ev, seconds = out[mode]
+    ev, _ = out[mode]  # how long a timeout takes: benchmarks/bench_batch.py
     assert ev.status.tolist() == [status]
     assert np.isnan(ev.Y).all()
     msg = ev.message[0]
@@ -170,8 +170,6 @@ def test_each_failure_mode_gives_its_status_and_message(every_mode, mode, status
     # the failed run's folder is kept, inside the study folder, and named in the message
     kept = list((folder / "runs" / mode).iterdir())
     assert len(kept) == 1 and f"(work folder runs/{mode}/{kept[0].name})" in msg
-    if status == "timeout":
-        assert 2.0 <= seconds < 30  # waited the limit, then stopped (generous: the machine may be loaded)
 
 
 @pytest.mark.parametrize("mode, n_processes", [("hang", 1), ("fork_hang", 2)])

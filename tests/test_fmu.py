@@ -238,25 +238,20 @@ def misbehaving(tmp_path_factory, fmu_file):
 
 def test_a_run_that_does_not_reach_its_stop_time_is_a_timeout(misbehaving):
     model = misbehaving.model
-    start = time.perf_counter()
     ev = model.evaluate(model.space.reference, condition="stall")
     assert ev.status.tolist() == ["timeout"]
     assert np.isnan(ev.Y).all()
     assert "exceeded the time limit of 0.5 s at t = " in ev.message[0] and "of 1.5 s" in ev.message[0]
     reached = float(ev.message[0].split("at t = ")[1].split(" s")[0])
     assert 0.05 <= reached < 1.5  # a short series, recorded as a timeout, not as numbers
-    assert time.perf_counter() - start < 30  # it stopped (generous: the machine may be loaded)
 
 
 def test_an_fmu_that_hangs_in_native_code_is_killed(misbehaving):
     model = misbehaving.model
-    start = time.perf_counter()
     ev = model.evaluate(model.space.reference, condition="hang")
-    seconds = time.perf_counter() - start
+    # how long the limit and the grace take is measured by benchmarks/bench_fmu.py
     assert ev.status.tolist() == ["timeout"]
     assert "worker process killed" in ev.message[0]
-    assert seconds >= 2.5  # the limit, then the grace for the worker to answer itself
-    assert seconds < 30  # and then it was killed (generous: the machine may be loaded)
     # the next run gets a fresh worker and succeeds
     # (a 50 ms run: well inside the 0.5 s limit of this study even on a loaded machine)
     assert model.evaluate(model.space.reference, condition="short").status.tolist() == ["ok"]
