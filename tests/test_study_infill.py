@@ -173,6 +173,7 @@ def test_a_study_file_without_infill_keeps_the_one_shot_path(tmp_path):
 def test_bad_infill_keys_are_one_line_errors(tmp_path):
     for good, bad, field in (("budget = 16", "budget = -1", "infill.budget"),
                              ("per_round = 8", "per_round = 0", "infill.per_round"),
+                             ("per_round = 8", "per_round = 8\ntrust_radius = 0", "infill.trust_radius"),
                              ("budget = 16", "budgte = 3", "infill.budgte")):
         text = STUDY.format(variables=VARIABLES, budget=16, method="optimise").replace(good, bad)
         write_study(tmp_path, text)

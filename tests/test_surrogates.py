@@ -145,6 +145,22 @@ def test_kriging_per_output_and_kernels():
         KrigingSurrogate(kernel="gauss").fit(X, Y)
 
 
+def test_kriging_pure_quadratic_trend_carries_a_curvature_beyond_the_runs():
+    # an optimum inside the box, curved in each variable: the runs cover the box's middle only
+    f = lambda X: 1.0 + ((X - [0.3, 0.6, 0.5]) ** 2 * [4.0, 2.0, 1.0]).sum(axis=1)
+    X = sobol(40, np.full(3, 0.25), np.full(3, 0.75), 15)
+    Xt = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [0.0, 1.0, 0.5], [1.0, 0.0, 0.0]])
+    errors = {}
+    for trend in ("linear", "pure_quadratic"):
+        model = KrigingSurrogate(trend=trend, random_state=0).fit(X, f(X), lower=np.zeros(3), upper=np.ones(3))
+        errors[trend] = np.abs(model.predict(Xt)[:, 0] - f(Xt)).max()
+    # the linear trend misses by 3.5 % of the range there (it falls back toward the runs' slopes)
+    assert errors["pure_quadratic"] < 1e-3 * np.ptp(f(Xt)) < 0.02 * np.ptp(f(Xt)) < errors["linear"], errors
+    with pytest.raises(ConfigError, match="trend 'pure_quadratic' has 7 terms in 3 variables and needs more runs "
+                                          "than terms, got 6"):
+        KrigingSurrogate(trend="pure_quadratic").fit(X[:6], f(X[:6]))
+
+
 # --------------------------------------------------------------------------- neural
 def test_neural_fits_smooth_2d_function_to_a_few_percent():
     f = lambda X: 3.0 + np.sin(2 * X[:, 0]) * np.cos(1.5 * X[:, 1]) + 0.3 * X[:, 0] * X[:, 1]
@@ -176,6 +192,7 @@ def test_check_surrogate_passes_for_every_kind(kind):
 
 def test_check_surrogate_passes_for_other_settings():
     check_surrogate(KrigingSurrogate(hyperparameters="per_output", trend="linear", n_restarts=1))
+    check_surrogate(KrigingSurrogate(trend="pure_quadratic", n_restarts=1))
     check_surrogate(NeuralSurrogate(hidden_layer_sizes=(8,), alpha=1e-3, max_iter=50, n_ensemble=2))
 
 
@@ -370,7 +387,7 @@ def test_coefficient_of_prognosis_of_exact_model_is_one():
 _GRADIENT_SETTINGS = [
     ("linear", {}), ("quadratic", {}), ("kriging", {}),
     ("kriging", {"kernel": "squared_exponential", "hyperparameters": "per_output", "trend": "linear"}),
-    ("kriging", {"trend": "zero"}), ("neural", {}),
+    ("kriging", {"trend": "zero"}), ("kriging", {"trend": "pure_quadratic"}), ("neural", {}),
 ]
 
 

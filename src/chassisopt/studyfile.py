@@ -341,6 +341,9 @@ class InfillSpec(_Strict):
     generations: int = Field(100, ge=1, le=100_000, description="NSGA-III generations per round")
     constraint_margin: float = Field(0.0, ge=0.0, lt=1.0, description="share of each index threshold that the "
                                      "local steps and the aimed designs keep inside it on the predictions")
+    trust_radius: float = Field(0.1, gt=0.0, le=1.0, description="how far (share of each variable's range) a "
+                                "design of the global search may lie from the nearest verified front design "
+                                "and still be run (1: anywhere)")
     stop: InfillStopSpec = Field(default_factory=InfillStopSpec)
 
 

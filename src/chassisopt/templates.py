@@ -198,6 +198,7 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "# candidates = 65536     # Sobol candidates seeding each round's optimiser",
         "# generations = 100      # NSGA-III generations per round",
         "# constraint_margin = 0.0 # share of each index threshold the local steps and aimed designs keep inside it",
+        "# trust_radius = 0.1     # share of each variable's range a global design may lie from the verified front",
         "",
         "[infill.stop]",
         "hypervolume_gain = 0.005 # stop when the verified front's hypervolume grows by less than this share in a "

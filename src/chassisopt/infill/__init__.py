@@ -26,7 +26,10 @@ the predicted and verified fronts agree (:class:`StopCriterion`):
    verified designs best by it;
 5. the batch: the local steps and the aimed designs, then greedily the global design
    that adds the most hypervolume to the verified front and the designs
-   already picked, with the reference point 1.1 times what the pool and the
+   already picked, among those within ``trust_radius`` (unit cube, every
+   variable) of a verified front design (far from the runs, the designs
+   predicted to add the most volume are mostly the surrogates' optimistic
+   errors), with the reference point 1.1 times what the pool and the
    front reach (so that the front's extremes count; farthest-point spread in
    the objectives beyond 4 objectives, where the hypervolume is too costly, or
    when nothing adds any), never closer

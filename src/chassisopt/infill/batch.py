@@ -28,9 +28,11 @@ def kriging_fit(space: DesignSpace, **params: Any) -> FitFunction:
     boundary instead of falling back to their mean, and length scales of at most 3
     on the unit cube. With 64 runs in 12 variables the likelihood otherwise sets
     the length scales of most of DTLZ2's distance variables at their bound of 100,
-    as if they did not matter, and the rounds do not move them toward the front;
-    with both, ``benchmarks/bench_method.py`` measures in ``docs/guide/performance.md``
-    what changed.
+    as if they did not matter, and the rounds do not move them toward the front.
+    From twice as many runs as its ``2 d + 1`` terms the trend is pure quadratic
+    (``trend="auto"``), so that each variable's curvature toward an optimum inside
+    the box is part of the trend. ``benchmarks/bench_method.py`` measures in
+    ``docs/guide/performance.md`` what each changed.
 
     Parameters
     ----------
@@ -38,16 +40,18 @@ def kriging_fit(space: DesignSpace, **params: Any) -> FitFunction:
         Its bounds scale the inputs.
     **params
         :class:`~chassisopt.surrogates.kriging.KrigingSurrogate` parameters
-        (default ``hyperparameters="per_output"``, ``trend="linear"``,
+        (default ``hyperparameters="per_output"``, ``trend="auto"``,
         ``length_scale_bounds=(0.01, 3.0)``, ``random_state=0``).
     """
     from ..surrogates.kriging import KrigingSurrogate
 
-    base = {"hyperparameters": "per_output", "trend": "linear", "length_scale_bounds": (1e-2, 3.0),
+    base = {"hyperparameters": "per_output", "trend": "auto", "length_scale_bounds": (1e-2, 3.0),
             "random_state": 0, **params}
 
     def fit(X: np.ndarray, Y: np.ndarray, warm: Mapping[str, Any] | None) -> tuple[Any, Mapping[str, Any]]:
         kw = dict(base)
+        if kw["trend"] == "auto":
+            kw["trend"] = "pure_quadratic" if len(X) >= 2 * (2 * len(space) + 1) else "linear"
         if warm is not None:
             kw.update(length_scale=np.asarray(warm["length_scale"]), n_restarts=0)
         sur = KrigingSurrogate(**kw).fit(X, Y, lower=space.lower, upper=space.upper)
@@ -89,6 +93,17 @@ def _has_std(predictor: Any, X: np.ndarray) -> bool:
 
 
 # ----------------------------------------------------------------------------- choosing the batch
+def _trusted(U: np.ndarray, front_U: np.ndarray, radius: float, at_least: int) -> np.ndarray:
+    """Rows of *U* within *radius* (every variable) of a row of *front_U*; the nearest *at_least* if fewer."""
+    if radius >= 1.0 or len(front_U) == 0 or len(U) == 0:
+        return np.arange(len(U))
+    distance = np.abs(U[:, None, :] - front_U[None, :, :]).max(axis=2).min(axis=1)
+    inside = np.flatnonzero(distance <= radius)
+    if len(inside) >= min(at_least, len(U)):
+        return inside
+    return np.sort(np.argsort(distance, kind="stable")[:at_least])
+
+
 def _choose(pool_U: np.ndarray, pool_N: np.ndarray, first: list[int], front_N: np.ndarray, run_U: np.ndarray,
             n: int, min_spacing: float) -> list[int]:
     """Greedy batch: the most hypervolume added to the verified front and the batch, with design spacing."""

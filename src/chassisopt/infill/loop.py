@@ -15,7 +15,7 @@ from ..optimise import optimise
 from ..search import InfeasibleError, search
 from ..space import DesignSpace
 from ..verify import select_for_verification
-from .batch import _aimed, _choose, _has_std, _local_share, _local_steps, _Optimistic, _smoothed
+from .batch import _aimed, _choose, _has_std, _local_share, _local_steps, _Optimistic, _smoothed, _trusted
 from .state import (_POOL_PER_DESIGN, Aim, EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult,
                     StopCriterion, _EXACT_HV_MAX_OBJECTIVES, _feasible, _normalised_hypervolume, _state_front,
                     front_scores, start_infill, verified_front)
@@ -28,7 +28,7 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                  n_generations: int = 100, pop_size: int | None = None, min_spacing: float = 1e-3,
                  local_radius: float = 0.1, aim: Aim | Sequence[Aim] | None = None, aim_share: float = 0.25,
                  aim_radius: float = 0.25, stall_tolerance: float | None = 0.0025,
-                 weights: np.ndarray | None = None, constraint_margin: float = 0.0
+                 weights: np.ndarray | None = None, constraint_margin: float = 0.0, trust_radius: float = 0.1
                  ) -> tuple[RoundResult, InfillState]:
     """One infill round: fit, search, pick *per_round* designs, run them, measure.
 
@@ -67,6 +67,14 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     local_radius : float, keyword-only
         How far (unit cube, in every variable) a local step may move from
         the verified design it starts at.
+    trust_radius : float, keyword-only
+        How far (unit cube, in every variable) a design of the global search's
+        front may lie from the nearest verified front design and still enter the
+        batch (1: anywhere). The greedy choice favours the designs predicted to add
+        the most volume, which far from the runs are mostly the surrogates' optimistic
+        errors: on DTLZ2 without it half of each batch landed at a distance g of 0.1-0.8
+        from the front. If fewer than *per_round* designs lie within it, the nearest
+        *per_round* enter.
     aim : Aim or sequence of Aim, optional, keyword-only
         The decision's own criterion (default: the achievement toward the initial
         front's ideal point with its ranges as scales, the balanced pick of
@@ -98,7 +106,7 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         raise ConfigError(f"{where}: per_round must be a positive integer, got {per_round!r}")
     if not (np.isfinite(kappa) and kappa >= 0):
         raise ConfigError(f"{where}: kappa must be a non-negative number, got {kappa!r}")
-    for name, value in (("local_radius", local_radius), ("aim_radius", aim_radius)):
+    for name, value in (("local_radius", local_radius), ("aim_radius", aim_radius), ("trust_radius", trust_radius)):
         if not (np.isfinite(value) and 0 < value <= 1):
             raise ConfigError(f"{where}: {name} must be in (0, 1] (unit cube), got {value!r}")
     if not (np.isfinite(aim_share) and 0 <= aim_share <= 1):
@@ -152,12 +160,14 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         for target, count in zip(targets, counts) if count])
     pools_X = [local_X, aimed_X]
     first = list(range(len(local_X) + len(aimed_X)))
-    pools_X.append(predicted.X)
+    front_U = space.to_unit(state.X[rows])
+    pools_X.append(predicted.X[_trusted(space.to_unit(predicted.X), front_U, trust_radius, per_round)])
     if optimistic:
         hopeful = optimise(bound, space, index_names, objectives, constraints, seeds=predicted.X,
                            pop_size=pop_size, n_generations=n_generations, rng=optimistic_seed, **stall)
-        pools_X.append(hopeful.X)
-        pools_F_hopeful = hopeful.F
+        near = _trusted(space.to_unit(hopeful.X), front_U, trust_radius, per_round)
+        pools_X.append(hopeful.X[near])
+        pools_F_hopeful = hopeful.F[near]
     else:
         pools_F_hopeful = np.empty((0, len(objectives)))
     search_seconds = time.perf_counter() - t_search

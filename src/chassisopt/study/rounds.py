@@ -269,7 +269,8 @@ def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
             result, state = infill_round(state, evaluate, fit, space, names, objectives, constraints, per_round=n,
                                          stop=stop, kappa=spec.kappa, n_candidates=spec.candidates,
                                          n_generations=spec.generations, aim=aim,
-                                         constraint_margin=spec.constraint_margin)
+                                         constraint_margin=spec.constraint_margin,
+                                         trust_radius=spec.trust_radius)
             _save_state(folder, state, result, digest)
             rounds.append(_round_info(result))
             progress.update(state.n_runs - state.n_initial, rounds=len(rounds))

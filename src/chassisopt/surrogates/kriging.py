@@ -4,7 +4,7 @@ The model of each standardised output ``z_j`` is
 
     z_j(x) = f(x)^T beta_j + eps_j(x),   cov(eps_j(x), eps_j(x')) = sigma_j^2 (r(x, x'; l) + tau delta)
 
-with a trend basis ``f`` (zero, constant or linear), an anisotropic
+with a trend basis ``f`` (zero, constant, linear or pure quadratic), an anisotropic
 correlation ``r`` (Matérn 5/2 or squared exponential, one length scale ``l_i``
 per design variable on the unit cube) and a nugget ``tau`` relative to the
 process variance. ``beta_j`` (generalised least squares) and ``sigma_j^2`` are
@@ -48,7 +48,7 @@ from .base import Surrogate
 __all__ = ["KrigingSurrogate", "KERNELS", "TRENDS"]
 
 KERNELS = ("matern52", "squared_exponential")
-TRENDS = ("zero", "constant", "linear")
+TRENDS = ("zero", "constant", "linear", "pure_quadratic")
 _HYPER = ("shared", "per_output")
 _SQRT5 = math.sqrt(5.0)
 _FAILED = 1e10  # objective returned where the correlation matrix is not positive definite
@@ -108,6 +108,8 @@ def _trend_basis(V: np.ndarray, trend: str) -> np.ndarray:
         return np.zeros((V.shape[0], 0))
     if trend == "constant":
         return np.ones((V.shape[0], 1))
+    if trend == "pure_quadratic":
+        return np.hstack([np.ones((V.shape[0], 1)), V, V * V])
     return np.hstack([np.ones((V.shape[0], 1)), V])
 
 
@@ -204,9 +206,12 @@ class KrigingSurrogate(Surrogate):
         ``"per_output"``: the shared fit first, then a likelihood maximisation
         per output started from it (no restarts) - more accurate when the
         outputs depend on different variables; costs about k / 2 to k shared fits.
-    trend : {"zero", "constant", "linear"}, default "constant"
+    trend : {"zero", "constant", "linear", "pure_quadratic"}, default "constant"
         Regression part, estimated by generalised least squares
-        (``"constant"`` is ordinary kriging, ``"linear"`` universal kriging).
+        (``"constant"`` is ordinary kriging, ``"linear"`` universal kriging,
+        ``"pure_quadratic"`` adds each variable's square without the products:
+        ``2 d + 1`` terms, so a curvature toward an optimum inside the box
+        carries beyond the runs instead of falling back to the linear trend).
     nugget : float or "estimate", default "estimate"
         Variance of an uncorrelated term relative to the process variance.
         A tiny fixed value (1e-10) makes the surrogate interpolate the runs;
@@ -336,6 +341,9 @@ class KrigingSurrogate(Surrogate):
         V = U - center
         F = _trend_basis(V, self.trend)
         p = F.shape[1]
+        if n <= p:
+            raise ConfigError(f"{type(self).__name__}: trend {self.trend!r} has {p} terms in {d} variables and "
+                              f"needs more runs than terms, got {n}; use a simpler trend or more runs")
         rng = np.random.default_rng(self.random_state)
         lo_l, hi_l = (math.log(b) for b in self.length_scale_bounds)
         lo_t, hi_t = (math.log(b) for b in self.nugget_bounds)
@@ -502,6 +510,8 @@ class KrigingSurrogate(Surrogate):
         out = np.zeros((m, k, d))
         if self.trend == "linear":
             out += self.beta_[1:].T[None]
+        elif self.trend == "pure_quadratic":
+            out += self.beta_[1:d + 1].T[None] + 2.0 * self.beta_[d + 1:].T[None] * V[:, None, :]
         n = self.X_fit_.shape[0]
         for g in range(self.length_scales_.shape[0]):
             cols = np.nonzero(self.groups_ == g)[0]
