@@ -9,10 +9,11 @@ Methods
 -------
 infill
     The default: a Sobol DOE of ``max(2 (n_vars + 1), B/4)`` runs, then infill
-    rounds of ``max(4, B/16)`` designs (:func:`chassisopt.infill.infill`:
-    kriging warm-started each round, NSGA-III on the means and on an
-    optimistic bound, a quarter of each batch minimising the balanced pick's
-    achievement function on that bound) until B runs are spent.
+    rounds of ``max(4, B/16)`` designs (:func:`chassisopt.infill.infill` at its
+    defaults: kriging warm-started each round, local steps from the verified
+    front, NSGA-III on the predicted means with its designs run only near the
+    verified front, a quarter of each batch minimising the balanced pick's
+    achievement function) until B runs are spent.
 one-shot
     The seed's procedure: B/2 Sobol training runs, B/8 validation runs, the
     reference design, the best of quadratic and kriging per index, 10^5

@@ -115,8 +115,8 @@ def attainable(exact: Path, study: Path, out: Path, local: Path | None = None) -
     xs = [n for _, n, _ in m["steps"]]
     ys = [b for _, _, b in m["steps"]]
     ax.plot(xs, ys, "o-", color="tab:blue", label=f"the method: {ys[-1]:+.2f} % after {xs[-1]} runs")
-    for (what, n, b) in m["steps"]:
-        ax.annotate(what, (n, b), textcoords="offset points", xytext=(6, 6), fontsize=7)
+    for k, (what, n, b) in enumerate(m["steps"]):  # above and below in turn: equal steps do not overlap
+        ax.annotate(what, (n, b), textcoords="offset points", xytext=(6, 6 if k % 2 == 0 else -12), fontsize=7)
     ax.scatter([xs[-1]], [m["chosen"]], marker="*", s=120, color="tab:blue", edgecolor="black", zorder=5,
                label=f"the method's chosen design (balanced): {m['chosen']:+.2f} %")
     overall = best[-1]
