@@ -193,7 +193,7 @@ def main() -> None:
         try:
             import botorch  # noqa: F401
         except ImportError:
-            print("BoTorch qLogNEHVI: not run (botorch is not installed; pip install botorch to compare)")
+            print("BoTorch qLogNEHVI: not run (botorch is not installed; pip install -e '.[botorch]' to compare)")
             methods.remove("qlognehvi")
     print(f"median over seeds {args.seeds}; HV = hypervolume / the exact front's (reference 1.1 on objectives "
           f"normalised by the exact front), IGD on the same normalised objectives, t = wall time per run")
