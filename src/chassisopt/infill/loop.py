@@ -51,10 +51,11 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         Standard deviations of an optimistic bound (0, the default: means only). Where
         the predictor gives a standard deviation, ``kappa > 0`` adds the front of
         ``mean - kappa * std`` (oriented) to the pool (within *trust_radius*, like the
-        front of the means) and aims the decision's designs at it. ``benchmarks/bench_method.py`` measured the means alone ahead at every
-        budget on DTLZ2 (hypervolume 0.839 against 0.790 at 256 runs, median of 3 seeds)
-        and level on ZDT1 and the linear quarter car: with batches of a few designs in
-        6-12 variables the bound spends them far from the front.
+        front of the means) and aims the decision's designs at it.
+        ``benchmarks/bench_method.py`` measured the means alone ahead at every budget on
+        DTLZ2 (hypervolume 0.839 against 0.790 at 256 runs, median of 3 seeds, before the
+        trust radius) and level on ZDT1 and the linear quarter car: with batches of a few
+        designs in 6-12 variables the bound spends them far from the front.
     n_candidates : int, keyword-only
         Sobol candidates of the search that seeds the optimiser.
     n_generations, pop_size : keyword-only
