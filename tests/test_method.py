@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from chassisopt import DesignSpace, Variable
-from chassisopt.decide import choose_design, improvement_table
+from chassisopt.decide import choose_design, decide, improvement_table
 from chassisopt.errors import ConfigError
 from chassisopt.objectives import Constraint, Objective, orient
 from chassisopt.pareto import nondominated
@@ -163,6 +163,28 @@ def test_improvement_table_and_choice():
     text = table.to_text()
     assert "Goal programming" in text and "-10.0%" in text
     assert f"mean |variation| over 1 targets: {100 * 0.1 / 3.2:.1f} %" in text
+
+
+def test_aggregate_picks_weigh_the_indexes_the_reduction_dropped():
+    # kept: c.acc, c.force; dropped: p.acc (represented by c.acc), with exact values for every design
+    kept = [Objective("c.acc"), Objective("c.force")]
+    every_obj = [*kept, Objective("p.acc")]
+    y_ref = np.array([10.0, 100.0, 20.0])
+    Y_all = np.array([[9.0, 95.0, 21.0],    # best on the kept objectives (-10 %, -5 %), +5 % on p.acc
+                      [9.5, 98.0, 19.0],    # dominated on the kept ones, but better everywhere (-5 %, -2 %, -5 %)
+                      [8.0, 103.0, 19.6]])  # -20 %, +3 %, -2 %
+    X = np.array([[0.1], [0.2], [0.3]])
+    ok = np.ones(3, bool)
+    args = (X, Y_all[:, :2], ok, y_ref[:2], ["c.acc", "c.force"], ["k"], kept)
+    every = (Y_all, y_ref, ["c.acc", "c.force", "p.acc"], every_obj, {"p.acc": "c.acc"})
+    # on the kept objectives alone design 1 is dominated and the balanced pick is design 0
+    assert decide(*args, pick="balanced").chosen_row == 0
+    dec = decide(*args, pick="balanced", every=every)
+    assert dec.chosen_row == 1 and dec.worse == 0 and dec.worst_index is None
+    assert dec.chosen_k_optimality == -1 and dec.max_k_optimality >= 0
+    # the mean over every objective: design 2 (mean 6.33 %) against design 0's 3.33 % and design 1's 4.0 %
+    assert decide(*args, pick="mean", every=every).chosen_row == 2
+    assert decide(*args, pick="mean", every=every).balanced_row == 1
 
 
 def test_improvement_table_of_targets_only_says_so():

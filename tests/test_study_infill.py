@@ -124,8 +124,9 @@ def test_the_decision_chooses_among_the_verified_and_the_rounds_exact_designs(fi
     ver, dec = study.record("verify"), study.record("decide")
     with study.store(readonly=True) as store:
         X, Y, ok, Y_every = decision_designs(study, store, ver.X, ver.Y_exact, ver.ok)
-        outputs, objectives = study.surrogate_outputs(store), study.kept_objectives(store)
-        _, y_ref, _ = study.exact(store, "reference", outputs)
+        outputs = study.surrogate_outputs(store)
+        names = list(study.model.index_names)
+        _, y_ref_every, _ = study.exact(store, "reference", names)
     n_verify = len(ver.X)
     # the verified designs first, unchanged, then the rounds' designs not verified already
     assert np.array_equal(X[:n_verify], ver.X) and np.array_equal(Y[:n_verify], ver.Y_exact)
@@ -133,10 +134,11 @@ def test_the_decision_chooses_among_the_verified_and_the_rounds_exact_designs(fi
     roles, _, X_run, _, _, _ = study.results()
     infill_X = X_run[[r.startswith("infill_") for r in roles]]
     assert all(np.isclose(infill_X, x).all(axis=1).any() for x in X[n_verify:])
-    # the balanced pick (the study's default) and the best mean improvement, over the front of them all
+    # the balanced pick (the study's default) and the best mean improvement over every objective,
+    # among the feasible designs non-dominated over them all
     rows = np.flatnonzero(feasible(study.constraints(), X, Y, outputs, study.space.names, ok))
-    rows = rows[nondominated(orient(Y[rows], outputs, objectives), keep_duplicates=True)]
-    imp = improvements(Y[rows], y_ref[0], outputs, objectives)
+    rows = rows[nondominated(orient(Y_every[rows], names, study.objectives()), keep_duplicates=True)]
+    imp = improvements(Y_every[rows], y_ref_every[0], names, study.objectives())
     assert dec.pick == "balanced"
     assert dec.chosen_row == rows[int(np.nanargmax(imp.min(axis=1)))]
     assert dec.balanced_row == rows[int(np.nanargmax(imp.mean(axis=1)))]

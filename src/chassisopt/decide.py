@@ -318,8 +318,14 @@ def decide(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, y_ref: np.ndarray, name
     """The ``decide`` stage: the design to pick among the verified ones, and how it compares.
 
     The pick is made among the verified designs that meet every constraint on their
-    exact values and are non-dominated among themselves (an infeasible design must not
-    hide a feasible one), by the pick rule on the kept objectives. Besides the pick,
+    exact values and are non-dominated among themselves on the kept objectives (an
+    infeasible design must not hide a feasible one), by the pick rule. With *every*, the
+    aggregate rules (``mean``, ``balanced``) score every objective of the study, those the
+    reduction dropped too, on their exact values, among the feasible designs non-dominated
+    over all of them (a superset of the kept objectives' front): a representative ranks
+    designs like the index it represents but does not carry its percentage, so a balanced
+    pick scored on the kept objectives alone can leave its worst loss in a dropped index.
+    The other rules (``index``, ``weights``, ``reference``) name kept objectives. Besides the pick,
     the record names the design of the other aggregate pick (``balanced`` when the
     pick is ``mean`` or any other rule, ``mean`` when it is ``balanced``), ranks the
     candidates by k-optimality (a design stays non-dominated when any k objectives are
@@ -357,12 +363,25 @@ def decide(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, y_ref: np.ndarray, name
     if rows.size == 0:
         raise ConfigError(f"{where}: no verified design meets every constraint on its exact values; "
                           "relax the constraints or verify more designs (verify.max_designs)")
-    rows = rows[nondominated(orient(Y[rows], names, objectives), keep_duplicates=True)]
+    feasible_rows = rows
+    rows = feasible_rows[nondominated(orient(Y[feasible_rows], names, objectives), keep_duplicates=True)]
     F = orient(Y[rows], names, objectives)
-    i = rows[choose_design(Y[rows], F, y_ref, names, objectives, pick=pick, index=index, weights=weights,
-                           reference=reference)]
+
+    def _choose(rule: str) -> int:
+        if rule in ("mean", "balanced") and every is not None:
+            # an aggregate over every objective, kept or dropped (a dropped index has exact values here),
+            # among the designs non-dominated over them all: a superset of the kept objectives' front
+            Y_all, y_ref_all, all_names, all_objectives, _ = every
+            F_all = orient(Y_all[feasible_rows], all_names, all_objectives)
+            among = feasible_rows[nondominated(F_all, keep_duplicates=True)]
+            return int(among[choose_design(Y_all[among], orient(Y_all[among], all_names, all_objectives),
+                                           y_ref_all, all_names, all_objectives, pick=rule)])
+        return int(rows[choose_design(Y[rows], F, y_ref, names, objectives, pick=rule, index=index,
+                                      weights=weights, reference=reference)])
+
+    i = _choose(pick)
     other = "mean" if pick == "balanced" else "balanced"
-    j = rows[choose_design(Y[rows], F, y_ref, names, objectives, pick=other)]
+    j = _choose(other)
     kopt = k_optimality(F)
     knee = int(rows[knee_point(F)]) if len(rows) > 1 else int(rows[0])
     units = units or {}
@@ -385,7 +404,7 @@ def decide(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, y_ref: np.ndarray, name
         average_improvement=kept.average_improvement, balanced_average_improvement=second_kept.average_improvement,
         delta=dict(zip(chosen.names, map(float, chosen.delta))), table=chosen.to_text(),
         balanced_table=second.to_text(), k_optimality={str(int(r)): int(k) for r, k in zip(rows, kopt)},
-        max_k_optimality=int(kopt.max()), knee_row=knee, chosen_k_optimality=int(kopt[list(rows).index(i)]),
+        max_k_optimality=int(kopt.max()), knee_row=knee, chosen_k_optimality=int(kopt[list(rows).index(i)]) if i in rows else -1,
         better=better, worse=worse, judged=judged, worst_index=worst[0] if worst else None,
         worst_delta=float(worst[1]) if worst else None,
         regressions={n: float(d) for n, d, v in zip(chosen.names, chosen.delta, chosen.verdict) if v == "worse"},

@@ -245,9 +245,13 @@ class DecisionRecord(StageRecord):
     ``better``, ``worse`` and ``judged`` count the chosen design's objectives and targets
     against the reference, ``regressions`` holds the Δ% of each one it is worse in, and
     ``summary`` says it in one line; ``rows`` and ``balanced_rows`` are the two tables, row by
-    row (:meth:`chassisopt.decide.ImprovementTable.to_rows`). ``average_improvement`` is the pick's own
-    criterion over the kept objectives (positive is better); ``all_average_improvement``
-    the same over every objective.
+    row (:meth:`chassisopt.decide.ImprovementTable.to_rows`). ``average_improvement`` is the mean
+    improvement over the kept objectives (positive is better); ``all_average_improvement``
+    the same over every objective, kept or dropped, which the ``mean`` pick maximises (the
+    ``balanced`` pick maximises the smallest improvement over every objective).
+    ``k_optimality`` ranks the designs non-dominated on the kept objectives;
+    ``chosen_k_optimality`` is -1 when an aggregate pick over every objective is dominated
+    on the kept ones alone.
     """
 
     stage: ClassVar[str] = "decide"

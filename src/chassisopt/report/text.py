@@ -67,9 +67,12 @@ def describe_stage(name: str, info: dict) -> str:
         lines.append(f"Constraints on exact values: {constraint_sentence(rec)}")
         return "\n".join(lines)
     assert isinstance(rec, DecisionRecord)
+    # an aggregate pick over every objective may be dominated on the kept ones alone (k-optimality -1)
+    chosen_k = (rec.chosen_k_optimality if rec.chosen_k_optimality >= 0 else
+                "dominated on the kept objectives, not on every objective")
     ranking = (f"\nExact designs (verified, and the infill rounds' where there were some) that meet every "
                f"constraint and are non-dominated among themselves: {len(rec.k_optimality)}, best k-optimality "
-               f"{rec.max_k_optimality} (the chosen design: {rec.chosen_k_optimality}); knee: exact design "
+               f"{rec.max_k_optimality} (the chosen design: {chosen_k}); knee: exact design "
                f"{rec.knee_row}")
     worse = ""
     if rec.regressions:
