@@ -241,6 +241,9 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
     depth_change = max(100 * abs(by_event[(depths[-1], c)][k] / by_event[(depths[0], c)][k] - 1)
                        for c in pothole_names for k in (0, 1))
     split = [(row[cleat].max(), row[~cleat].max()) for row in stiff.change]
+    # the z mounts' stiffness on the ride indexes and on the mounts' own force peak, apart
+    mounts = np.array([i.endswith(".subframe_mount_force_peak") for i in sweep.indexes])
+    ride, own = sweep.change[:, ~mounts].max(axis=1), sweep.change[:, mounts].max(axis=1, initial=0.0)
     head = "| event | " + " | ".join(f"`{b}`" for b in BUSHINGS) + " |"
     rule = "|---|" + "---:|" * len(BUSHINGS)
     return [
@@ -309,10 +312,11 @@ def _inert_explanation(model: FullCarRide, sweep) -> list[str]:
         "reference, seed Tab. 5: 1000-3000 N/mm each) are in series with the rear springs (wheel rate "
         f"{2 * model.car.rear_spring_stiffness / 1e3:g} N/mm for the axle, "
         f"{4 * model.car.subframe_front_mount_z_stiffness / (2 * model.car.rear_spring_stiffness):.0f} times softer) "
-        "and carry only the subframe and the arms' pivot loads, so their stiffness",
-        "moves no index by more than " + ", ".join(
-            f"{100 * b:.2f} % (`{v}`)" for v, b in zip(sweep.variables, sweep.largest()[0])
-            if v.endswith("_z_stiffness")) + ".",
+        "and carry only the subframe and the arms' pivot loads, so their stiffness moves the ride indexes by no",
+        "more than " + ", ".join(
+            f"{100 * ride[i]:.2f} % (`{v}`)" for i, v in enumerate(sweep.variables) if v.endswith("_z_stiffness"))
+        + "; the braking events' `subframe_mount_force_peak`, the mounts' own load, by " + ", ".join(
+            f"{100 * own[i]:.2f} %" for i, v in enumerate(sweep.variables) if v.endswith("_z_stiffness")) + ".",
         "",
         *_law_shape_ceiling(model, sweep, total.max(axis=0), beyond),
     ]

@@ -119,10 +119,12 @@ def test_contract(model):
         "cleat_30.seat_long_acc_pp", "cleat_30.wheel_force_rms_max", "cleat_30.interior_noise_force_rms")
     assert model.condition("braking_pothole_40").index_names == (
         "braking_pothole_40.seat_vert_acc_pp", "braking_pothole_40.seat_long_acc_pp",
-        "braking_pothole_40.wheel_long_force_peak", "braking_pothole_40.lca_bushing_force_peak")
+        "braking_pothole_40.wheel_long_force_peak", "braking_pothole_40.lca_bushing_force_peak",
+        "braking_pothole_40.subframe_mount_force_peak")
     units = dict(model.indexes)
     assert units["cleat_30.interior_noise_force_rms"].unit == "N"
     assert units["braking_cleat_50.lca_bushing_force_peak"].unit == "N"
+    assert units["braking_cleat_50.subframe_mount_force_peak"].unit == "N"
     assert len(model.condition("one_sided_pothole_80").indexes) == 6
     assert model.condition("rough_60").index_names == ("rough_60.discomfort", "rough_60.wheel_force_rms_max")
     assert all(i.unit for _, i in model.indexes)

@@ -13,7 +13,7 @@ import pytest
 from chassisopt.vehicle.full_car import (
     COORDINATES, Braking, FullCarParameters, FullCarRide, braking_equilibrium, longitudinal_tyre_data,
 )
-from chassisopt.vehicle.full_car.assembly import SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z
+from chassisopt.vehicle.full_car.assembly import BUSHING, SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z
 from chassisopt.vehicle.full_car.equations import FX, FY, OMEGA, STATE_NAMES, V0
 from chassisopt.vehicle.integrate import integrate
 
@@ -128,6 +128,26 @@ def test_static_braking_equilibrium_matches_hand_calculation(model):
     assert prob.y0[0, COORDINATES.index("body_pitch")] == pytest.approx(pitch, rel=0.02)
     spring = rhs.element_force[SUSPENSION][:, 0] - asm.preload
     assert spring[2] == pytest.approx(rear_spring, rel=0.02, abs=5.0)
+
+
+def test_subframe_mounts_carry_the_rear_brake_force_in_steady_braking(model):
+    """The rear axle's brake force, less the d'Alembert forces of the rear wheels and the subframe,
+    passes the trailing-arm pivots into the subframe and is shared by its four x mounts."""
+    car = model.car
+    prob = model.problem(model.space.reference, "braking_cleat_50")
+    rhs = prob.rhs
+    rhs(0.0, prob.y0)
+    a = model.parameter_set.braking_deceleration
+    brake_rear = -rhs.steady_slip_force[2:, 0].sum()  # N, both rear tyres, > 0
+    mounts = rhs.element_force[BUSHING][[4, 6, 12, 14], 0]  # subframe front / rear x mount, left then right
+    share = (brake_rear - (2 * car.rear_unsprung_mass + car.subframe_mass) * a) / 4
+    assert brake_rear > 1000.0
+    assert np.abs(mounts) == pytest.approx([share] * 4, rel=1e-6)
+    # the index is the largest resultant (x, z) force of a mount over the event: at least the preload
+    ev = model.evaluate(model.space.reference, condition="braking_cleat_50")
+    preload = np.hypot(mounts, rhs.element_force[BUSHING][[5, 7, 13, 15], 0]).max()
+    j = model.condition("braking_cleat_50").index_names.index("braking_cleat_50.subframe_mount_force_peak")
+    assert ev.status[0] == "ok" and ev.Y[0, j] >= preload
 
 
 @pytest.mark.parametrize("condition", ["braking_pothole_40",

@@ -29,12 +29,12 @@ def short() -> FullCar:
     return FullCar(BodySuspensionParameters(ride=SHORT_RIDE, handling=SHORT_JTURN))
 
 
-def test_twelve_conditions_forty_seven_indexes():
+def test_twelve_conditions_forty_nine_indexes():
     model = build_builtin("full_car")
     assert isinstance(model, FullCar) and model.name == "full_car"
     assert [c.name for c in model.conditions] == [c[0] for c in CONDITIONS] + ["jturn_100"]
-    # 32 ride indexes of the seed's events, 7 of the two braking events, 8 of the J-turn
-    assert len(model.index_names) == 32 + 7 + len(JTURN_INDEXES) == 47
+    # 32 ride indexes of the seed's events, 9 of the two braking events, 8 of the J-turn
+    assert len(model.index_names) == 32 + 9 + len(JTURN_INDEXES) == 49
     senses = {full: i.sense for full, i in model.indexes}
     assert [f for f, s in senses.items() if s == "target"] == [f"jturn_100.{i.name}" for i in JTURN_INDEXES]
     assert model.owner("jturn_100") is model.handling and model.owner("rough_60") is model.ride
@@ -94,7 +94,7 @@ def test_template_writes_a_sound_study(tmp_path, monkeypatch):
     (tmp_path / "study.toml").write_text(text)
     objectives = Study.open(tmp_path).objectives()
     by_name = {o.name: o for o in objectives}
-    assert len(objectives) == 47
+    assert len(objectives) == 49
     for name, value in expected.items():
         assert by_name[name].sense == "target" and by_name[name].target == pytest.approx(value, rel=1e-5)
     assert all(o.sense == "min" for o in objectives if not o.name.startswith("jturn_100."))
@@ -142,7 +142,7 @@ def test_example_spends_the_seeds_budget_of_exact_runs_the_recommended_way():
     from chassisopt.templates import BODY_SUSPENSION_AT_REFERENCE
 
     # the variables screening finds inert stay at the reference
-    assert study.model.name == "full_car" and len(study.model.space) == 36 - len(BODY_SUSPENSION_AT_REFERENCE) == 24
+    assert study.model.name == "full_car" and len(study.model.space) == 36 - len(BODY_SUSPENSION_AT_REFERENCE) == 28
     assert not set(BODY_SUSPENSION_AT_REFERENCE) & set(study.model.space.names)
     # the seed's 1024 + 100 + 200 exact runs, spent the recommended way: 512 + 100, 512 in infill rounds, 200
     assert (spec.doe.n, spec.doe.validation, spec.infill.budget, spec.verify.max_designs) == (512, 100, 512, 200)
@@ -151,7 +151,7 @@ def test_example_spends_the_seeds_budget_of_exact_runs_the_recommended_way():
     # the rounds spend their budget: the example compares with the one-shot procedure at equal exact runs
     assert spec.infill.stop.score_gain == 0
     # every ride index may worsen by 5 %, every J-turn index stays within 5 % of its target
-    assert len(spec.constraints) == 47
+    assert len(spec.constraints) == 49
     targets = {o.name: o.target for o in study.objectives() if o.sense == "target"}
     assert len(targets) == 8
     for name, target in targets.items():

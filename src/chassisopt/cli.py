@@ -568,7 +568,7 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
 
 
 #: The demo's sizes per model: training and validation designs, candidates, verified designs.
-#: full_car: the body-suspension study (12 conditions, 47 objectives) at a size that runs in minutes.
+#: full_car: the body-suspension study (12 conditions, 49 objectives) at a size that runs in minutes.
 _DEMO_SIZES = {"full_car": (64, 16, 50_000, 20), "quarter_car": (256, 64, 200_000, 50)}
 
 

@@ -278,6 +278,7 @@ class EventRecorder:
         self.peaks = peaks
         self.peak_long_force = np.zeros(n)
         self.peak_lca_force = np.zeros(n)
+        self.peak_subframe_force = np.zeros(n)
 
     def __call__(self, t: float, y: np.ndarray, dy: np.ndarray, rhs) -> None:
         acc = dy[:, 24:46]
@@ -306,6 +307,9 @@ class EventRecorder:
             # the LCA bushings, x and y rows of the front and rear bushing, left then right
             lca = np.hypot(b[[0, 2, 8, 10]], b[[1, 3, 9, 11]])
             np.maximum(self.peak_lca_force, lca.max(axis=0), out=self.peak_lca_force)
+            # the rear-subframe mounts, x and z rows of the front and rear mount, left then right
+            mount = np.hypot(b[[4, 6, 12, 14]], b[[5, 7, 13, 15]])
+            np.maximum(self.peak_subframe_force, mount.max(axis=0), out=self.peak_subframe_force)
         off = rhs.normal_tyre_force.T <= 0.0
         self.airborne = np.where(off, self.airborne + self.dt, 0.0)
         np.maximum(self.longest_airborne, self.airborne, out=self.longest_airborne)

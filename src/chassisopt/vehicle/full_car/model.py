@@ -32,8 +32,9 @@ __all__ = ["FullCarRide", "FullCarParameters", "FullCarProblem", "variables", "C
 _FREE = ("body_x", "body_y", "body_yaw", "fl_x", "fl_y", "fr_x", "fr_y", "rl_x", "rr_x", "subframe_x")
 
 #: Bumped when the equations change, so a study store never mixes results of two versions.
-EQUATIONS_VERSION = 3  # 2: front and rear anti-roll bars (ReferenceCar.front_anti_roll_bar); 3: load-dependent,
-#                         friction-limited longitudinal tyre force, braking events, potholes per speed
+EQUATIONS_VERSION = 4  # 2: front and rear anti-roll bars (ReferenceCar.front_anti_roll_bar); 3: load-dependent,
+#                         friction-limited longitudinal tyre force, braking events, potholes per speed; 4: the
+#                         braking events' subframe_mount_force_peak (the other indexes as in 3)
 
 
 
@@ -221,6 +222,8 @@ _WHEEL_X = Index("wheel_long_force_peak", "N", "min",
                  "largest longitudinal force at a wheel centre (tyre on wheel, steady braking included)")
 _LCA = Index("lca_bushing_force_peak", "N", "min",
              "largest resultant (x, y) force in a lower-control-arm bushing, elastic and damping")
+_SUBFRAME = Index("subframe_mount_force_peak", "N", "min",
+                  "largest resultant (x, z) force in a rear-subframe mount, elastic and damping")
 _INDEXES = {
     "cleat": (
         _SEAT_X,
@@ -241,8 +244,8 @@ _INDEXES = {
         Index("discomfort", "m/s^2", "min", "ISO 2631-1 discomfort at the seat, (a_wx^2 + a_wz^2)^0.5, Wd/Wk"),
         _WHEEL_FORCE,
     ),
-    "braking_pothole": (_SEAT_Z, _SEAT_X, _WHEEL_X, _LCA),
-    "braking_cleat": (_SEAT_X, _WHEEL_X, _LCA),
+    "braking_pothole": (_SEAT_Z, _SEAT_X, _WHEEL_X, _LCA, _SUBFRAME),
+    "braking_cleat": (_SEAT_X, _WHEEL_X, _LCA, _SUBFRAME),
 }
 #: The road of each event kind (a braking event runs over the obstacle of its constant-speed twin).
 _ROAD_KIND = {"cleat": "cleat", "pothole": "pothole", "one_sided_pothole": "one_sided_pothole", "rough": "rough",
@@ -309,8 +312,8 @@ class FullCarRide(Model):
     ``pitch_acc_rms``, ``roll_acc_pp``, ``roll_acc_rms``); ``rough_60`` (ISO 8608 class C,
     30 s: ``discomfort``, ``wheel_force_rms_max``); ``braking_pothole_40`` (braking at
     ``braking_deceleration`` over the 40 km/h pothole: ``seat_vert_acc_pp``,
-    ``seat_long_acc_pp``, ``wheel_long_force_peak``, ``lca_bushing_force_peak``) and
-    ``braking_cleat_50`` (over the cleat: the last three). All minimised, SI units. A
+    ``seat_long_acc_pp``, ``wheel_long_force_peak``, ``lca_bushing_force_peak``,
+    ``subframe_mount_force_peak``) and ``braking_cleat_50`` (over the cleat: the last four). All minimised, SI units. A
     braking event starts in steady braking (pitched, bushings preloaded) and keeps the
     event's speed: it runs in a frame decelerating with the car, where the road passes at
     that speed (over the 0.3 s the obstacle takes, a car at 0.4 g loses 1.2 m/s). A row fails (status ``failed``, a message naming
@@ -485,9 +488,10 @@ class FullCarRide(Model):
         if kind == "pothole":
             return np.column_stack([pp(a_z), wheel])
         if kind == "braking_pothole":
-            return np.column_stack([pp(a_z), pp(a_x), rec.peak_long_force, rec.peak_lca_force])
+            return np.column_stack([pp(a_z), pp(a_x), rec.peak_long_force, rec.peak_lca_force,
+                                    rec.peak_subframe_force])
         if kind == "braking_cleat":
-            return np.column_stack([pp(a_x), rec.peak_long_force, rec.peak_lca_force])
+            return np.column_stack([pp(a_x), rec.peak_long_force, rec.peak_lca_force, rec.peak_subframe_force])
         return np.column_stack([pp(a_z), wheel, pp(pitch), rms(pitch), pp(roll), rms(roll)])
 
     # -- simulation --------------------------------------------------------------------
