@@ -4,8 +4,7 @@ The study is ``chassisopt init full_car`` (36 variables, 11 ride conditions and
 the J-turn, the 8 variables screening found inert left at the reference, ride indexes minimised,
 J-turn indexes as goal-programming targets at the reference car's values) with the seed's
 number of exact runs (1024 Sobol runs, 100 validation runs and 200 verified: 1324) spent the
-recommended way: 512
-Sobol runs, 100 validation runs, 512 in 8 infill rounds of 64 and 200 verified,
+recommended way: 512 Sobol runs, 100 validation runs, 512 in 8 infill rounds of 64 and 200 verified,
 with the optimising search on 10^6 candidates (``--infill 0 --n 1024 --method
 sample`` writes the seed's one-shot procedure), and constraints in the seed's
 way: with 49 objectives almost every candidate is non-dominated, so every ride

@@ -367,15 +367,18 @@ def decide(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, y_ref: np.ndarray, name
     rows = feasible_rows[nondominated(orient(Y[feasible_rows], names, objectives), keep_duplicates=True)]
     F = orient(Y[rows], names, objectives)
 
+    if every is not None:
+        # the aggregate picks score every objective, kept or dropped (a dropped index has exact values
+        # here), among the designs non-dominated over them all: a superset of the kept objectives' front
+        Y_all, y_ref_all, all_names, all_objectives, _ = every
+        among = feasible_rows[nondominated(orient(Y_all[feasible_rows], all_names, all_objectives),
+                                           keep_duplicates=True)]
+        F_among = orient(Y_all[among], all_names, all_objectives)
+
     def _choose(rule: str) -> int:
         if rule in ("mean", "balanced") and every is not None:
-            # an aggregate over every objective, kept or dropped (a dropped index has exact values here),
-            # among the designs non-dominated over them all: a superset of the kept objectives' front
-            Y_all, y_ref_all, all_names, all_objectives, _ = every
-            F_all = orient(Y_all[feasible_rows], all_names, all_objectives)
-            among = feasible_rows[nondominated(F_all, keep_duplicates=True)]
-            return int(among[choose_design(Y_all[among], orient(Y_all[among], all_names, all_objectives),
-                                           y_ref_all, all_names, all_objectives, pick=rule)])
+            return int(among[choose_design(Y_all[among], F_among, y_ref_all, all_names, all_objectives,
+                                           pick=rule)])
         return int(rows[choose_design(Y[rows], F, y_ref, names, objectives, pick=rule, index=index,
                                       weights=weights, reference=reference)])
 
