@@ -40,7 +40,7 @@ from scipy.stats import qmc
 
 from chassisopt.simulate import simulate
 from chassisopt.simulate.executors import ProcessExecutor, SerialExecutor
-from chassisopt.vehicle.full_car import FullCarRide
+from chassisopt.vehicle.full_car import N_STATES, FullCarRide
 from chassisopt.screening import variable_sweep
 
 
@@ -429,7 +429,7 @@ def main() -> None:
 
     model = FullCarRide()
     p = model.parameter_set
-    print(f"full_car_ride: 62 states a design, RK4 dt = {p.time_step * 1e3:g} ms, "
+    print(f"full_car_ride: {N_STATES} states a design, RK4 dt = {p.time_step * 1e3:g} ms, "
           f"obstacles {p.obstacle_duration:g} s, rough road {p.rough_road_duration:g} s")
     X = sobol_designs(model, max(args.n, args.n_ivp, 1), args.seed)
     X[0] = model.space.reference[0]

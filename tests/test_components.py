@@ -312,3 +312,58 @@ def test_public_laws_keep_scalar_and_broadcast_shapes() -> None:
                                                         sign_smoothing=1e-3))
     rate = dahl_friction_rate(np.array([[0.0, 40.0]]), 0.1, np.array([[80.0], [100.0]]), 1e5)
     np.testing.assert_allclose(rate, 1e4 * (1.0 - np.array([[0.0, 0.5], [0.0, 0.4]])))
+
+
+# --------------------------------------------------------------------------- hydro-bush
+
+
+def _hydro_branch_response(k: float, kappa: float, f_peak: float, f: float) -> complex:
+    """Complex stiffness of the hydro-bush from a time integration of its branch: rubber rate ``k`` plus a
+    spring ``k_h = (κ - 1) k`` in series with a damper that relaxes as ``τ u̇ = δ - u``, under
+    ``δ = sin ωt``; the steady cycle's force projected on ``e^{jωt}``."""
+    from chassisopt.vehicle.laws import hydro_bush_time_constant
+
+    tau = float(hydro_bush_time_constant(kappa, f_peak))
+    k_h = (kappa - 1.0) * k
+    w = 2 * np.pi * f
+    t_end = 10.0 * tau + 20.0 / f
+    sol = solve_ivp(lambda t, u: (np.sin(w * t) - u) / tau, (0.0, t_end), [0.0], rtol=1e-10, atol=1e-13,
+                    dense_output=True)
+    t = np.linspace(t_end - 10.0 / f, t_end, 20001)
+    delta = np.sin(w * t)
+    force = k * delta + k_h * (delta - sol.sol(t)[0])
+    # F = Re(K* e^{jωt}) sin-phase: F = K' sin ωt + K'' cos ωt
+    k_storage = 2 * np.trapezoid(force * np.sin(w * t), t) / (t[-1] - t[0])
+    k_loss = 2 * np.trapezoid(force * np.cos(w * t), t) / (t[-1] - t[0])
+    return complex(k_storage, k_loss)
+
+
+@pytest.mark.parametrize("f", [2.0, 10.0, 18.0, 40.0])
+def test_hydro_bush_time_response_is_its_closed_form_dynamic_stiffness(f: float) -> None:
+    """docs/physics.md §1.1: the branch integrated in time has the complex stiffness of the closed form."""
+    k, kappa, f_peak = 5e5, 3.0, 18.0
+    expected = complex(components.hydro_bush_dynamic_stiffness(k, kappa, f_peak, f))
+    got = _hydro_branch_response(k, kappa, f_peak, f)
+    assert got.real == pytest.approx(expected.real, rel=2e-3)
+    assert got.imag == pytest.approx(expected.imag, rel=2e-3)
+
+
+def test_hydro_bush_limits_and_loss_angle_peak() -> None:
+    """K at rest, κ K at high frequency, loss angle largest at f_p with tan δ = (κ - 1) / (2 √κ)."""
+    k, kappa, f_peak = 5e5, 3.0, 18.0
+    f = np.linspace(0.0, 200.0, 200001)
+    kd = components.hydro_bush_dynamic_stiffness(k, kappa, f_peak, f)
+    assert kd[0] == pytest.approx(k)
+    assert abs(components.hydro_bush_dynamic_stiffness(k, kappa, f_peak, 1e6)) == pytest.approx(kappa * k, rel=1e-6)
+    loss = kd.imag / kd.real
+    assert f[np.argmax(loss)] == pytest.approx(f_peak, abs=2e-3)
+    assert loss.max() == pytest.approx((kappa - 1) / (2 * np.sqrt(kappa)), rel=1e-9)
+    assert np.degrees(np.arctan(loss.max())) == pytest.approx(30.0, abs=1e-6)  # κ = 3
+    assert np.all(np.diff(kd.real) >= 0)  # storage stiffness rises with frequency
+
+
+def test_hydro_bush_rejects_a_stiffening_of_one_or_less() -> None:
+    with pytest.raises(Exception, match="stiffening"):
+        components.hydro_bush_time_constant(1.0, 18.0)
+    with pytest.raises(Exception, match="peak_frequency"):
+        components.hydro_bush_dynamic_stiffness(5e5, 3.0, 0.0, 10.0)

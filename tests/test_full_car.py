@@ -145,6 +145,11 @@ def test_registered_and_template_lists_every_variable():
     assert 'model = "full_car_ride"' in text
     assert text.count("[variables.") == 36
     assert "one_sided_pothole_120.roll_acc_rms" in text
+    # the shipped example is that template
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "full_car_ride.toml"
+    assert example.read_text() == study_template("full_car_ride", name="full_car_ride")
 
 
 def test_parameter_errors():
@@ -393,6 +398,49 @@ def test_y_bushings_and_subframe_mounts_set_the_fore_aft_compliance(model):
     f = linearised_modes(model, X).frequency
     for j, name in enumerate(names):
         assert np.abs(f[2 + 2 * j] - f[1 + 2 * j]).max() > 0.02 * f[0, 3:].min(), name
+
+
+def test_hydro_bush_carries_nothing_at_rest_and_relaxes_with_its_time_constant(model):
+    """docs/physics.md §1.1: the fluid branch of the lower arms' rear hydro-bushes is unloaded at rest (the
+    statics are a rubber car's with the same static rate), pulls ``k_h (δ - u_h)`` when its damper lags and
+    relaxes at ``(δ - u_h) / τ``; without one (κ = 1) the state is inert and the range the seed's."""
+    from chassisopt.vehicle.full_car import FullCarRHS, static_equilibrium
+    from chassisopt.vehicle.full_car.equations import HB
+    from chassisopt.vehicle.laws import hydro_bush_time_constant
+
+    car = model.car
+    X = model.space.reference
+    prob = model.problem(X, "cleat_30")
+    rhs, y0 = prob.rhs, prob.y0
+    rubber = FullCarRide(FullCarParameters(car=car.evolve(lca_rear_bushing_y_hydro_stiffening=1.0,
+                                                          lca_rear_bushing_y_stiffness=1.0e6)))
+    # a rubber car whose y rate is the hydro-bush's static rate (below the rubber range: built directly)
+    rubber_rhs = FullCarRHS(rubber.car, rubber.assembly, model.designs(X), rhs.road)
+    pos_rubber, ok = static_equilibrium(rubber_rhs)
+    assert ok[0] and prob.ok[0]
+    np.testing.assert_allclose(y0[:, :N_POS], pos_rubber, atol=1e-12)
+    dy = rhs(0.0, y0)
+    np.testing.assert_allclose(y0[0, HB], (rhs.B[rhs.hydro_elements] @ y0[0, :N_POS]), rtol=1e-12)
+    assert np.abs(dy[0, HB]).max() < 1e-15
+    force_rest = rhs.element_force[rhs.hydro_elements, 0].copy()
+    lag = y0.copy()
+    lag[:, HB] -= 1e-3  # the dampers 1 mm behind their bushings
+    dy = rhs(0.0, lag)
+    tau = float(hydro_bush_time_constant(car.lca_rear_bushing_y_hydro_stiffening,
+                                         car.lca_rear_bushing_y_hydro_peak_frequency))
+    assert tau == pytest.approx(1 / (2 * np.pi * 18.0 * np.sqrt(3.0)))
+    np.testing.assert_allclose(dy[0, HB], 1e-3 / tau, rtol=1e-12)
+    # the branch adds k_h * 1 mm to each rear bushing's y force (plus the Kelvin-Voigt force of the arm's yaw)
+    k_h = (car.lca_rear_bushing_y_hydro_stiffening - 1.0) * car.lca_rear_bushing_y_stiffness
+    extra = rhs.element_force[rhs.hydro_elements, 0] - force_rest
+    assert np.all(extra > 0.5 * k_h * 1e-3) and np.all(extra <= k_h * 1e-3 * (1 + 1e-9))
+    # ranges: a hydro-bush's static rate below the rubber bushing's Tab. 5 range
+    assert (model.space["lca_rear_bushing_y_stiffness"].lower, model.space["lca_rear_bushing_y_stiffness"].upper) \
+        == (300.0, 1000.0)
+    assert (rubber.space["lca_rear_bushing_y_stiffness"].lower, rubber.space["lca_rear_bushing_y_stiffness"].upper) \
+        == (1000.0, 3000.0)
+    r_prob = rubber.problem(rubber.space.reference, "cleat_30")
+    assert not r_prob.rhs.hydro and np.all(r_prob.rhs(0.0, r_prob.y0)[:, HB] == 0.0)
 
 
 # ------------------------------------------------------------------------------ events

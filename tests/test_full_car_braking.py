@@ -1,8 +1,9 @@
 """Longitudinal tyre force, braking events and potholes of the full-car ride model.
 
 A wheel in the air carries no tyre force; the friction limit holds under braking; steady
-braking matches a hand calculation; the braking indexes converge with the step; at the
-reference car no pothole is jumped.
+braking matches a hand calculation and holds while the car slows; a braking event reaches
+its obstacle at its speed; the braking indexes converge with the step; at the reference car
+no pothole is jumped.
 """
 
 from __future__ import annotations
@@ -91,7 +92,7 @@ def test_friction_limit_under_braking(model):
     # the mu of the shipped set: 1.21 at its nominal load
     assert float(tyre.longitudinal_friction(tyre.nominal_load)) == pytest.approx(1.21)
     # steady braking beyond what the front tyres carry has no equilibrium
-    heavy = FullCarRide(FullCarParameters(braking_deceleration=1.4 * model.car.gravity))
+    heavy = FullCarRide(FullCarParameters(braking_deceleration=1.4 * model.car.gravity, obstacle_duration=0.6))
     assert not heavy.problem(heavy.space.reference, "braking_pothole_40").ok[0]
 
 
@@ -187,3 +188,65 @@ def test_braking_equilibrium_needs_braking(model):
     prob = model.problem(model.space.reference, "cleat_30")
     with pytest.raises(Exception, match="no braking"):
         braking_equilibrium(prob.rhs)
+
+
+def test_braking_event_reaches_its_obstacle_at_its_speed_and_slows(model):
+    """The road of a braking event passes at V(t) = V0 - a t with V(lead_time) the event's speed: the front
+    cams touch the pothole at lead_time, the rear ones when the car has travelled one wheelbase more."""
+    p = model.parameter_set
+    a, lead = p.braking_deceleration, p.obstacle_lead_time
+    road = model.road("braking_pothole_40")
+    assert road.deceleration == a
+    assert road.speed_at(lead) == pytest.approx(40 / 3.6)
+    twin = model.road("pothole_40")
+    assert twin.deceleration == 0.0 and twin.speed_at(1.0) == pytest.approx(40 / 3.6)
+
+    def first_drop(table, wheel: int) -> float:
+        return float(np.argmax(np.abs(table.values[:, wheel]) > 1e-9) * table.h)
+
+    # each wheel drops into the pothole where it does at constant speed: s(t) - s(lead) = V (t_twin - lead)
+    # along s(t) = V0 t - a t^2 / 2, so the rear wheels, a wheelbase behind, arrive later than the twin's
+    v0, speed = road.speed, twin.speed
+
+    def travelled(t: float) -> float:
+        return v0 * t - a * t * t / 2
+
+    for wheel in (0, 2):
+        s_drop = travelled(lead) + speed * (first_drop(twin, wheel) - lead)
+        t_drop = (v0 - np.sqrt(v0 ** 2 - 2 * a * s_drop)) / a
+        assert first_drop(road, wheel) == pytest.approx(t_drop, abs=2 * road.h)
+    assert first_drop(road, 2) > first_drop(twin, 2) + 0.005
+
+
+def test_steady_braking_keeps_its_slip_as_the_car_slows(model):
+    """On a flat road the car stays in steady braking while it slows: the tyre force holds and the wheel's
+    spin deviation follows the falling speed, ω = (κ V(t) + rolling) / r_e0 at a constant slip κ
+    (the rolling-radius term ∝ V too)."""
+    from chassisopt.vehicle.full_car import FullCarRHS, RoadTable
+
+    prob = model.problem(model.space.reference, "braking_cleat_50")
+    road = prob.road
+    flat = np.tile(np.r_[np.zeros(8), np.ones(4), np.zeros(4)], (road.values.shape[0], 1))
+    flat_road = RoadTable(h=road.h, values=flat, duration=road.duration, speed=road.speed,
+                          deceleration=road.deceleration)
+    rhs = FullCarRHS(model.car, model.assembly, prob.designs, flat_road, prob.rhs.braking)
+    y0, ok = braking_equilibrium(rhs)
+    assert ok[0]
+    t_end = 1.5
+    res = integrate(rhs, y0, dt=model.parameter_set.braking_time_step,
+                    n_steps=int(round(t_end / model.parameter_set.braking_time_step)), record_every=10 ** 9,
+                    state_bound=prob.state_bound, check_every=10, state_names=STATE_NAMES)
+    assert not any(res.messages())
+    y = res.y
+    np.testing.assert_allclose(y[0, FX], rhs.steady_slip_force[:, 0], rtol=5e-3)
+    # slip and rolling-radius terms both scale with V: the deviation falls in proportion to the speed
+    # (here by 40 %), within the lag of the wheel's slip dynamics (some 60 ms behind the ramp)
+    change = y[0, OMEGA] - y0[0, OMEGA]
+    expected = y0[0, OMEGA] * (road.speed_at(t_end) / road.speed - 1.0)
+    assert np.all(np.abs(expected) > 0.3 * np.abs(y0[0, OMEGA]))
+    np.testing.assert_allclose(change, expected, rtol=0.05)
+
+
+def test_braking_that_would_stop_the_car_is_refused():
+    with pytest.raises(Exception, match="braking_deceleration.*obstacle_duration"):
+        FullCarRide(FullCarParameters(braking_deceleration=6.0))

@@ -236,19 +236,23 @@ def test_how_the_jturn_depends_on_the_bump_stops(model, sweep):
 
 def test_fore_aft_modes_of_the_shared_car():
     """The wheel centres' fore-aft modes of the ride model's linearisation (the car both models share): rear
-    15-20 Hz, front 20.2 / 20.7 Hz (the lowest the seed's Tab. 5 bushing ranges allow, docs/physics.md §2.6);
-    both agree with hand models built from the hard points: the L-arm condensed on its yaw behind the
-    knuckle's lever ratio (front), the trailing-arm pivot bushing alone (rear, wheels out of phase) and the
-    body-mounts-subframe-pivots-wheels chain (rear, in phase)."""
+    15-20 Hz; front 15-20 Hz with the lower arm's rear hydro-bush at the storage stiffness of the mode's own
+    frequency (docs/physics.md §2.6). Both agree with hand models built from the hard points: the L-arm
+    condensed on its yaw behind the knuckle's lever ratio (front, the hydro-bush's closed-form storage
+    stiffness iterated to the hand model's own frequency), the trailing-arm pivot bushing alone (rear, wheels
+    out of phase) and the body-mounts-subframe-pivots-wheels chain (rear, in phase)."""
     import scipy.linalg
 
+    from chassisopt.vehicle.components import hydro_bush_dynamic_stiffness
     from chassisopt.vehicle.full_car.assembly import COORDINATES
-    from chassisopt.vehicle.full_car.modes import linearised_modes
+    from chassisopt.vehicle.full_car.modes import hydro_mode, linearised_modes
 
     ride = FullCarRide()
     car = ride.car
     X = ride.space.reference
-    modes = {method: linearised_modes(ride, X, method=method) for method in ("jacobian", "assembled")}
+    own, loss = hydro_mode(ride, X)
+    assert hydro_mode(ride, X, method="assembled")[0] == pytest.approx(own, rel=1e-4)
+    modes = {method: linearised_modes(ride, X, method=method, frequency=own) for method in ("jacobian", "assembled")}
     np.testing.assert_allclose(modes["jacobian"].frequency[0, 3:], modes["assembled"].frequency[0, 3:], rtol=1e-4)
     f, e = modes["assembled"].frequency[0], modes["assembled"].energy[0]
 
@@ -259,7 +263,12 @@ def test_fore_aft_modes_of_the_shared_car():
     front, rear = fore_aft(("fl", "fr")), fore_aft(("rl", "rr"))
     assert front.size == 2 and rear.size == 2, (front, rear)
     assert np.all((15.0 <= rear) & (rear <= 20.0)), rear
-    assert np.all((15.0 <= front) & (front <= 20.7)), front
+    assert np.all((15.0 <= front) & (front <= 20.0)), front
+    # the hydro-bush damps the front mode: its loss factor there is near its 30 deg peak (tan 30 deg = 0.577)
+    assert 0.5 < loss[0] <= 0.578
+    # at rest (the rubber rate alone) the front modes are lower, at the high-frequency rate higher
+    assert linearised_modes(ride, X).of("front_fore_aft")[0] < own[0] \
+        < linearised_modes(ride, X, frequency=1e4).of("front_fore_aft")[0]
     # front: L-arm on its two bushings, yaw free (a massless arm), seen through the knuckle's lever ratio
     wheel_height = car.tyre.unloaded_radius - car.front_static_wheel_load / car.tyre.vertical_stiffness
     lever = (car.strut_top_height - car.ball_joint_height) / (car.strut_top_height - wheel_height)
@@ -267,11 +276,18 @@ def test_fore_aft_modes_of_the_shared_car():
     y_r = car.lca_rear_bushing_inboard - car.ball_joint_inboard
     k_fx, k_fy, k_rx, k_ry = (car.bushing(n)[0] for n in
                               ("lca_front_bushing_x", "lca_front_bushing_y", "lca_rear_bushing_x", "lca_rear_bushing_y"))
-    yaw = k_fx * y_f ** 2 + k_rx * y_r ** 2 + k_fy * car.lca_front_bushing_ahead ** 2 \
-        + k_ry * car.lca_rear_bushing_behind ** 2
-    arm = k_fx + k_rx - (k_fx * y_f + k_rx * y_r) ** 2 / yaw
-    hand_front = math.sqrt(lever ** 2 * arm / car.front_unsprung_mass) / (2 * math.pi)
-    assert hand_front == pytest.approx(front[0], rel=0.01)
+
+    def hand_front(k_ry: float) -> float:
+        yaw = k_fx * y_f ** 2 + k_rx * y_r ** 2 + k_fy * car.lca_front_bushing_ahead ** 2 \
+            + k_ry * car.lca_rear_bushing_behind ** 2
+        arm = k_fx + k_rx - (k_fx * y_f + k_rx * y_r) ** 2 / yaw
+        return math.sqrt(lever ** 2 * arm / car.front_unsprung_mass) / (2 * math.pi)
+
+    hand = hand_front(k_ry)
+    for _ in range(50):
+        hand = hand_front(float(hydro_bush_dynamic_stiffness(
+            k_ry, car.lca_rear_bushing_y_hydro_stiffening, car.lca_rear_bushing_y_hydro_peak_frequency, hand).real))
+    assert hand == pytest.approx(front[0], rel=0.01)
     # rear, out of phase: the subframe does not move, the pivot bushing alone
     k_p, m_r = car.rear_arm_pivot_x_stiffness, car.rear_unsprung_mass
     assert math.sqrt(k_p / m_r) / (2 * math.pi) == pytest.approx(rear[1], rel=0.02)
@@ -280,7 +296,8 @@ def test_fore_aft_modes_of_the_shared_car():
     K = np.array([[k_m, -k_m, 0.0], [-k_m, k_m + 2 * k_p, -2 * k_p], [0.0, -2 * k_p, 2 * k_p]])
     M = np.diag([car.body_mass, car.subframe_mass, 2 * m_r])
     chain = np.sqrt(np.maximum(scipy.linalg.eigh(K, M, eigvals_only=True), 0.0)) / (2 * math.pi)
-    assert chain[1] == pytest.approx(rear[0], rel=0.01)
+    # within 1.5 %: the front modes, 1 Hz above, couple with it through the body (the chain has no front)
+    assert chain[1] == pytest.approx(rear[0], rel=0.015)
 
 
 def test_linear_range_matches_the_bicycle_model():

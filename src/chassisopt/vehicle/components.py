@@ -9,8 +9,8 @@ parameters as ``(n_designs, 1)``). Scalars broadcast. Everything is SI
 
 Each function checks its arguments and then evaluates the same law as
 :mod:`chassisopt.vehicle.laws`, the unchecked versions the models call. The
-equations are in docs/physics.md §1.1 (elastic law, Kelvin–Voigt rubber),
-§1.2 (bilinear damper) and §1.3 (friction).
+equations are in docs/physics.md §1.1 (elastic law, Kelvin–Voigt rubber, the
+hydro-bush), §1.2 (bilinear damper) and §1.3 (friction).
 
 Sign convention: a force law returns the *element force* ``F`` in the same sense
 as its deflection or velocity (a spring compressed by ``x > 0`` pushes with
@@ -35,6 +35,8 @@ __all__ = [
     "dahl_friction_rate",
     "regularised_coulomb",
     "rubber_damping_coefficient",
+    "hydro_bush_time_constant",
+    "hydro_bush_dynamic_stiffness",
 ]
 
 
@@ -468,4 +470,63 @@ def rubber_damping_coefficient(
     return np.asarray(_rubber_damping_coefficient(k, eta, f_ref), dtype=float)
 
 
+# --------------------------------------------------------------------------- hydro-bush
 
+
+def hydro_bush_time_constant(stiffening: ArrayLike, peak_frequency: ArrayLike) -> FloatArray:
+    """Relaxation time ``τ = c_h / k_h`` (s) of a hydro-bush's fluid branch.
+
+    The hydro-bush (docs/physics.md §1.1) is the rubber's rate ``K`` in parallel
+    with a fluid branch, a spring ``k_h = (κ - 1) K`` in series with a damper
+    ``c_h``. Its loss angle peaks at ``ω_p = 1 / (τ √κ)``, so
+    ``τ = 1 / (2π f_p √κ)``.
+
+    Parameters
+    ----------
+    stiffening : array_like, -
+        ``κ = K_∞ / K`` (> 1), the high-frequency over the static rate.
+    peak_frequency : array_like, Hz
+        ``f_p`` (> 0), where the loss angle is largest.
+
+    Returns
+    -------
+    ndarray of the broadcast shape, s
+    """
+    where = "hydro_bush_time_constant"
+    kappa = _as_float(where, "stiffening", stiffening)
+    f_p = _as_float(where, "peak_frequency", peak_frequency)
+    _require(where, "stiffening", kappa > 1, "> 1 (1 is a plain rubber bushing)", kappa)
+    _require(where, "peak_frequency", f_p > 0, "> 0 Hz", f_p)
+    return np.asarray(laws.hydro_bush_time_constant(kappa, f_p), dtype=float)
+
+
+def hydro_bush_dynamic_stiffness(stiffness: ArrayLike, stiffening: ArrayLike, peak_frequency: ArrayLike,
+                                 frequency: ArrayLike) -> NDArray[np.complex128]:
+    """Complex dynamic stiffness ``K*(ω)`` (N/m) of the linear hydro-bush, without the rubber's own damping.
+
+    ``K* = K + k_h jωτ / (1 + jωτ)`` with ``k_h = (κ - 1) K`` and ``τ`` of
+    :func:`hydro_bush_time_constant`: ``K`` at rest, ``κ K`` at high frequency, and a
+    loss angle ``arg K*`` that peaks at ``f_p`` with ``tan δ_max = (κ - 1) / (2 √κ)``.
+
+    Parameters
+    ----------
+    stiffness : array_like, N/m
+        Static (rubber) rate ``K`` (>= 0).
+    stiffening, peak_frequency : array_like
+        As in :func:`hydro_bush_time_constant`.
+    frequency : array_like, Hz
+        Excitation frequency (>= 0).
+
+    Returns
+    -------
+    complex ndarray of the broadcast shape, N/m
+    """
+    where = "hydro_bush_dynamic_stiffness"
+    k = _as_float(where, "stiffness", stiffness)
+    f = _as_float(where, "frequency", frequency)
+    _require(where, "stiffness", k >= 0, ">= 0 N/m", k)
+    _require(where, "frequency", f >= 0, ">= 0 Hz", f)
+    tau = hydro_bush_time_constant(stiffening, peak_frequency)
+    kappa = np.asarray(stiffening, dtype=float)
+    jwt = 1j * 2.0 * np.pi * f * tau
+    return k + (kappa - 1.0) * k * jwt / (1.0 + jwt)

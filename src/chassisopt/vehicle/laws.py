@@ -61,6 +61,7 @@ __all__ = [
     "dahl_rate",
     "coulomb_force",
     "rubber_damping",
+    "hydro_bush_time_constant",
     "dynamic_stiffness_factor",
     "tyre_contact_force",
 ]
@@ -513,6 +514,23 @@ def rubber_damping(k: FloatArray | float, eta: FloatArray | float, f_ref: FloatA
     ndarray or float, N·s/m
     """
     return eta * k / (2.0 * np.pi * f_ref)
+
+
+def hydro_bush_time_constant(kappa: FloatArray | float, f_peak: FloatArray | float) -> FloatArray:
+    """Relaxation time ``τ = 1 / (2π f_p √κ)`` (s) of a hydro-bush's fluid branch (docs/physics.md §1.1).
+
+    Parameters
+    ----------
+    kappa : ndarray or float, -
+        High-frequency over static rate, > 1.
+    f_peak : ndarray or float, Hz
+        Frequency of the loss-angle peak.
+
+    Returns
+    -------
+    ndarray or float, s
+    """
+    return 1.0 / (2.0 * np.pi * f_peak * np.sqrt(kappa))
 
 
 def dynamic_stiffness_factor(dynamic_factor: float, loss_factor: float) -> complex:

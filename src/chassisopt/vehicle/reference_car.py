@@ -169,10 +169,10 @@ class ReferenceCar:
     lca_front_bushing_y_stiffness: float = _p(7.0e6, "N/m", "E", "LCA front bushing, radial (y)")
     lca_rear_bushing_x_stiffness: float = _p(0.3e6, "N/m", "E/C", "LCA rear (comfort) bushing, x; the lower end of "
                                              "Tab. 5, for the front fore-aft mode (docs/physics.md §2.6)")
-    lca_rear_bushing_y_stiffness: float = _p(1.0e6, "N/m", "E/C", "LCA rear (comfort) bushing, y: the L-arm turns "
-                                             "about its front bushing under a fore-aft wheel force, so this rate "
-                                             "sets most of the wheel's fore-aft compliance; the lower end of "
-                                             "Tab. 5 (docs/physics.md §2.6)")
+    lca_rear_bushing_y_stiffness: float = _p(0.5e6, "N/m", "E/C", "LCA rear (comfort) bushing, y: a hydro-bush's "
+                                             "static rate; the L-arm turns about its front bushing under a fore-aft "
+                                             "wheel force, so this bushing sets most of the wheel's fore-aft "
+                                             "compliance (docs/physics.md §2.6)")
     subframe_front_mount_x_stiffness: float = _p(1.0e6, "N/m", "E", "subframe front mount, x")
     subframe_front_mount_z_stiffness: float = _p(2.0e6, "N/m", "E", "subframe front mount, z")
     subframe_rear_mount_x_stiffness: float = _p(1.0e6, "N/m", "E", "subframe rear mount, x")
@@ -190,6 +190,12 @@ class ReferenceCar:
     bushing_progressive_range: float = _p(3e-3, "m", "E", "X_max - X_it of every bushing (3-6 mm)")
     bushing_loss_factor: float = _p(0.10, "-", "E", "rubber loss factor eta (0.05-0.15), Kelvin-Voigt damping")
     bushing_reference_frequency: float = _p(15.0, "Hz", "E", "frequency at which the Kelvin-Voigt damping matches eta")
+    lca_rear_bushing_y_hydro_stiffening: float = _p(3.0, "-", "E", "hydro-bush in the LCA rear bushing, y: "
+                                                    "high-frequency over static rate K_inf / K, 3: a 30 deg loss-angle "
+                                                    "peak (1: a rubber bushing; docs/physics.md §1.1)")
+    lca_rear_bushing_y_hydro_peak_frequency: float = _p(18.0, "Hz", "E", "hydro-bush in the LCA rear bushing, y: "
+                                                        "frequency of the loss-angle peak, tuned to the front "
+                                                        "fore-aft mode (docs/physics.md §2.6)")
 
     # -- tyres 205/55 R16 -----------------------------------------------------------------------
     tyre: TyreVertical = _p(TyreVertical(), "-", "S/E", "vertical and enveloping data (docs/physics.md §1.6)")
@@ -242,6 +248,9 @@ class ReferenceCar:
         if self.unsprung_total + self.subframe_mass >= self.total_mass:
             raise ConfigError(f"{where}: total_mass ({self.total_mass:g} kg) must exceed the unsprung and subframe "
                               f"masses ({self.unsprung_total + self.subframe_mass:g} kg)")
+        if self.lca_rear_bushing_y_hydro_stiffening < 1:
+            raise ConfigError(f"{where}: lca_rear_bushing_y_hydro_stiffening must be >= 1 (1: a rubber bushing, no "
+                              f"fluid branch), got {self.lca_rear_bushing_y_hydro_stiffening!r}")
         for name in ("front_bump_stop_exponent", "rear_bump_stop_exponent", "rebound_stop_exponent",
                      "bushing_exponent"):
             if getattr(self, name) < 1:

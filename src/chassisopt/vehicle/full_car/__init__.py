@@ -11,8 +11,9 @@ rebound stops, front and rear anti-roll bars (``ReferenceCar.front_anti_roll_bar
 tyres on Schmeitz's tandem-cam effective road with lift-off, rim contact,
 relaxed longitudinal slip from wheel spin (load-dependent, friction-limited, none off the
 road) and relaxed cornering force; braking events in a decelerating frame with the brake
-torque split and an anti-lock slip limit.
-62 states per design, integrated for a whole batch of designs at once
+torque split and an anti-lock slip limit; an optional hydro-bush (frequency-dependent
+rate and damping) in the lower arms' rear bushings.
+64 states per design, integrated for a whole batch of designs at once
 (``equations``), from the static equilibrium of every design. Events in
 ``events``, indexes and the noise synthesis in ``indexes``, the model in ``model``.
 """

@@ -1,6 +1,6 @@
 """Equations of motion of the full-car ride model, batched over designs.
 
-State of one design (62 columns, column-major batches as :func:`~chassisopt.vehicle.integrate.integrate` keeps them)::
+State of one design (64 columns, column-major batches as :func:`~chassisopt.vehicle.integrate.integrate` keeps them)::
 
     0-21   q        generalised coordinates (assembly.COORDINATES), m / rad
     22-23  ψ_arm    yaw of the massless lower control arms, rad (first order)
@@ -9,6 +9,7 @@ State of one design (62 columns, column-major batches as :func:`~chassisopt.vehi
     50-53  F_x      relaxed longitudinal slip force, N
     54-57  F_y      relaxed lateral (cornering) force, N
     58-61  F_f      Dahl friction of the dampers, N (extension sense)
+    62-63  u_h      deflection of the hydro-bushes' fluid dampers, LCA rear y, left and right, m
 
 Element forces ``f`` (compression or deflection sense, 38 of them in the rows of
 ``B``) give the generalised forces ``Q = -f B``; accelerations are
@@ -18,6 +19,10 @@ Element forces ``f`` (compression or deflection sense, 38 of them in the rows of
   damper on the extension speed ``-δ̇`` (docs/physics.md §1.2) and Dahl friction (§1.3);
 - the 16 design bushings: progressive law (§1.1, ``X_max = X_it + range``) plus a
   Kelvin–Voigt damper ``c = η K / ω_ref``; the arm pivots: linear plus Kelvin–Voigt;
+- hydro-bush (``ReferenceCar.lca_rear_bushing_y_hydro_stiffening`` κ > 1): the LCA rear
+  bushings' y rows add a fluid branch ``f_h = k_h (δ - u_h)``, ``k_h = (κ - 1) K``, whose
+  damper relaxes as ``τ u̇_h = δ - u_h`` (:func:`~chassisopt.vehicle.laws.hydro_bush_time_constant`);
+  at rest ``u_h = δ`` and the branch carries nothing (:func:`relax_hydro_bushes`);
 - anti-roll bars, front and rear: linear, ``f = K_arb / t² u`` on the left-minus-right
   wheel-equivalent jounce ``u = δ_left - δ_right`` of the axle's suspension rows, i.e. a roll
   moment ``K_arb`` (N·m/rad, ``ReferenceCar.front_anti_roll_bar``) per radian of relative roll
@@ -33,7 +38,8 @@ Element forces ``f`` (compression or deflection sense, 38 of them in the rows of
   so a wheel in the air (``F_n = 0``) carries none; spin ``I_w ω̇ = -r_l F_x - T_b + I_w a / r_e0``;
   cornering ``σ_α Ḟ_y + V F_y = -C_α (ẏ_wc - V ψ_body)``, zero on the wheel while it is in the air;
 - braking (:class:`Braking`): the events run in a frame that decelerates with the car at
-  ``a``, so every mass carries the d'Alembert force ``m a`` forward, each wheel the brake
+  ``a`` while the road passes at ``V(t) = V0 - a t`` (:meth:`RoadTable.speed_at`, in every
+  slip and relaxation term), so every mass carries the d'Alembert force ``m a`` forward, each wheel the brake
   torque ``T_b`` of the car's front/rear split (reacted on the McPherson knuckle about its
   strut top and on the trailing arm), reduced linearly to zero between the braking slips
   ``slip_limit`` and ``slip_release`` (an ideal anti-lock limit instead of a locked wheel).
@@ -49,13 +55,13 @@ import numpy as np
 from scipy.sparse import csr_matrix
 
 from ...errors import ConfigError
-from ..laws import dahl_rate, damper_force, spring_force
+from ..laws import dahl_rate, damper_force, hydro_bush_time_constant, spring_force
 from ..magic_formula import MagicFormulaTyre
 from ..reference_car import ReferenceCar
 from .assembly import ANTI_ROLL_BAR, BUSHING, N_Q, PIVOT, SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z, Assembly
 
 __all__ = ["Designs", "RoadTable", "Braking", "FullCarRHS", "STATE_NAMES", "N_STATES", "static_equilibrium",
-           "static_residual", "braking_equilibrium", "longitudinal_tyre_data"]
+           "static_residual", "braking_equilibrium", "longitudinal_tyre_data", "relax_hydro_bushes"]
 
 N_POS = N_Q + 2
 V0 = N_POS  # first velocity column
@@ -63,7 +69,8 @@ OMEGA = slice(46, 50)
 FX = slice(50, 54)
 FY = slice(54, 58)
 FF = slice(58, 62)
-N_STATES = 62
+HB = slice(62, 64)
+N_STATES = 64
 
 
 def _state_names() -> tuple[str, ...]:
@@ -71,7 +78,8 @@ def _state_names() -> tuple[str, ...]:
 
     return (COORDINATES + ("lca_yaw_left", "lca_yaw_right") + tuple(f"{c}_rate" for c in COORDINATES)
             + tuple(f"{w}_spin" for w in WHEELS) + tuple(f"{w}_slip_force" for w in WHEELS)
-            + tuple(f"{w}_cornering_force" for w in WHEELS) + tuple(f"{w}_damper_friction" for w in WHEELS))
+            + tuple(f"{w}_cornering_force" for w in WHEELS) + tuple(f"{w}_damper_friction" for w in WHEELS)
+            + ("lca_rear_hydro_left", "lca_rear_hydro_right"))
 
 
 STATE_NAMES = _state_names()
@@ -111,13 +119,19 @@ class RoadTable:
     """Effective road of the four wheels on a uniform time grid of spacing ``h`` (s).
 
     ``values`` has shape (n_t, 16): effective height w (m), its rate ẇ (m/s),
-    cos β and sin β of the effective slope, four wheels each.
+    cos β and sin β of the effective slope, four wheels each. The car runs at
+    ``speed`` (m/s) at ``t = 0`` and slows at ``deceleration`` (m/s², 0: constant speed).
     """
 
     h: float
     values: np.ndarray
     duration: float
     speed: float
+    deceleration: float = 0.0
+
+    def speed_at(self, t: float) -> float:
+        """Road speed V(t) = V0 - a t (m/s)."""
+        return self.speed - self.deceleration * t
 
     def at(self, t: float) -> np.ndarray:
         """Row of ``values`` at time ``t`` (s), linear between grid points, end values beyond."""
@@ -180,7 +194,7 @@ class FullCarRHS:
     """Batched right-hand side ``rhs(t, y) -> dy`` of one event for a batch of designs.
 
     Inside, every quantity is element-major, shape ``(n_elements, n_designs)``:
-    ``y`` arrives column-major (n_designs, 62), so ``y.T`` is row-major and each
+    ``y`` arrives column-major (n_designs, 64), so ``y.T`` is row-major and each
     state or element group is a contiguous block of rows (a strided column
     slice of a row-major array costs 5-20 times more per operation).
 
@@ -202,7 +216,7 @@ class FullCarRHS:
 
         self.n = d.n
         self.road = road
-        self.V = road.speed
+        self.V = road.speed  # at t = 0; the right-hand side takes road.speed_at(t)
         B = asm.B
         # Sparse products (140 non-zeros of 912): a compressed-row product sums each output in the
         # same order whatever the number of designs, so a design alone gives bit for bit what it
@@ -244,6 +258,15 @@ class FullCarRHS:
         if not np.all(self.arm_damping > 0):
             raise ConfigError("FullCarRHS: the massless LCA's yaw needs Kelvin-Voigt damping in its bushings: "
                               f"bushing_loss_factor must be > 0, got {car.bushing_loss_factor!r}")
+        # hydro-bush: the fluid branch of the LCA rear bushings' y rows (left, right), (2, n)
+        j = BUSHINGS.index("lca_rear_bushing_y")
+        self.hydro_rows = np.array([j, j + len(BUSHINGS)])
+        self.hydro_elements = self.hydro_rows + BUSHING.start
+        kappa = car.lca_rear_bushing_y_hydro_stiffening
+        self.hydro = kappa > 1.0
+        self.k_h = (kappa - 1.0) * self.k_b[self.hydro_rows]
+        self.hydro_tau = (float(hydro_bush_time_constant(kappa, car.lca_rear_bushing_y_hydro_peak_frequency))
+                          if self.hydro else np.inf)
         k_p = np.array([car.rear_arm_pivot_x_stiffness, car.rear_arm_pivot_z_stiffness] * 2)
         self.k_p = k_p[:, None]
         self.c_p = (car.bushing_loss_factor * k_p / omega_ref)[:, None]
@@ -314,15 +337,19 @@ class FullCarRHS:
     def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
         if not y.flags.f_contiguous:
             y = np.asfortranarray(y)
-        yt = y.T  # (62, n), row-major: every state a contiguous row
+        yt = y.T  # (64, n), row-major: every state a contiguous row
         delta = self.B @ yt[:N_POS]  # (38, n)
         rate = self.B_vel @ yt[V0:V0 + N_Q]
         road = self.road.at(t)
+        V = self.road.speed_at(t)
         w, w_dot, cos_b, sin_b = road[0:4, None], road[4:8, None], road[8:12, None], road[12:16, None]
 
         f = self.element_force = np.empty_like(delta)
         # massless LCA yaw: moment balance of elastic + Kelvin-Voigt forces gives ψ̇
         fb = self.bushing_elastic(delta[BUSHING])
+        if self.hydro:
+            stretch = delta[self.hydro_elements] - yt[HB]  # (2, n)
+            fb[self.hydro_rows] += self.k_h * stretch
         rb = rate[BUSHING]
         moment = self.armT @ (fb + self.c_b * rb)  # (2, n)
         psi_dot = moment / self.arm_damping
@@ -368,7 +395,7 @@ class FullCarRHS:
         # slip velocity V_sx (m/s): the rolling-radius term only while the tyre is on the road
         slip = rho - self.rho_s
         slip *= on_road
-        slip *= self.V / 3.0 / self.r_e0
+        slip *= V / 3.0 / self.r_e0
         slip += rate[TYRE_X]
         slip -= self.r_e0 * yt[OMEGA]
 
@@ -384,7 +411,7 @@ class FullCarRHS:
         np.multiply(fx, -self.inv_iw * self.r_l, out=spin)
         if self.braking is not None:
             # anti-lock limit: full torque up to slip_limit, none from slip_release (braking slip V_sx / V)
-            gain = self.braking.slip_release - slip / self.V
+            gain = self.braking.slip_release - slip / V
             gain *= self.slip_gain
             np.clip(gain, 0.0, 1.0, out=gain)
             torque = gain * self.brake_torque
@@ -397,16 +424,20 @@ class FullCarRHS:
         stiffness *= self.c_kappa_scale
         scale = np.maximum(limit, 1.0)
         target = stiffness * slip
-        target /= -self.V * scale
+        target /= -V * scale
         np.tanh(target, out=target)
         target *= scale
         target -= fx_state
-        np.multiply(target, self.V / self.sigma_x, out=dyt[FX])
-        lateral = rate[TYRE_Y] - self.V * yt[5]
+        np.multiply(target, V / self.sigma_x, out=dyt[FX])
+        lateral = rate[TYRE_Y] - V * yt[5]
         lateral *= self.c_alpha
-        lateral += self.V * yt[FY]
+        lateral += V * yt[FY]
         np.multiply(lateral, -1.0 / self.sigma_y, out=dyt[FY])
         dahl_rate(yt[FF], v_ext, self.f_c, self.k0, dyt[FF])
+        if self.hydro:
+            np.multiply(stretch, 1.0 / self.hydro_tau, out=dyt[HB])
+        else:
+            dyt[HB] = 0.0
         return dy
 
 
@@ -415,14 +446,28 @@ class FullCarRHS:
 STATIC_UNKNOWNS = np.array([j for j in range(N_POS) if j not in (0, 1, 5)])
 
 
+def relax_hydro_bushes(rhs: FullCarRHS, y: np.ndarray) -> np.ndarray:
+    """Set the hydro-bushes' damper states of ``y`` (n, 64) to their bushings' deflections, in place.
+
+    The fluid branch of a hydro-bush at rest carries no force, so the car's statics
+    see the rubber rate alone; returns ``y``.
+    """
+    y[:, HB] = (rhs.B[rhs.hydro_elements] @ y[:, :N_POS].T).T
+    return y
+
+
 def static_residual(rhs: FullCarRHS, pos: np.ndarray, unknowns: np.ndarray = STATIC_UNKNOWNS,
-                    base: np.ndarray | None = None) -> np.ndarray:
+                    base: np.ndarray | None = None, *, relax: bool = True) -> np.ndarray:
     """Generalised force (N, N·m) on the *unknowns* at positions ``pos`` (n, 24), at rest.
 
-    *base* (n, 62), if given, holds the other states (the tyre forces of steady braking).
+    *base* (n, 64), if given, holds the other states (the tyre forces of steady braking); the
+    hydro-bushes' states are those of rest (:func:`relax_hydro_bushes`) unless *relax* is false,
+    when they keep *base*'s values (their dampers locked).
     """
     y = np.zeros((pos.shape[0], N_STATES)) if base is None else np.array(base, dtype=float)
     y[:, :N_POS] = pos
+    if relax:
+        relax_hydro_bushes(rhs, y)
     dy = rhs(0.0, y)
     q_rows = unknowns[unknowns < N_Q]
     r = np.empty((pos.shape[0], q_rows.size + int(np.sum(unknowns >= N_Q))))
@@ -447,7 +492,7 @@ def static_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6, max_iter: int = 40
     rhs : FullCarRHS
     tol : float, N
     max_iter : int
-    base : ndarray of shape (n_designs, 62), optional
+    base : ndarray of shape (n_designs, 64), optional
         The states other than the positions, held fixed (default zero: at rest).
 
     Returns
@@ -497,7 +542,7 @@ def braking_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6) -> tuple[np.ndarr
 
     Returns
     -------
-    y0 : ndarray of shape (n_designs, 62)
+    y0 : ndarray of shape (n_designs, 64)
     ok : ndarray of shape (n_designs,) of bool
         False where no equilibrium was found or a tyre would need more than its friction limit.
     """
@@ -507,6 +552,7 @@ def braking_equilibrium(rhs: FullCarRHS, *, tol: float = 1e-6) -> tuple[np.ndarr
     y[:, FX] = rhs.steady_slip_force.T
     pos, ok = static_equilibrium(rhs, tol=tol, base=y)
     y[:, :N_POS] = np.where(ok[:, None], pos, 0.0)
+    relax_hydro_bushes(rhs, y)
     rhs(0.0, y)
     f_n = rhs.normal_tyre_force  # (4, n)
     limit = rhs.mf.longitudinal_friction_unchecked(f_n) * f_n

@@ -7,8 +7,9 @@ four wheels on a time grid of half a time step, by Schmeitz's tandem cams
 each axle's static load). The road does not depend on the design: every design
 of a batch, and every batch, sees the same road (common random numbers).
 
-Track coordinates: the front wheels are at ``s = V t`` and the rear wheels at
-``s = V t - L``. Every event starts on a flat road, so the static equilibrium is
+Track coordinates: the front wheels are at ``s(t) = V0 t - a t² / 2`` and the rear
+wheels at ``s(t) - L``; a braking event slows at ``a`` from ``V0 = V + a t_lead``, so that it
+reaches the obstacle at the event's speed ``V`` (``a = 0``: ``V0 = V``). Every event starts on a flat road, so the static equilibrium is
 the initial state: an obstacle's leading edge lies where the front cams first
 touch it at ``lead_time``; the random road is faded in (raised cosine) starting
 beyond the cams' reach of the front wheel at ``t = 0``.
@@ -23,15 +24,35 @@ from ..reference_car import ReferenceCar
 from ..road import cleat, iso8608_profile, pothole
 from .equations import RoadTable
 
-__all__ = ["EVENT_KINDS", "road_table"]
+__all__ = ["EVENT_KINDS", "road_table", "braking_start_speed"]
 
 EVENT_KINDS = ("cleat", "pothole", "one_sided_pothole", "rough")
+
+
+def braking_start_speed(speed_kmh: float, deceleration: float, lead_time: float, duration: float) -> float:
+    """Speed (m/s) at ``t = 0`` of an event that reaches its obstacle at *speed_kmh* after *lead_time* (s) of
+    braking at *deceleration* (m/s², 0: constant speed).
+
+    Raises ConfigError when the car would slow below a fifth of *speed_kmh* within *duration* (s): the
+    event would end nearly at rest, far from the running condition it stands for.
+    """
+    if not np.isfinite(deceleration) or deceleration < 0:
+        raise ConfigError(f"braking_deceleration must be finite and >= 0 m/s^2, got {deceleration!r}")
+    speed = speed_kmh / 3.6
+    v0 = speed + deceleration * lead_time
+    end = v0 - deceleration * duration
+    if end < 0.2 * speed:
+        raise ConfigError(f"braking_deceleration: at {deceleration:g} m/s^2 the car slows from {v0 * 3.6:.4g} to "
+                          f"{end * 3.6:.4g} km/h in obstacle_duration = {duration:g} s, below a fifth of the "
+                          f"event's {speed_kmh:g} km/h: lower braking_deceleration or obstacle_duration")
+    return v0
 
 
 def road_table(car: ReferenceCar, *, kind: str, speed_kmh: float, duration: float, time_step: float,
                grid_spacing: float, lead_time: float = 0.2, cleat_length: float = 0.1, cleat_height: float = 0.025,
                pothole_length: float = 0.5, pothole_depth: float = 0.06, side: str = "left",
-               road_class: str | float = "C", road_seed: int = 0, fade_in: float = 10.0) -> RoadTable:
+               road_class: str | float = "C", road_seed: int = 0, fade_in: float = 10.0,
+               deceleration: float = 0.0) -> RoadTable:
     """Effective road of the four wheels for one event.
 
     Parameters
@@ -39,6 +60,7 @@ def road_table(car: ReferenceCar, *, kind: str, speed_kmh: float, duration: floa
     car : ReferenceCar
     kind : {"cleat", "pothole", "one_sided_pothole", "rough"}
     speed_kmh : float, km/h
+        Speed at which the front cams reach an obstacle (a rough road: the speed at the start).
     duration : float, s
         Simulated time.
     time_step : float, s
@@ -56,6 +78,9 @@ def road_table(car: ReferenceCar, *, kind: str, speed_kmh: float, duration: floa
         Seed of the rough road's random phases.
     fade_in : float, m
         Length of the rough road's raised-cosine fade-in.
+    deceleration : float, m/s²
+        The car's deceleration (>= 0); it must not slow below a fifth of the event's speed
+        before the end.
 
     Returns
     -------
@@ -67,13 +92,18 @@ def road_table(car: ReferenceCar, *, kind: str, speed_kmh: float, duration: floa
     if side not in ("left", "right"):
         raise ConfigError(f"road_table: side must be 'left' or 'right', got {side!r}")
     speed = speed_kmh / 3.6
+    v0 = braking_start_speed(speed_kmh, deceleration, lead_time, duration)
+
+    def travelled(t: np.ndarray | float) -> np.ndarray | float:
+        return v0 * t - 0.5 * deceleration * t * t
+
     tyre = car.tyre
     loads = (car.front_static_wheel_load, car.rear_static_wheel_load)
     reach = max(tyre.cam_half_length + 0.5 * float(tyre.cam_spacing(f)) for f in loads)
     L = car.wheelbase
     dx = grid_spacing
-    x = np.arange(-(L + reach + 0.5), speed * duration + reach + 0.5, dx)
-    start = speed * lead_time + reach
+    x = np.arange(-(L + reach + 0.5), travelled(duration) + reach + 0.5, dx)
+    start = travelled(lead_time) + reach
     zero = np.zeros_like(x)
     if kind == "cleat":
         z = cleat(x, start=start, length=cleat_length, height=cleat_height)
@@ -100,13 +130,14 @@ def road_table(car: ReferenceCar, *, kind: str, speed_kmh: float, duration: floa
         for profile in (left, right):
             w, tan_beta = tyre.effective_road(x, profile, load)
             w = w - bias
-            s = speed * t + offset
+            s = travelled(t) + offset
             w_t = np.interp(s, x, w)
             columns[0].append(w_t)
-            columns[1].append(speed * np.interp(s, x, np.gradient(w, dx)))
+            columns[1].append((v0 - deceleration * t) * np.interp(s, x, np.gradient(w, dx)))
             tb = np.interp(s, x, tan_beta)
             cos_b = 1.0 / np.sqrt(1.0 + tb * tb)
             columns[2].append(cos_b)
             columns[3].append(tb * cos_b)
     values = np.column_stack([c for group in columns for c in group])
-    return RoadTable(h=h, values=np.ascontiguousarray(values), duration=duration, speed=speed)
+    return RoadTable(h=h, values=np.ascontiguousarray(values), duration=duration, speed=v0,
+                     deceleration=float(deceleration))

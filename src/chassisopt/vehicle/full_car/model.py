@@ -21,8 +21,8 @@ from ..reference_car import BUSHINGS, ReferenceCar
 from ..road_cache import RoadTableCache
 from .assembly import COORDINATES, WHEELS, Assembly, assemble
 from .equations import (N_POS, N_STATES, STATE_NAMES, Braking, Designs, FullCarRHS, RoadTable, braking_equilibrium,
-                        static_equilibrium)
-from .events import road_table
+                        relax_hydro_bushes, static_equilibrium)
+from .events import braking_start_speed, road_table
 from .indexes import EventRecorder, NoiseTransferFunctions, load_noise_transfer_functions, noise_force_index
 from ..parameter import parameter as _p
 
@@ -32,9 +32,10 @@ __all__ = ["FullCarRide", "FullCarParameters", "FullCarProblem", "variables", "C
 _FREE = ("body_x", "body_y", "body_yaw", "fl_x", "fl_y", "fr_x", "fr_y", "rl_x", "rr_x", "subframe_x")
 
 #: Bumped when the equations change, so a study store never mixes results of two versions.
-EQUATIONS_VERSION = 4  # 2: front and rear anti-roll bars (ReferenceCar.front_anti_roll_bar); 3: load-dependent,
+EQUATIONS_VERSION = 5  # 2: front and rear anti-roll bars (ReferenceCar.front_anti_roll_bar); 3: load-dependent,
 #                         friction-limited longitudinal tyre force, braking events, potholes per speed; 4: the
-#                         braking events' subframe_mount_force_peak (the other indexes as in 3)
+#                         braking events' subframe_mount_force_peak (the other indexes as in 3); 5: the lower arms'
+#                         rear hydro-bushes (two states), braking events that slow down (V(t) = V0 - a t)
 
 
 
@@ -160,6 +161,9 @@ _BUSHING_RANGES = {
     "subframe_rear_mount_x": (500.0, 2000.0),
     "subframe_rear_mount_z": (1000.0, 3000.0),
 }
+#: Static (rubber) rate of the LCA rear bushing in y when it is a hydro-bush, N/mm [E]: softer at rest than the
+#: rubber bushing it replaces, its fluid branch stiffening it with frequency (docs/physics.md §1.1, §2.6).
+_HYDRO_STATIC_RANGE = (300.0, 1000.0)
 
 
 def variables(car: ReferenceCar | None = None) -> tuple[Variable, ...]:
@@ -190,8 +194,12 @@ def variables(car: ReferenceCar | None = None) -> tuple[Variable, ...]:
     for name in BUSHINGS:
         lo, hi = _BUSHING_RANGES[name]
         text = name.replace("_", " ")
+        what = f"{text} stiffness K"
+        if name == "lca_rear_bushing_y" and car.lca_rear_bushing_y_hydro_stiffening > 1.0:
+            lo, hi = _HYDRO_STATIC_RANGE
+            what = f"{text} (hydro-bush) static rate K"
         out += [
-            Variable(f"{name}_stiffness", lo, hi, car.bushing(name)[0] / 1e3, "N/mm", f"{text} stiffness K", 1e3),
+            Variable(f"{name}_stiffness", lo, hi, car.bushing(name)[0] / 1e3, "N/mm", what, 1e3),
             Variable(f"{name}_linear_limit", 0.5, 3.0, car.bushing_linear_limit * 1e3, "mm",
                      f"{text} linear-zone limit X_it", 1e-3),
             Variable(f"{name}_exponent", 2.0, 3.0, car.bushing_exponent, "-", f"{text} progressive exponent i", 1.0),
@@ -259,7 +267,7 @@ class FullCarProblem:
     Attributes
     ----------
     rhs : FullCarRHS
-    y0 : ndarray of shape (n_designs, 62)
+    y0 : ndarray of shape (n_designs, 64)
         Static equilibrium at rest.
     ok : ndarray of shape (n_designs,) of bool
         False where no static equilibrium was found.
@@ -280,7 +288,7 @@ class FullCarProblem:
         return int(round(self.road.duration / self.time_step))
 
     def design_rhs(self, i: int):
-        """Right-hand side of design ``i`` alone for ``scipy.integrate.solve_ivp``: ``f(t, y) -> dy``, y (62,).
+        """Right-hand side of design ``i`` alone for ``scipy.integrate.solve_ivp``: ``f(t, y) -> dy``, y (64,).
 
         The batched right-hand side on a batch of one: the same equations, never a
         second copy. ``f.batch`` is that batch right-hand side.
@@ -314,9 +322,9 @@ class FullCarRide(Model):
     ``braking_deceleration`` over the 40 km/h pothole: ``seat_vert_acc_pp``,
     ``seat_long_acc_pp``, ``wheel_long_force_peak``, ``lca_bushing_force_peak``,
     ``subframe_mount_force_peak``) and ``braking_cleat_50`` (over the cleat: the last four). All minimised, SI units. A
-    braking event starts in steady braking (pitched, bushings preloaded) and keeps the
-    event's speed: it runs in a frame decelerating with the car, where the road passes at
-    that speed (over the 0.3 s the obstacle takes, a car at 0.4 g loses 1.2 m/s). A row fails (status ``failed``, a message naming
+    braking event starts in steady braking (pitched, bushings preloaded) and slows at
+    ``braking_deceleration`` throughout, reaching the obstacle at the event's speed: it runs in a
+    frame decelerating with the car, where the road passes at ``V(t) = V0 - a t``. A row fails (status ``failed``, a message naming
     the condition) when no static equilibrium is found, the integration diverges,
     or a wheel stays off the road longer than ``max_lift_off_time``.
     """
@@ -360,9 +368,11 @@ class FullCarRide(Model):
                      "discard": p.rough_road_discard}
             text = f"ISO 8608 class {p.road_class} road at {speed:g} km/h (seed {p.road_seed})"
         if kind.startswith("braking_"):
+            braking_start_speed(speed, p.braking_deceleration, p.obstacle_lead_time, p.obstacle_duration)
             extra.update(deceleration=p.braking_deceleration, slip_limit=p.brake_slip_limit,
                          slip_release=p.brake_slip_release)
-            text = f"braking at {p.braking_deceleration / self.car.gravity:.2g} g over a " + text
+            text = (f"braking at {p.braking_deceleration / self.car.gravity:.2g} g over a "
+                    + text.replace(f"at {speed:g} km/h", f"reached at {speed:g} km/h"))
         return Condition(name, _INDEXES[kind], text, {"kind": kind, "speed_kmh": speed, **extra})
 
     def pothole_length(self, speed_kmh: float) -> float:
@@ -427,7 +437,8 @@ class FullCarRide(Model):
             time_step=self.time_step(condition), grid_spacing=p.road_grid_spacing, lead_time=p.obstacle_lead_time,
             cleat_length=p.cleat_length, cleat_height=p.cleat_height,
             pothole_length=self.pothole_length(c["speed_kmh"]), pothole_depth=p.pothole_depth,
-            side=p.one_sided_pothole_side, road_class=p.road_class, road_seed=p.road_seed, fade_in=p.road_fade_in)
+            side=p.one_sided_pothole_side, road_class=p.road_class, road_seed=p.road_seed, fade_in=p.road_fade_in,
+            deceleration=c.get("deceleration", 0.0))
 
     def problem(self, X: np.ndarray, condition: str) -> FullCarProblem:
         """Set up *condition* for designs ``X``: right-hand side and static equilibrium."""
@@ -445,6 +456,7 @@ class FullCarRide(Model):
             pos, ok = static_equilibrium(rhs)
             y0 = np.zeros((d.n, N_STATES))
             y0[:, :N_POS] = np.where(ok[:, None], pos, 0.0)
+            relax_hydro_bushes(rhs, y0)
         else:
             y0, ok = braking_equilibrium(rhs)
         bound = np.full(N_STATES, p.velocity_bound)
@@ -456,6 +468,7 @@ class FullCarRide(Model):
         bound[46:50] = 20.0 * p.velocity_bound  # wheel-spin deviation, rad/s
         bound[50:58] = p.force_bound
         bound[58:62] = 5.0 * max(self.car.front_damper_friction, self.car.rear_damper_friction)
+        bound[62:64] = p.position_bound  # the hydro-bushes' damper deflections, m
         return FullCarProblem(rhs=rhs, car=self.car, assembly=self.assembly, designs=d, road=road, y0=y0, ok=ok,
                               time_step=self.time_step(condition), state_bound=bound)
 

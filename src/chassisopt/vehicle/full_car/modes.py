@@ -12,7 +12,9 @@ of two independent ways:
 
 Both give ``K q = ω² M q`` with the diagonal mass; the body's x, y and yaw
 have no stiffness (the tyres' longitudinal and lateral forces are relaxed
-slip states, not springs) and come out as zero modes.
+slip states, not springs) and come out as zero modes. A hydro-bush enters with
+its storage stiffness at a given frequency (its rubber rate at rest);
+:func:`hydro_mode` finds a mode at the storage stiffness of its own frequency.
 :func:`roll_stiffness` is the static roll test of the same linearisation.
 :func:`seven_dof_frequencies` is the textbook 7-DOF vertical car (docs/physics.md §2.7).
 """
@@ -28,9 +30,9 @@ from ...errors import ConfigError
 from ..components import progressive_spring_stiffness
 from ..reference_car import BUSHINGS
 from .assembly import ANTI_ROLL_BAR, BUSHING, COORDINATES, N_Q, PIVOT, SUSPENSION, TYRE_Z
-from .equations import N_POS, FullCarRHS, RoadTable, static_residual, static_equilibrium
+from .equations import N_POS, N_STATES, FullCarRHS, RoadTable, relax_hydro_bushes, static_residual, static_equilibrium
 
-__all__ = ["FullCarModes", "linearised_modes", "roll_stiffness", "seven_dof_frequencies", "MODE_GROUPS"]
+__all__ = ["FullCarModes", "linearised_modes", "hydro_mode", "roll_stiffness", "seven_dof_frequencies", "MODE_GROUPS"]
 
 #: Coordinates held in the static roll test: the wheel centres' heights (the tyres are not part of the
 #: suspension's roll stiffness) and the body's x, y and yaw, which have no stiffness at all.
@@ -76,20 +78,34 @@ def _flat_rhs(model, X: np.ndarray) -> FullCarRHS:
     return FullCarRHS(model.car, model.assembly, d, RoadTable(h=1.0, values=flat, duration=1.0, speed=50 / 3.6))
 
 
-def _jacobian_stiffness(rhs: FullCarRHS, pos: np.ndarray, step: float = 1e-7) -> np.ndarray:
-    """-d(generalised force)/d(position) over all 24 positions, by forward differences: (n, 24, 24)."""
+def _jacobian_stiffness(rhs: FullCarRHS, pos: np.ndarray, step: float = 1e-7,
+                        frequency: np.ndarray | None = None) -> np.ndarray:
+    """-d(generalised force)/d(position) over all 24 positions, by forward differences: (n, 24, 24).
+
+    Without *frequency* the hydro-bushes' fluid branches relax (their rest); with it
+    (Hz, (n,)) their dampers are locked at rest and their rates are the storage stiffness
+    there.
+    """
     full = np.arange(N_POS)
     n = pos.shape[0]
+    locked = frequency is not None and rhs.hydro
+    base = relax_hydro_bushes(rhs, np.pad(pos, ((0, 0), (0, N_STATES - N_POS)))) if locked else None
+    k_h = rhs.k_h
+    if locked:
+        rhs.k_h = _hydro_storage(rhs, frequency)
 
     def residual(p: np.ndarray) -> np.ndarray:
-        return static_residual(rhs, p, full)
+        return static_residual(rhs, p, full, base=base, relax=not locked)
 
-    r0 = residual(pos)
-    K = np.empty((n, N_POS, N_POS))
-    for j in range(N_POS):
-        shifted = pos.copy()
-        shifted[:, j] += step
-        K[:, :, j] = -(residual(shifted) - r0) / step
+    try:
+        r0 = residual(pos)
+        K = np.empty((n, N_POS, N_POS))
+        for j in range(N_POS):
+            shifted = pos.copy()
+            shifted[:, j] += step
+            K[:, :, j] = -(residual(shifted) - r0) / step
+    finally:
+        rhs.k_h = k_h
     return K
 
 
@@ -119,17 +135,39 @@ def _condense(K: np.ndarray) -> np.ndarray:
     return Kqq - Kqp @ np.linalg.solve(Kpp, Kpq)
 
 
-def _stiffness(model, X: np.ndarray, method: str, where: str) -> np.ndarray:
+def _hydro_storage(rhs: FullCarRHS, frequency: np.ndarray) -> np.ndarray:
+    """Storage stiffness (N/m) the hydro-bushes' fluid branches add at *frequency* (Hz, (n,)): (2, n).
+
+    ``Re[k_h jωτ / (1 + jωτ)] = k_h (ωτ)² / (1 + (ωτ)²)``, zero without a hydro-bush.
+    """
+    if not rhs.hydro:
+        return np.zeros_like(rhs.k_h)
+    x2 = (2.0 * np.pi * np.asarray(frequency, dtype=float) * rhs.hydro_tau) ** 2
+    return rhs.k_h * (x2 / (1.0 + x2))
+
+
+def _stiffness(model, X: np.ndarray, method: str, where: str, frequency: np.ndarray | None = None) -> np.ndarray:
     """Stiffness (n, 24, 24) about each design's static equilibrium, by *method*.
 
-    Not symmetrised: the jacobian's arm-yaw rows are moment balances of the massless arms,
-    which the static condensation needs as they are.
+    *frequency* (Hz, scalar or (n,)): the hydro-bushes at their storage stiffness there
+    (default: at rest). Not symmetrised: the jacobian's arm-yaw rows are moment balances of
+    the massless arms, which the static condensation needs as they are.
     """
     if method not in ("jacobian", "assembled"):
         raise ConfigError(f"{where}: method must be 'jacobian' or 'assembled', got {method!r}")
     rhs = _flat_rhs(model, X)
     pos, _ = static_equilibrium(rhs)
-    return _jacobian_stiffness(rhs, pos) if method == "jacobian" else _assembled_stiffness(model, rhs, pos)
+    if frequency is not None:
+        frequency = np.broadcast_to(np.asarray(frequency, dtype=float), (rhs.n,))
+        if not np.all(np.isfinite(frequency) & (frequency >= 0)):
+            raise ConfigError(f"{where}: frequency must be finite and >= 0 Hz, got {frequency!r}")
+    if method == "jacobian":
+        return _jacobian_stiffness(rhs, pos, frequency=frequency)
+    K = _assembled_stiffness(model, rhs, pos)
+    if frequency is not None and rhs.hydro:
+        rows = model.assembly.B[rhs.hydro_elements]  # (2, 24)
+        K = K + np.einsum("ea,en,eb->nab", rows, _hydro_storage(rhs, frequency), rows)
+    return K
 
 
 def roll_stiffness(model, X: np.ndarray, *, method: str = "jacobian") -> np.ndarray:
@@ -165,7 +203,8 @@ def roll_stiffness(model, X: np.ndarray, *, method: str = "jacobian") -> np.ndar
                                         np.linalg.solve(K[:, free][:, :, free], k_fr[:, :, None])[:, :, 0])
 
 
-def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian") -> FullCarModes:
+def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian",
+                     frequency: float | np.ndarray | None = None) -> FullCarModes:
     """Undamped modes of the model linearised about each design's static equilibrium.
 
     Parameters
@@ -175,12 +214,15 @@ def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian") -> FullC
         Designs in the variables' units.
     method : {"jacobian", "assembled"}
         How the stiffness is obtained (see the module docstring).
+    frequency : float or ndarray of shape (n_designs,), Hz, optional
+        Where a hydro-bush's storage stiffness is taken (default: at rest, its rubber rate).
+        Without a hydro-bush it changes nothing.
 
     Returns
     -------
     FullCarModes
     """
-    Kc = _condense(_stiffness(model, X, method, "linearised_modes"))
+    Kc = _condense(_stiffness(model, X, method, "linearised_modes", frequency))
     Kc = 0.5 * (Kc + np.transpose(Kc, (0, 2, 1)))
     m = model.assembly.mass
     n = Kc.shape[0]
@@ -192,6 +234,51 @@ def linearised_modes(model, X: np.ndarray, *, method: str = "jacobian") -> FullC
         e = (vec**2) * m[:, None]
         energy[i] = (e / e.sum(axis=0)).T
     return FullCarModes(freq, energy)
+
+
+def hydro_mode(model, X: np.ndarray, group: str = "front_fore_aft", *, method: str = "jacobian",
+               tol: float = 1e-6, max_iter: int = 50) -> tuple[np.ndarray, np.ndarray]:
+    """The mode of *group* with the hydro-bushes at the storage stiffness of that mode's own frequency.
+
+    A fixed-point iteration ``f ← modes(hydro at f).of(group)`` from the mode at rest; the
+    storage stiffness rises with frequency, so ``f`` rises monotonically to its limit.
+    Without a hydro-bush it is :func:`linearised_modes`' mode.
+
+    Parameters
+    ----------
+    model : FullCarRide
+    X : ndarray of shape (n_designs, 36)
+    group : str
+        A key of :data:`MODE_GROUPS`.
+    method : {"jacobian", "assembled"}
+    tol : float, -
+        Relative change of the frequency at which a design stops.
+    max_iter : int
+
+    Returns
+    -------
+    frequency : ndarray of shape (n_designs,), Hz
+    loss_factor : ndarray of shape (n_designs,), -
+        The hydro-bush's own loss factor ``Im K* / Re K*`` at that frequency (rubber damping
+        aside); 0 without a hydro-bush.
+    """
+    if group not in MODE_GROUPS:
+        raise ConfigError(f"hydro_mode: group must be one of {sorted(MODE_GROUPS)}, got {group!r}")
+    f = linearised_modes(model, X, method=method).of(group)
+    rhs = _flat_rhs(model, X)
+    if not rhs.hydro:
+        return f, np.zeros_like(f)
+    for _ in range(max_iter):
+        new = linearised_modes(model, X, method=method, frequency=f).of(group)
+        done = np.abs(new - f) <= tol * f
+        f = new
+        if done.all():
+            break
+    x = 2.0 * np.pi * f * rhs.hydro_tau
+    k = rhs.k_b[rhs.hydro_rows[0]]
+    k_h = rhs.k_h[0]
+    loss = (k_h * x / (1.0 + x**2)) / (k + k_h * x**2 / (1.0 + x**2))
+    return f, loss
 
 
 def seven_dof_frequencies(*, sprung_mass: float, roll_inertia: float, pitch_inertia: float, cg_to_front_axle: float,
