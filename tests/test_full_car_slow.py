@@ -22,12 +22,11 @@ def sweep(model):
 
 
 #: The variables docs/full_car_sweep.md finds inert (< 1 % on every index): the exponents of the LCA front y
-#: bushing and of the subframe x mounts, the subframe z mounts' linear limits and exponents and the rear z
-#: mount's stiffness.
+#: bushing and of the rear subframe x mount, and the subframe z mounts (templates.BODY_SUSPENSION_AT_REFERENCE).
 DOCUMENTED_INERT = sorted(
-    [f"{b}_{w}" for b in ("subframe_front_mount_z", "subframe_rear_mount_z") for w in ("linear_limit", "exponent")]
-    + ["subframe_front_mount_x_exponent", "subframe_rear_mount_x_exponent", "subframe_rear_mount_z_stiffness",
-       "lca_front_bushing_y_exponent"])
+    [f"{b}_{w}" for b in ("subframe_front_mount_z", "subframe_rear_mount_z")
+     for w in ("stiffness", "linear_limit", "exponent")]
+    + ["subframe_rear_mount_x_exponent", "lca_front_bushing_y_exponent"])
 
 
 def test_sweep_matches_the_documented_table(sweep):

@@ -15,12 +15,12 @@ __all__ = ["study_template", "body_suspension_study", "BODY_SUSPENSION_AT_REFERE
 
 #: The body-suspension variables that screening finds inert, ride and J-turn alike; the shipped example leaves
 #: them out. They move no index by 1 % over their admissible ranges (docs/full_car_sweep.md,
-#: docs/handling_sweep.md): the exponents of the front lower-arm y bushing and of the subframe x mounts, and the
-#: subframe z mounts but the front one's stiffness. Over the example's ±30 % ranges ``chassisopt screen`` finds
-#: every one of the other 28 moving an index by 1 % or more (docs/full_car_changes.md).
+#: docs/handling_sweep.md): the exponents of the front lower-arm y bushing and of the rear subframe x mount, and
+#: the subframe z mounts. Over the example's ±30 % ranges ``chassisopt screen`` finds every one of the other 28
+#: moving an index by 1 % or more (docs/full_car_changes.md).
 BODY_SUSPENSION_AT_REFERENCE = (
     "lca_front_bushing_y_exponent",
-    "subframe_front_mount_x_exponent", "subframe_front_mount_z_linear_limit", "subframe_front_mount_z_exponent",
+    "subframe_front_mount_z_stiffness", "subframe_front_mount_z_linear_limit", "subframe_front_mount_z_exponent",
     "subframe_rear_mount_x_exponent",
     "subframe_rear_mount_z_stiffness", "subframe_rear_mount_z_linear_limit", "subframe_rear_mount_z_exponent",
 )
