@@ -441,6 +441,11 @@ def test_hydro_bush_carries_nothing_at_rest_and_relaxes_with_its_time_constant(m
         == (1000.0, 3000.0)
     r_prob = rubber.problem(rubber.space.reference, "cleat_30")
     assert not r_prob.rhs.hydro and np.all(r_prob.rhs(0.0, r_prob.y0)[:, HB] == 0.0)
+    # a rubber car's modes do not depend on the frequency a hydro-bush would be taken at
+    np.testing.assert_array_equal(linearised_modes(rubber, rubber.space.reference, frequency=18.0).frequency,
+                                  linearised_modes(rubber, rubber.space.reference).frequency)
+    with pytest.raises(ConfigError, match="frequency"):
+        linearised_modes(model, X, frequency=-1.0)
 
 
 # ------------------------------------------------------------------------------ events
