@@ -3,7 +3,7 @@
 A multi-output MLP is fitted on 512 runs of a smooth 36-variable test function
 with 12 outputs (10 objectives, 2 constrained); or, with ``--study``, the surrogates,
 objectives and constraints of a study whose search has run (the body-suspension example:
-28 variables, 39 kept objectives, 49 constraints). ``search`` evaluates the Sobol candidates in
+28 variables, 40 kept objectives, 49 constraints). ``search`` evaluates the Sobol candidates in
 chunks, applies the constraints and keeps the Pareto set in the streaming archive; with
 ``--optimise`` (the default), NSGA-III then runs from that front and the designs nearest
 the ideal point are refined (:func:`chassisopt.front.optimise_front`), as the search stage's

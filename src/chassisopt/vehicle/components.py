@@ -526,7 +526,5 @@ def hydro_bush_dynamic_stiffness(stiffness: ArrayLike, stiffening: ArrayLike, pe
     f = _as_float(where, "frequency", frequency)
     _require(where, "stiffness", k >= 0, ">= 0 N/m", k)
     _require(where, "frequency", f >= 0, ">= 0 Hz", f)
-    tau = hydro_bush_time_constant(stiffening, peak_frequency)
-    kappa = np.asarray(stiffening, dtype=float)
-    jwt = 1j * 2.0 * np.pi * f * tau
-    return k + (kappa - 1.0) * k * jwt / (1.0 + jwt)
+    hydro_bush_time_constant(stiffening, peak_frequency)  # checks stiffening and peak_frequency
+    return np.asarray(laws.hydro_bush_dynamic_stiffness(k, stiffening, peak_frequency, f))

@@ -62,6 +62,7 @@ __all__ = [
     "coulomb_force",
     "rubber_damping",
     "hydro_bush_time_constant",
+    "hydro_bush_dynamic_stiffness",
     "dynamic_stiffness_factor",
     "tyre_contact_force",
 ]
@@ -531,6 +532,27 @@ def hydro_bush_time_constant(kappa: FloatArray | float, f_peak: FloatArray | flo
     ndarray or float, s
     """
     return 1.0 / (2.0 * np.pi * f_peak * np.sqrt(kappa))
+
+
+def hydro_bush_dynamic_stiffness(k: FloatArray | float, kappa: FloatArray | float, f_peak: FloatArray | float,
+                                 f: FloatArray | float) -> np.ndarray:
+    """``K*(ω) = K + (κ - 1) K jωτ / (1 + jωτ)`` (N/m, complex) of the hydro-bush (docs/physics.md §1.1).
+
+    Parameters
+    ----------
+    k : ndarray or float, N/m
+        Static rate.
+    kappa, f_peak : ndarray or float
+        As in :func:`hydro_bush_time_constant`.
+    f : ndarray or float, Hz
+        Frequency.
+
+    Returns
+    -------
+    complex ndarray of the broadcast shape
+    """
+    jwt = 1j * 2.0 * np.pi * np.asarray(f, dtype=float) * hydro_bush_time_constant(kappa, f_peak)
+    return k + (np.asarray(kappa, dtype=float) - 1.0) * k * jwt / (1.0 + jwt)
 
 
 def dynamic_stiffness_factor(dynamic_factor: float, loss_factor: float) -> complex:

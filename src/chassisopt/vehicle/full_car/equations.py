@@ -262,11 +262,12 @@ class FullCarRHS:
         j = BUSHINGS.index("lca_rear_bushing_y")
         self.hydro_rows = np.array([j, j + len(BUSHINGS)])
         self.hydro_elements = self.hydro_rows + BUSHING.start
-        kappa = car.lca_rear_bushing_y_hydro_stiffening
+        self.B_hydro = self.B[self.hydro_elements]  # (2, 24): the hydro-bushes' deflections
+        kappa = self.hydro_kappa = car.lca_rear_bushing_y_hydro_stiffening
+        self.hydro_peak = car.lca_rear_bushing_y_hydro_peak_frequency
         self.hydro = kappa > 1.0
         self.k_h = (kappa - 1.0) * self.k_b[self.hydro_rows]
-        self.hydro_tau = (float(hydro_bush_time_constant(kappa, car.lca_rear_bushing_y_hydro_peak_frequency))
-                          if self.hydro else np.inf)
+        self.hydro_tau = float(hydro_bush_time_constant(kappa, self.hydro_peak)) if self.hydro else np.inf
         k_p = np.array([car.rear_arm_pivot_x_stiffness, car.rear_arm_pivot_z_stiffness] * 2)
         self.k_p = k_p[:, None]
         self.c_p = (car.bushing_loss_factor * k_p / omega_ref)[:, None]
@@ -452,7 +453,7 @@ def relax_hydro_bushes(rhs: FullCarRHS, y: np.ndarray) -> np.ndarray:
     The fluid branch of a hydro-bush at rest carries no force, so the car's statics
     see the rubber rate alone; returns ``y``.
     """
-    y[:, HB] = (rhs.B[rhs.hydro_elements] @ y[:, :N_POS].T).T
+    y[:, HB] = (rhs.B_hydro @ y[:, :N_POS].T).T
     return y
 
 

@@ -28,6 +28,7 @@ import scipy.linalg
 
 from ...errors import ConfigError
 from ..components import progressive_spring_stiffness
+from ..laws import hydro_bush_dynamic_stiffness
 from ..reference_car import BUSHINGS
 from .assembly import ANTI_ROLL_BAR, BUSHING, COORDINATES, N_Q, PIVOT, SUSPENSION, TYRE_Z
 from .equations import N_POS, N_STATES, FullCarRHS, RoadTable, relax_hydro_bushes, static_residual, static_equilibrium
@@ -138,12 +139,13 @@ def _condense(K: np.ndarray) -> np.ndarray:
 def _hydro_storage(rhs: FullCarRHS, frequency: np.ndarray) -> np.ndarray:
     """Storage stiffness (N/m) the hydro-bushes' fluid branches add at *frequency* (Hz, (n,)): (2, n).
 
-    ``Re[k_h jωτ / (1 + jωτ)] = k_h (ωτ)² / (1 + (ωτ)²)``, zero without a hydro-bush.
+    ``Re K*(ω) - K`` of :func:`~chassisopt.vehicle.laws.hydro_bush_dynamic_stiffness`, zero without a
+    hydro-bush.
     """
     if not rhs.hydro:
         return np.zeros_like(rhs.k_h)
-    x2 = (2.0 * np.pi * np.asarray(frequency, dtype=float) * rhs.hydro_tau) ** 2
-    return rhs.k_h * (x2 / (1.0 + x2))
+    k = rhs.k_b[rhs.hydro_rows]
+    return hydro_bush_dynamic_stiffness(k, rhs.hydro_kappa, rhs.hydro_peak, frequency).real - k
 
 
 def _stiffness(model, X: np.ndarray, method: str, where: str, frequency: np.ndarray | None = None) -> np.ndarray:
@@ -274,11 +276,8 @@ def hydro_mode(model, X: np.ndarray, group: str = "front_fore_aft", *, method: s
         f = new
         if done.all():
             break
-    x = 2.0 * np.pi * f * rhs.hydro_tau
-    k = rhs.k_b[rhs.hydro_rows[0]]
-    k_h = rhs.k_h[0]
-    loss = (k_h * x / (1.0 + x**2)) / (k + k_h * x**2 / (1.0 + x**2))
-    return f, loss
+    kd = hydro_bush_dynamic_stiffness(rhs.k_b[rhs.hydro_rows[0]], rhs.hydro_kappa, rhs.hydro_peak, f)
+    return f, kd.imag / kd.real
 
 
 def seven_dof_frequencies(*, sprung_mass: float, roll_inertia: float, pitch_inertia: float, cg_to_front_axle: float,
