@@ -14,6 +14,11 @@ infill
     front, NSGA-III on the predicted means with its designs run only near the
     verified front, a quarter of each batch minimising the balanced pick's
     achievement function) until B runs are spent.
+coverage
+    The rounds with ``batch="coverage"`` and no aimed designs, from the smallest
+    design of experiments the kriging takes (``2 (n_vars + 1)`` runs): each round
+    the designs that most lower the mean distance from the predicted front to the
+    verified front, for a verified front spread evenly over the whole front.
 one-shot
     The seed's procedure: B/2 Sobol training runs, B/8 validation runs, the
     reference design, the best of quadratic and kriging per index, 10^5
@@ -23,10 +28,11 @@ NSGA-II
 TPE, Optuna-NSGA-II
     Optuna's default multi-objective sampler and its NSGAIISampler.
 qLogNEHVI
-    BoTorch, where it is importable (it is never a dependency of the package).
+    BoTorch, where it is importable (it is never a dependency of the package): batches of
+    ``max(4, B/16)`` after the same DOE as ours, each chosen one design at a time.
 
     python benchmarks/bench_method.py [--budgets 64 128 256 512] [--problems zdt1 dtlz2 linear_quarter_car]
-        [--seeds 1 2 3] [--methods infill one-shot nsga2 tpe optuna-nsga2 qlognehvi]
+        [--seeds 1 2 3] [--methods infill coverage one-shot nsga2 tpe optuna-nsga2 qlognehvi]
 
 Linear algebra runs on one thread (set below before numpy loads): on a shared
 machine a multi-threaded BLAS slows the kriging fits by an order of magnitude.
@@ -54,7 +60,7 @@ from chassisopt.search import search
 from chassisopt.surrogates import compare_surrogates
 from chassisopt.verify import select_for_verification
 
-METHODS = ("infill", "one-shot", "nsga2", "tpe", "optuna-nsga2", "qlognehvi")
+METHODS = ("infill", "coverage", "one-shot", "nsga2", "tpe", "optuna-nsga2", "qlognehvi")
 
 
 def _evaluate(model):
@@ -65,18 +71,23 @@ def _evaluate(model):
     return evaluate
 
 
-def ours_infill(model, budget: int, seed: int) -> np.ndarray:
+def ours_infill(model, budget: int, seed: int, doe_share: float = 1 / 4, per_round: int | None = None,
+                **options) -> np.ndarray:
     d = len(model.space)
     names = model.index_names
-    n0 = max(2 * (d + 1), budget // 4)
+    n0 = max(2 * (d + 1), int(budget * doe_share))
     X0 = design_of_experiments(model.space, n0, rng=seed).train
     evaluate = _evaluate(model)
     Y0, ok0 = evaluate(X0)
     res = infill(evaluate, X0, Y0, ok0, kriging_fit(model.space), model.space, names,
-                 [Objective(n) for n in names], budget=budget - n0, per_round=max(4, budget // 16), stop=None,
-                 rng=seed)
+                 [Objective(n) for n in names], budget=budget - n0, per_round=per_round or max(4, budget // 16), stop=None,
+                 rng=seed, **options)
     assert res.state.n_runs == budget
     return res.state.Y[res.state.ok]
+
+
+def ours_coverage(model, budget: int, seed: int) -> np.ndarray:
+    return ours_infill(model, budget, seed, doe_share=0.0, batch="coverage", aim_share=0.0)
 
 
 def ours_one_shot(model, budget: int, seed: int) -> np.ndarray:
@@ -154,16 +165,19 @@ def qlognehvi(model, budget: int, seed: int) -> np.ndarray:
         fit_gpytorch_mll(ExactMarginalLogLikelihood(gp.likelihood, gp))
         ref = (-Y).min(dim=0).values - 0.1 * (Y.max(dim=0).values - Y.min(dim=0).values)
         acq = qLogNoisyExpectedHypervolumeImprovement(gp, ref_point=ref, X_baseline=U, prune_baseline=True)
-        cand, _ = optimize_acqf(acq, bounds=bounds, q=min(q, budget - len(U)), num_restarts=4, raw_samples=128)
+        # the batch greedily, one design at a time given the earlier ones, as BoTorch's multi-objective
+        # tutorial does: optimised jointly, its inclusion-exclusion runs over the 2^q - 1 subsets of the batch
+        cand, _ = optimize_acqf(acq, bounds=bounds, q=min(q, budget - len(U)), num_restarts=4, raw_samples=128,
+                                sequential=True, options={"batch_limit": 5, "maxiter": 200})
         U = torch.cat([U, cand])
         Y = torch.cat([Y, torch.tensor(model.evaluate_all(model.space.from_unit(cand.numpy())).Y)])
     return Y.numpy()
 
 
-RUNNERS = {"infill": ours_infill, "one-shot": ours_one_shot, "nsga2": nsga2,
+RUNNERS = {"infill": ours_infill, "coverage": ours_coverage, "one-shot": ours_one_shot, "nsga2": nsga2,
            "tpe": lambda m, b, s: _optuna(m, b, s, "tpe"),
            "optuna-nsga2": lambda m, b, s: _optuna(m, b, s, "nsga2"), "qlognehvi": qlognehvi}
-LABELS = {"infill": "ours (infill)", "one-shot": "ours (one-shot)", "nsga2": "pymoo NSGA-II",
+LABELS = {"infill": "ours (infill)", "coverage": "ours (coverage)", "one-shot": "ours (one-shot)", "nsga2": "pymoo NSGA-II",
           "tpe": "Optuna TPE", "optuna-nsga2": "Optuna NSGA-II", "qlognehvi": "BoTorch qLogNEHVI"}
 
 
@@ -198,7 +212,7 @@ def main() -> None:
     print(f"median over seeds {args.seeds}; HV = hypervolume / the exact front's (reference 1.1 on objectives "
           f"normalised by the exact front), IGD on the same normalised objectives, t = wall time per run")
     print(f"{'problem':<20s} {'budget':>6s} {'method':<18s} {'HV':>7s} {'IGD':>8s} {'t':>8s}"
-          + ("  HV of each seed" if len(args.seeds) > 1 else ""))
+          + ("  HV / IGD of each seed" if len(args.seeds) > 1 else ""))
     for name in args.problems:
         model = problem(name)
         true_front = exact_front(model)
@@ -216,7 +230,8 @@ def main() -> None:
                     igds.append(d)
                 print(f"{name:<20s} {budget:>6d} {LABELS[method]:<18s} {statistics.median(hvs):>7.4f} "
                       f"{statistics.median(igds):>8.5f} {statistics.median(secs):>7.1f}s"
-                      + ("  " + " ".join(f"{v:.4f}" for v in hvs) if len(hvs) > 1 else ""), flush=True)
+                      + ("  " + " ".join(f"{v:.4f}/{g:.5f}" for v, g in zip(hvs, igds)) if len(hvs) > 1 else ""),
+                      flush=True)
 
 
 if __name__ == "__main__":

@@ -335,3 +335,26 @@ def test_the_global_designs_stay_within_the_trust_radius_of_the_verified_front()
     assert farthest(1.0) > 0.3  # anywhere: the predicted front reaches beyond the runs
     with pytest.raises(ConfigError, match="trust_radius must be in"):
         infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4, trust_radius=0.0)
+
+
+def test_the_coverage_batch_fills_the_largest_gap_of_the_verified_front():
+    # the verified front: ZDT1's own, f2 = 1 - sqrt(f1), every 0.05 in f2 from 1 to 0.6 and at 0.025 and 0;
+    # one gap, between f1 = 0.16 and 0.9, about 0.9 long (the objectives span 0-1)
+    f1 = np.concatenate([np.linspace(0.0, 0.4, 9) ** 2, [0.95**2, 1.0]])
+    X_front = np.column_stack([f1, np.zeros((len(f1), 2))])
+    X0, _, _ = _initial()
+    X = np.vstack([X_front, X0])
+    Y, ok = evaluate(X)
+    state = start_infill(X, Y, ok, MODEL.space, NAMES, OBJECTIVES, rng=3)
+    for batch in ("coverage", "volume"):
+        result, _ = infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=3, aim_share=0.0,
+                                 batch=batch, trust_radius=1.0, **FAST)
+        added = result.Y_added[:, 0]
+        if batch == "coverage":
+            assert result.n_local == 0
+            # the three designs in the gap, none on another
+            assert ((added > 0.16) & (added < 0.9)).all() and np.diff(np.sort(added)).min() > 0.05, added
+        else:
+            assert result.n_local >= 1
+    with pytest.raises(ConfigError, match="batch must be 'volume' or 'coverage'"):
+        infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4, batch="spread")

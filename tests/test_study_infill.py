@@ -155,6 +155,23 @@ def test_the_decision_chooses_among_the_verified_and_the_rounds_exact_designs(fi
     assert chosen["indexes"] == {n: pytest.approx(v) for n, v in zip(outputs, Y[dec.chosen_row])}
 
 
+def test_a_finished_infill_stage_stays_valid_when_the_file_spells_out_the_defaults(finished, tmp_path):
+    import shutil
+
+    study, _ = finished
+    with study.store(readonly=True) as store:
+        stored = store.stage("infill")[1]["digest"]
+    for extra, same in (('batch = "volume"\naim_share = 0.25', True), ('batch = "coverage"', False),
+                        ("aim_share = 0.0", False)):
+        copy = tmp_path / f"copy{len(extra)}"
+        shutil.copytree(study.folder, copy)
+        toml = copy / "study.toml"
+        toml.write_text(toml.read_text().replace("per_round = 8\n", f"per_round = 8\n{extra}\n"))
+        again = Study.open(copy)
+        with again.store(readonly=True) as store:
+            assert (again.stage_digest(store, "infill") == stored) is same, extra
+
+
 def test_a_study_file_without_infill_keeps_the_one_shot_path(tmp_path):
     study = Study.open(_study(tmp_path, budget=0, method="sample"))
     study.run(until="search")
@@ -176,6 +193,8 @@ def test_bad_infill_keys_are_one_line_errors(tmp_path):
     for good, bad, field in (("budget = 16", "budget = -1", "infill.budget"),
                              ("per_round = 8", "per_round = 0", "infill.per_round"),
                              ("per_round = 8", "per_round = 8\ntrust_radius = 0", "infill.trust_radius"),
+                             ("per_round = 8", 'per_round = 8\nbatch = "cover"', "infill.batch"),
+                             ("per_round = 8", "per_round = 8\naim_share = 1.5", "infill.aim_share"),
                              ("budget = 16", "budgte = 3", "infill.budgte")):
         text = STUDY.format(variables=VARIABLES, budget=16, method="optimise").replace(good, bad)
         write_study(tmp_path, text)

@@ -53,6 +53,17 @@ __all__ = [
 class _Strict(BaseModel):
     # strict: "18" is not a number and true is not 1; an integer is still a valid float
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True, strict=True)
+    #: keys added after stores were written, whose default is what those stores computed: at their
+    #: default they are left out of a stage's digest, so that a stored stage stays valid
+    _added_keys: typing.ClassVar[tuple[str, ...]] = ()
+
+    def digest_dump(self) -> dict:
+        """The section as a stage's digest sees it (:attr:`_added_keys` at their default left out)."""
+        out = self.model_dump()
+        for key in self._added_keys:
+            if getattr(self, key) == type(self).model_fields[key].default:
+                out.pop(key)
+        return out
 
 
 Identifier = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$", min_length=1, max_length=100)]
@@ -344,7 +355,14 @@ class InfillSpec(_Strict):
     trust_radius: float = Field(0.1, gt=0.0, le=1.0, description="how far (share of each variable's range) a "
                                 "design of the global search may lie from the nearest verified front design "
                                 "and still be run (1: anywhere)")
+    batch: Literal["volume", "coverage"] = Field("volume", description="volume: local steps and the designs "
+                                                 "adding the most hypervolume; coverage: the designs filling "
+                                                 "the largest gaps between the predicted and the verified front")
+    aim_share: float = Field(0.25, ge=0.0, le=1.0, description="share of each round's designs aimed at where "
+                             "the [decide] pick would land (0: none)")
     stop: InfillStopSpec = Field(default_factory=InfillStopSpec)
+
+    _added_keys = ("batch", "aim_share")
 
 
 class RobustSpec(_Strict):

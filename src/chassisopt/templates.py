@@ -198,6 +198,9 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "# generations = 100      # NSGA-III generations per round",
         "# constraint_margin = 0.0 # share of each index threshold the local steps and aimed designs keep inside it",
         "# trust_radius = 0.1     # share of each variable's range a global design may lie from the verified front",
+        "# batch = \"volume\"       # volume: the designs adding the most hypervolume; coverage: those filling the "
+        "front's largest gaps",
+        "# aim_share = 0.25       # share of each round's designs aimed at where the [decide] pick lands",
         "",
         "[infill.stop]",
         "hypervolume_gain = 0.005 # stop when the verified front's hypervolume grows by less than this share in a "

@@ -35,7 +35,14 @@ the predicted and verified fronts agree (:class:`StopCriterion`):
    when nothing adds any), never closer
    than ``min_spacing`` on the unit cube to a design already run. The split of
    the rest of the batch between local steps and global search follows each source's
-   recent hypervolume gain per design (between a quarter and three quarters);
+   recent hypervolume gain per design (between a quarter and three quarters).
+
+   With ``batch="coverage"`` there are no local steps, and the global designs are
+   chosen instead to fill the largest gaps of the verified front: greedily, each the
+   design that most lowers the mean distance from the predicted front (the
+   Pareto-optimal Sobol candidates, joined by the optimiser's front where few of
+   them lie ahead of the verified front) to the nearest verified or chosen design.
+
 6. run the batch exactly, add it, and measure the round: hypervolume of the
    verified front and the verification error of the batch (what the round's
    surrogates predicted for the designs it ran, against the exact values);

@@ -105,8 +105,16 @@ def _trusted(U: np.ndarray, front_U: np.ndarray, radius: float, at_least: int) -
 
 
 def _choose(pool_U: np.ndarray, pool_N: np.ndarray, first: list[int], front_N: np.ndarray, run_U: np.ndarray,
-            n: int, min_spacing: float) -> list[int]:
-    """Greedy batch: the most hypervolume added to the verified front and the batch, with design spacing."""
+            n: int, min_spacing: float, cover_N: np.ndarray | None = None) -> list[int]:
+    """Greedy batch with design spacing: *first*, then the designs that add the most to the verified front.
+
+    Without *cover_N*, "the most" is the hypervolume added to the verified front and
+    the batch. With *cover_N* (points of the predicted front), it is the fall in the
+    mean distance from the points of the front that *cover_N* and the verified front
+    make together (their non-dominated set) to the nearest of the verified front and
+    the batch: an IGD against that front, with the objectives scaled by its ranges.
+    The batch fills the front's largest gaps.
+    """
     M = pool_N.shape[1]
     chosen: list[int] = []
     placed_U = [run_U]
@@ -116,12 +124,39 @@ def _choose(pool_U: np.ndarray, pool_N: np.ndarray, first: list[int], front_N: n
         U = np.vstack(placed_U)
         return bool(np.min(np.linalg.norm(U - pool_U[i], axis=1)) >= min_spacing) if len(U) else True
 
+    def place(i: int) -> None:
+        chosen.append(i)
+        placed_U.append(pool_U[i][None])
+        placed_N.append(pool_N[i][None])
+
     for i in first:
         if len(chosen) < n and spaced(i):
-            chosen.append(i)
-            placed_U.append(pool_U[i][None])
-            placed_N.append(pool_N[i][None])
+            place(i)
     candidates = np.array([i for i in range(len(pool_U)) if i not in chosen], dtype=int)
+    if cover_N is not None and len(cover_N):
+        from scipy.spatial.distance import cdist
+
+        from ..pareto import nondominated
+
+        # the front to cover: the predicted and the verified front, the predicted points behind it left out
+        R = np.vstack([cover_N, front_N])
+        R = R[nondominated(R)]
+        lo, hi = R.min(axis=0), R.max(axis=0)
+        scale = np.where(hi > lo, hi - lo, 1.0)
+        R = (R - lo) / scale
+        D = cdist(R, (pool_N - lo) / scale)  # (reference point, pool design)
+        current = np.vstack(placed_N)
+        gap = cdist(R, (current - lo) / scale).min(axis=1) if len(current) else np.full(len(R), np.inf)
+        while len(chosen) < n and candidates.size:
+            candidates = candidates[np.array([spaced(i) for i in candidates], bool)]
+            if not candidates.size:
+                break
+            t = int(np.argmin(np.minimum(gap[:, None], D[:, candidates]).mean(axis=0)))
+            i = int(candidates[t])
+            place(i)
+            gap = np.minimum(gap, D[:, i])
+            candidates = np.delete(candidates, t)
+        return chosen
     while len(chosen) < n and candidates.size:
         current = np.vstack(placed_N)
         ok = np.array([spaced(i) for i in candidates], bool)
@@ -142,10 +177,7 @@ def _choose(pool_U: np.ndarray, pool_N: np.ndarray, first: list[int], front_N: n
             score = np.min(np.linalg.norm(pool_N[candidates][:, None, :] - current[None, :, :], axis=2), axis=1) \
                 if len(current) else np.ones(candidates.size)
         t = int(np.argmax(score))
-        i = int(candidates[t])
-        chosen.append(i)
-        placed_U.append(pool_U[i][None])
-        placed_N.append(pool_N[i][None])
+        place(int(candidates[t]))
         candidates = np.delete(candidates, t)
     return chosen
 

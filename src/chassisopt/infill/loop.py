@@ -12,6 +12,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..objectives import Constraint, Objective, orient
 from ..optimise import optimise
+from ..pareto import nondominated
 from ..search import InfeasibleError, search
 from ..space import DesignSpace
 from ..verify import select_for_verification
@@ -21,6 +22,10 @@ from .state import (_POOL_PER_DESIGN, Aim, EvaluateFunction, FitFunction, Infill
                     front_scores, start_infill, verified_front)
 
 
+#: points of the predicted front the coverage choice measures its distances from
+_COVER_POINTS = 4096
+
+
 def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunction, space: DesignSpace,
                  index_names: Sequence[str], objectives: Sequence[Objective],
                  constraints: Sequence[Constraint] = (), *, per_round: int,
@@ -28,8 +33,8 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                  n_generations: int = 100, pop_size: int | None = None, min_spacing: float = 1e-3,
                  local_radius: float = 0.1, aim: Aim | Sequence[Aim] | None = None, aim_share: float = 0.25,
                  aim_radius: float = 0.25, stall_tolerance: float | None = 0.0025,
-                 weights: np.ndarray | None = None, constraint_margin: float = 0.0, trust_radius: float = 0.1
-                 ) -> tuple[RoundResult, InfillState]:
+                 weights: np.ndarray | None = None, constraint_margin: float = 0.0, trust_radius: float = 0.1,
+                 batch: str = "volume") -> tuple[RoundResult, InfillState]:
     """One infill round: fit, search, pick *per_round* designs, run them, measure.
 
     Parameters
@@ -76,6 +81,14 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
         errors: on DTLZ2 without it half of each batch landed at a distance g of 0.1-0.8
         from the front. If fewer than *per_round* designs lie within it, the nearest
         *per_round* enter.
+    batch : {"volume", "coverage"}, keyword-only
+        How the batch is chosen. ``"volume"`` (the default): local steps from the
+        verified front, then the global designs that add the most hypervolume.
+        ``"coverage"``: no local steps; the global designs that most lower the mean
+        distance from the predicted front (the Pareto-optimal Sobol candidates, which
+        sample it as uniformly as they sample the design space) to the verified front,
+        so that the verified front covers the predicted front evenly.
+        ``benchmarks/bench_method.py`` (method ``coverage``) measures both.
     aim : Aim or sequence of Aim, optional, keyword-only
         The decision's own criterion (default: the achievement toward the initial
         front's ideal point with its ranges as scales, the balanced pick of
@@ -112,6 +125,8 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
             raise ConfigError(f"{where}: {name} must be in (0, 1] (unit cube), got {value!r}")
     if not (np.isfinite(aim_share) and 0 <= aim_share <= 1):
         raise ConfigError(f"{where}: aim_share must be in [0, 1] (share of the batch), got {aim_share!r}")
+    if batch not in ("volume", "coverage"):
+        raise ConfigError(f"{where}: batch must be 'volume' or 'coverage', got {batch!r}")
     if not (np.isfinite(constraint_margin) and 0 <= constraint_margin < 1):
         raise ConfigError(f"{where}: constraint_margin must be in [0, 1) (share of each threshold), "
                           f"got {constraint_margin!r}")
@@ -133,17 +148,19 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     t_search = time.perf_counter()
     rows = verified_front(state.X, state.Y, state.ok, space, index_names, objectives, constraints)
     n_aim = min(max(round(aim_share * per_round), 1), per_round - 1) if per_round >= 2 and aim_share > 0 else 0
-    n_local = _local_share(state.source_gain, per_round - n_aim) if per_round - n_aim >= 2 else 0
+    n_local = _local_share(state.source_gain, per_round - n_aim) \
+        if per_round - n_aim >= 2 and batch == "volume" else 0
     inner = _inside(constraints, index_names, constraint_margin)
     local_X = _local_steps(mean, space, index_names, objectives, inner, state, rows, n_local,
                            local_radius, direction_seed)
     try:
         # a SurrogateSet predicts its outputs group by group, dropping candidates as constraints fail
         staged = getattr(predictor, "output_stages", None)
-        seeds = search(predictor.predict if staged else mean, space, index_names, objectives, constraints,
-                       n=int(n_candidates), rng=search_seed, stages=staged() if staged else None).X
+        candidates = search(predictor.predict if staged else mean, space, index_names, objectives, constraints,
+                            n=int(n_candidates), rng=search_seed, stages=staged() if staged else None)
+        seeds, seeds_F = candidates.X, candidates.F
     except InfeasibleError:
-        seeds = None
+        seeds, seeds_F = None, np.empty((0, len(objectives)))
     stall = {"stall_tolerance": stall_tolerance, "stall_generations": max(10, int(n_generations) // 5)}
     predicted = optimise(mean, space, index_names, objectives, constraints, seeds=seeds, pop_size=pop_size,
                          n_generations=n_generations, rng=mean_seed, **stall)
@@ -179,16 +196,25 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     pool_F = np.vstack([orient(mean(pool_X[:n_mean]), index_names, objectives), pools_F_hopeful])
     pool_N = (pool_F - state.lower) / to_norm
     n_first = len(first)
-    if len(pool_X) - n_first > _POOL_PER_DESIGN * per_round:
+    # the coverage choice scores a design by a distance, cheaply: it may choose among more
+    per_design = _POOL_PER_DESIGN * (8 if batch == "coverage" else 1)
+    if len(pool_X) - n_first > per_design * per_round:
         # a spread subset keeps the greedy choice cheap (each step scores every candidate)
-        keep = select_for_verification(pool_N[n_first:], _POOL_PER_DESIGN * per_round) + n_first
+        keep = select_for_verification(pool_N[n_first:], per_design * per_round) + n_first
         keep = np.concatenate([np.arange(n_first), keep])
         pool_X, pool_N = pool_X[keep], pool_N[keep]
     front_N = (orient(state.Y[rows], index_names, objectives) - state.lower) / to_norm
     # the choice scores volume up to 1.1 times what the pool and the front reach, so that their extremes count
     reach = np.maximum(np.vstack([pool_N, front_N]).max(axis=0), 1.0)
+    cover_N = None
+    if batch == "coverage":
+        cover_F = _front_sample(seeds_F, predicted.F if feasible_front else np.empty((0, len(objectives))),
+                                orient(state.Y[rows], index_names, objectives), pool_F)
+        if len(cover_F) > _COVER_POINTS:
+            cover_F = cover_F[np.sort(gen.choice(len(cover_F), _COVER_POINTS, replace=False))]
+        cover_N = (cover_F - state.lower) / to_norm / reach
     chosen = _choose(space.to_unit(pool_X), pool_N / reach, first, front_N / reach, space.to_unit(state.X),
-                     per_round, float(min_spacing))
+                     per_round, float(min_spacing), cover_N)
     is_local = np.array([i < len(local_X) for i in chosen], dtype=bool)
     X_new = pool_X[chosen]
     if len(X_new) < per_round:  # the pool ran out of spaced designs: fill with Sobol designs
@@ -241,6 +267,26 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     new_state = replace(state, X=X_all, Y=Y_all, ok=ok_all, rounds_done=state.rounds_done + 1, hypervolume=hv,
                         warm=warm, source_gain=source_gain)
     return result, new_state
+
+
+def _front_sample(candidates_F: np.ndarray, optimised_F: np.ndarray, verified_F: np.ndarray,
+                  fallback_F: np.ndarray) -> np.ndarray:
+    """The predicted front the coverage choice covers, as oriented objectives.
+
+    The Pareto-optimal Sobol candidates sample it as evenly as they sample the design
+    space; where the verified front leaves fewer of them than the optimiser's front has
+    designs (a front on the box's boundary, which no candidate reaches), the
+    optimiser's front joins them. Points behind the verified front are left out.
+    """
+    def ahead(F: np.ndarray) -> np.ndarray:
+        both = np.vstack([F, verified_F])
+        return F[nondominated(both)[: len(F)]]
+
+    sample = ahead(candidates_F) if len(candidates_F) else candidates_F
+    if len(sample) < len(optimised_F):
+        joined = np.vstack([candidates_F, optimised_F])
+        sample = ahead(joined[nondominated(joined)])
+    return sample if len(sample) else fallback_F
 
 
 def _inside(constraints: Sequence[Constraint], index_names: Sequence[str], margin: float) -> tuple[Constraint, ...]:

@@ -270,7 +270,8 @@ def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
                                          stop=stop, kappa=spec.kappa, n_candidates=spec.candidates,
                                          n_generations=spec.generations, aim=aim,
                                          constraint_margin=spec.constraint_margin,
-                                         trust_radius=spec.trust_radius)
+                                         trust_radius=spec.trust_radius, batch=spec.batch,
+                                         aim_share=spec.aim_share)
             _save_state(folder, state, result, digest)
             rounds.append(_round_info(result))
             progress.update(state.n_runs - state.n_initial, rounds=len(rounds))

@@ -389,7 +389,7 @@ def stage_digest(study: "Study", store: Store, name: str) -> str:
     before = previous[1].get("output", previous[1].get("digest", "")) \
         if previous and STAGES[i - 1] not in ("doe", "simulate") else study.digest()
     sections = {sec: getattr(study.spec, sec) for sec in stage(name).sections}
-    dumped = {k: (v.model_dump() if hasattr(v, "model_dump") else {n: e.model_dump() for n, e in v.items()})
+    dumped = {k: (v.digest_dump() if hasattr(v, "digest_dump") else {n: e.model_dump() for n, e in v.items()})
               for k, v in sections.items()}
     if name == "reduce":
         # the objectives actually used (senses may come from the model, not the study file)
