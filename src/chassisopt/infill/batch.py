@@ -6,10 +6,12 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
 from ..errors import ConfigError
 from ..objectives import Constraint, Objective, orient
 from ..optimise import achievement, reference_directions, refine
+from ..pareto import nondominated
 from ..space import DesignSpace
 from .state import (_EXACT_HV_MAX_OBJECTIVES, _REFERENCE, Aim, FitFunction, InfillState,
                     _normalised_hypervolume)
@@ -134,10 +136,6 @@ def _choose(pool_U: np.ndarray, pool_N: np.ndarray, first: list[int], front_N: n
             place(i)
     candidates = np.array([i for i in range(len(pool_U)) if i not in chosen], dtype=int)
     if cover_N is not None and len(cover_N):
-        from scipy.spatial.distance import cdist
-
-        from ..pareto import nondominated
-
         # the front to cover: the predicted and the verified front, the predicted points behind it left out
         R = np.vstack([cover_N, front_N])
         R = R[nondominated(R)]
