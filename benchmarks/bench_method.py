@@ -80,8 +80,8 @@ def ours_infill(model, budget: int, seed: int, doe_share: float = 1 / 4, per_rou
     evaluate = _evaluate(model)
     Y0, ok0 = evaluate(X0)
     res = infill(evaluate, X0, Y0, ok0, kriging_fit(model.space), model.space, names,
-                 [Objective(n) for n in names], budget=budget - n0, per_round=per_round or max(4, budget // 16), stop=None,
-                 rng=seed, **options)
+                 [Objective(n) for n in names], budget=budget - n0, per_round=per_round or max(4, budget // 16),
+                 stop=None, rng=seed, **options)
     assert res.state.n_runs == budget
     return res.state.Y[res.state.ok]
 
@@ -177,8 +177,8 @@ def qlognehvi(model, budget: int, seed: int) -> np.ndarray:
 RUNNERS = {"infill": ours_infill, "coverage": ours_coverage, "one-shot": ours_one_shot, "nsga2": nsga2,
            "tpe": lambda m, b, s: _optuna(m, b, s, "tpe"),
            "optuna-nsga2": lambda m, b, s: _optuna(m, b, s, "nsga2"), "qlognehvi": qlognehvi}
-LABELS = {"infill": "ours (infill)", "coverage": "ours (coverage)", "one-shot": "ours (one-shot)", "nsga2": "pymoo NSGA-II",
-          "tpe": "Optuna TPE", "optuna-nsga2": "Optuna NSGA-II", "qlognehvi": "BoTorch qLogNEHVI"}
+LABELS = {"infill": "ours (infill)", "coverage": "ours (coverage)", "one-shot": "ours (one-shot)",
+          "nsga2": "pymoo NSGA-II", "tpe": "Optuna TPE", "optuna-nsga2": "Optuna NSGA-II", "qlognehvi": "BoTorch qLogNEHVI"}
 
 
 def exact_front(model) -> np.ndarray:

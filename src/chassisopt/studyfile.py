@@ -362,7 +362,7 @@ class InfillSpec(_Strict):
                              "the [decide] pick would land (0: none)")
     stop: InfillStopSpec = Field(default_factory=InfillStopSpec)
 
-    _added_keys = ("batch", "aim_share")
+    _added_keys: typing.ClassVar[tuple[str, ...]] = ("batch", "aim_share")
 
 
 class RobustSpec(_Strict):
