@@ -19,6 +19,10 @@ coverage
     design of experiments the kriging takes (``2 (n_vars + 1)`` runs): each round
     the designs that most lower the mean distance from the predicted front to the
     verified front, for a verified front spread evenly over the whole front.
+coverage-exact
+    The same rounds with the exact model in place of the kriging: what the choice
+    itself reaches when the predicted front is the exact one, so that the gap
+    between ``coverage`` and ``coverage-exact`` is what the surrogate costs.
 one-shot
     The seed's procedure: B/2 Sobol training runs, B/8 validation runs, the
     reference design, the best of quadratic and kriging per index, 10^5
@@ -32,7 +36,7 @@ qLogNEHVI
     ``max(4, B/16)`` after the same DOE as ours, each chosen one design at a time.
 
     python benchmarks/bench_method.py [--budgets 64 128 256 512] [--problems zdt1 dtlz2 linear_quarter_car]
-        [--seeds 1 2 3] [--methods infill coverage one-shot nsga2 tpe optuna-nsga2 qlognehvi]
+        [--seeds 1 2 3] [--methods infill coverage coverage-exact one-shot nsga2 tpe optuna-nsga2 qlognehvi]
 
 Linear algebra runs on one thread (set below before numpy loads): on a shared
 machine a multi-threaded BLAS slows the kriging fits by an order of magnitude.
@@ -60,7 +64,7 @@ from chassisopt.search import search
 from chassisopt.surrogates import compare_surrogates
 from chassisopt.verify import select_for_verification
 
-METHODS = ("infill", "coverage", "one-shot", "nsga2", "tpe", "optuna-nsga2", "qlognehvi")
+METHODS = ("infill", "coverage", "coverage-exact", "one-shot", "nsga2", "tpe", "optuna-nsga2", "qlognehvi")
 
 
 def _evaluate(model):
@@ -72,14 +76,14 @@ def _evaluate(model):
 
 
 def ours_infill(model, budget: int, seed: int, doe_share: float = 1 / 4, per_round: int | None = None,
-                **options) -> np.ndarray:
+                fit=None, **options) -> np.ndarray:
     d = len(model.space)
     names = model.index_names
     n0 = max(2 * (d + 1), int(budget * doe_share))
     X0 = design_of_experiments(model.space, n0, rng=seed).train
     evaluate = _evaluate(model)
     Y0, ok0 = evaluate(X0)
-    res = infill(evaluate, X0, Y0, ok0, kriging_fit(model.space), model.space, names,
+    res = infill(evaluate, X0, Y0, ok0, fit or kriging_fit(model.space), model.space, names,
                  [Objective(n) for n in names], budget=budget - n0, per_round=per_round or max(4, budget // 16),
                  stop=None, rng=seed, **options)
     assert res.state.n_runs == budget
@@ -88,6 +92,23 @@ def ours_infill(model, budget: int, seed: int, doe_share: float = 1 / 4, per_rou
 
 def ours_coverage(model, budget: int, seed: int) -> np.ndarray:
     return ours_infill(model, budget, seed, doe_share=0.0, batch="coverage", aim_share=0.0)
+
+
+class _ExactPredictor:
+    """The model itself as the rounds' predictor: no standard deviation, no fitting."""
+
+    def __init__(self, model) -> None:
+        self.model = model
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        return self.model.evaluate_all(X).Y
+
+
+def ours_coverage_exact(model, budget: int, seed: int) -> np.ndarray:
+    def fit(X, Y, warm):
+        return _ExactPredictor(model), {}
+
+    return ours_infill(model, budget, seed, doe_share=0.0, fit=fit, batch="coverage", aim_share=0.0)
 
 
 def ours_one_shot(model, budget: int, seed: int) -> np.ndarray:
@@ -174,10 +195,12 @@ def qlognehvi(model, budget: int, seed: int) -> np.ndarray:
     return Y.numpy()
 
 
-RUNNERS = {"infill": ours_infill, "coverage": ours_coverage, "one-shot": ours_one_shot, "nsga2": nsga2,
+RUNNERS = {"infill": ours_infill, "coverage": ours_coverage, "coverage-exact": ours_coverage_exact,
+           "one-shot": ours_one_shot, "nsga2": nsga2,
            "tpe": lambda m, b, s: _optuna(m, b, s, "tpe"),
            "optuna-nsga2": lambda m, b, s: _optuna(m, b, s, "nsga2"), "qlognehvi": qlognehvi}
-LABELS = {"infill": "ours (infill)", "coverage": "ours (coverage)", "one-shot": "ours (one-shot)",
+LABELS = {"infill": "ours (infill)", "coverage": "ours (coverage)", "coverage-exact": "ours (cov., exact)",
+          "one-shot": "ours (one-shot)",
           "nsga2": "pymoo NSGA-II", "tpe": "Optuna TPE", "optuna-nsga2": "Optuna NSGA-II", "qlognehvi": "BoTorch qLogNEHVI"}
 
 

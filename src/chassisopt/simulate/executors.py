@@ -422,6 +422,9 @@ class DaskExecutor(Executor):
         return _DaskSession(model, timeout, self)
 
 
+_DASK_RESUBMITS = 3  # a batch whose future the cluster cancels runs again this many times before it is a failure
+
+
 class _DaskSession(Session):
     def __init__(self, model: Model, timeout: float | None, executor: DaskExecutor) -> None:
         super().__init__(model, timeout)
@@ -450,6 +453,7 @@ class _DaskSession(Session):
         from dask.distributed import wait
 
         running: dict = {}
+        cancelled: dict[int, int] = {}  # times each batch's future was cancelled by the cluster
         while self._queue or running:
             while self._queue and len(running) < self._n:
                 batch = self._queue.popleft()
@@ -461,11 +465,20 @@ class _DaskSession(Session):
                 done, _ = wait(list(running), timeout=wait_for, return_when="FIRST_COMPLETED")
             except TimeoutError:
                 done = set()
+            except Exception:  # the scheduler cancelled a future (it lost its worker and forgot the task)
+                done = {fut for fut in running if fut.done()}
+                if not done:
+                    raise
             now = time.perf_counter()
             for fut in list(running):
                 batch, started = running[fut]
                 if fut in done:
                     del running[fut]
+                    if fut.cancelled() and cancelled.get(id(batch), 0) < _DASK_RESUBMITS:
+                        # not the model's failure: the batch runs again on the workers that are left
+                        cancelled[id(batch)] = cancelled.get(id(batch), 0) + 1
+                        self._queue.appendleft(batch)
+                        continue
                     try:
                         outcome = fut.result()
                     except Exception as exc:  # a lost worker or a serialisation error: data, not a crash
