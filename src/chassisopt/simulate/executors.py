@@ -403,7 +403,9 @@ class DaskExecutor(Executor):
     -----
     Dask cannot stop a running task: a batch past its time limit is recorded as
     timed out and abandoned, but its thread runs on until the model returns.
-    Use the process executor for models that may hang.
+    Use the process executor for models that may hang. A batch whose future the
+    cluster cancels (a worker lost in the middle of it) is submitted again, up to
+    3 times, and is a failed batch after that.
     """
 
     name = "dask"
