@@ -404,8 +404,9 @@ class DaskExecutor(Executor):
     Dask cannot stop a running task: a batch past its time limit is recorded as
     timed out and abandoned, but its thread runs on until the model returns.
     Use the process executor for models that may hang. A batch whose future the
-    cluster cancels (a worker lost in the middle of it) is submitted again, up to
-    3 times, and is a failed batch after that.
+    cluster cancels (a lost worker held the only copy of the scattered model) is
+    submitted again on the model scattered anew, up to 3 times, and is a failed
+    batch after that.
     """
 
     name = "dask"
@@ -472,6 +473,9 @@ class _DaskSession(Session):
                 if not done:
                     raise
             now = time.perf_counter()
+            if any(fut.cancelled() for fut in done):
+                # the scattered model may have been lost with its worker: every task on it is cancelled
+                self._model = self._client.scatter(self.model, broadcast=True)
             for fut in list(running):
                 batch, started = running[fut]
                 if fut in done:
