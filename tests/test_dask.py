@@ -98,3 +98,35 @@ def test_a_study_on_a_separately_started_cluster_survives_a_lost_worker(study_di
     np.testing.assert_array_equal(got[3], expected[3])  # the same values, bit for bit
     assert got[4] == expected[4] and set(got[4]) == {"ok"}  # every row ok: the lost batches ran again
     assert _lines(computed) >= total
+
+
+def test_batches_run_again_when_the_worker_holding_the_only_copy_of_the_model_is_lost():
+    """The scheduler cancels every batch on scattered data it lost; the session scatters the model anew."""
+    from dask.distributed import LocalCluster
+
+    from chassisopt.problems import problem
+    from chassisopt.simulate.executors import Batch, BatchFailure
+
+    model = problem("linear_quarter_car")
+    X = model.space.from_unit(np.random.default_rng(0).random((40, 2)))
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        session = DaskExecutor(cluster.scheduler_address).session(model)
+        try:
+            client = session._client
+            holder = sorted(client.nthreads())[0]
+            # the only copy of the model on one worker, as a broadcast scatter can leave it
+            session._model = client.scatter(model, workers=[holder], broadcast=False, hash=False)
+            for i in range(20):
+                session.submit(Batch(model.conditions[0].name, X[2 * i: 2 * i + 2], [f"d{2 * i}", f"d{2 * i + 1}"]))
+            outcomes = []
+            for result in session.as_completed():
+                outcomes.append(result.outcome)
+                if len(outcomes) == 3:
+                    os.kill(client.run(os.getpid, workers=[holder])[holder], signal.SIGKILL)
+        finally:
+            session.close()
+    assert len(outcomes) == 20
+    assert not [o.message for o in outcomes if isinstance(o, BatchFailure)]
+    got = np.vstack([o.Y for o in outcomes])
+    assert np.isfinite(got).all()

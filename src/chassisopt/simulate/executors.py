@@ -461,8 +461,8 @@ class _DaskSession(Session):
             while self._queue and len(running) < self._n:
                 batch = self._queue.popleft()
                 fut = self._client.submit(evaluate_batch, self._model, batch.X, batch.condition, pure=False)
-                running[fut] = (batch, time.perf_counter())
-            deadline = min(s for _, s in running.values()) + self.timeout if self.timeout else None
+                running[fut] = (batch, time.perf_counter(), self._model)
+            deadline = min(s for _, s, _ in running.values()) + self.timeout if self.timeout else None
             wait_for = None if deadline is None else max(0.0, deadline - time.perf_counter())
             try:
                 done, _ = wait(list(running), timeout=wait_for, return_when="FIRST_COMPLETED")
@@ -473,11 +473,11 @@ class _DaskSession(Session):
                 if not done:
                     raise
             now = time.perf_counter()
-            if any(fut.cancelled() for fut in done):
+            if any(fut.cancelled() and running[fut][2] is self._model for fut in done):
                 # the scattered model may have been lost with its worker: every task on it is cancelled
-                self._model = self._client.scatter(self.model, broadcast=True)
+                self._model = self._client.scatter(self.model, broadcast=True, hash=False)
             for fut in list(running):
-                batch, started = running[fut]
+                batch, started, _ = running[fut]
                 if fut in done:
                     del running[fut]
                     if fut.cancelled() and cancelled.get(id(batch), 0) < _DASK_RESUBMITS:
