@@ -453,6 +453,8 @@ class _DaskSession(Session):
         self._model = self._client.scatter(model, broadcast=True)
 
     def as_completed(self) -> Iterator[Result]:
+        from concurrent.futures import CancelledError
+
         from dask.distributed import wait
 
         running: dict = {}
@@ -468,7 +470,7 @@ class _DaskSession(Session):
                 done, _ = wait(list(running), timeout=wait_for, return_when="FIRST_COMPLETED")
             except TimeoutError:
                 done = set()
-            except Exception:  # the scheduler cancelled a future (it lost its worker and forgot the task)
+            except CancelledError:  # the scheduler cancelled a future (it lost the data the task needs)
                 done = {fut for fut in running if fut.done()}
                 if not done:
                     raise
