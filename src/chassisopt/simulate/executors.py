@@ -404,9 +404,10 @@ class DaskExecutor(Executor):
     Dask cannot stop a running task: a batch past its time limit is recorded as
     timed out and abandoned, but its thread runs on until the model returns.
     Use the process executor for models that may hang. A batch whose future the
-    cluster cancels (a lost worker held the only copy of the scattered model) is
-    submitted again on the model scattered anew, up to 3 times, and is a failed
-    batch after that.
+    cluster cancels, or whose result it loses with a worker (a lost worker held the
+    only copy of the scattered model), is submitted again, up to 3 times, and is a
+    failed batch after that; from the first such loss on, the model is sent inside
+    each batch's task instead of scattered.
     """
 
     name = "dask"
@@ -463,7 +464,7 @@ class _DaskSession(Session):
             while self._queue and len(running) < self._n:
                 batch = self._queue.popleft()
                 fut = self._client.submit(evaluate_batch, self._model, batch.X, batch.condition, pure=False)
-                running[fut] = (batch, time.perf_counter(), self._model)
+                running[fut] = (batch, time.perf_counter(), self._model is not self.model)
             deadline = min(s for _, s, _ in running.values()) + self.timeout if self.timeout else None
             wait_for = None if deadline is None else max(0.0, deadline - time.perf_counter())
             try:
@@ -475,20 +476,25 @@ class _DaskSession(Session):
                 if not done:
                     raise
             now = time.perf_counter()
-            if any(fut.cancelled() and running[fut][2] is self._model for fut in done):
-                # the scattered model may have been lost with its worker: every task on it is cancelled
-                self._model = self._client.scatter(self.model, broadcast=True, hash=False)
             for fut in list(running):
-                batch, started, _ = running[fut]
+                batch, started, scattered = running[fut]
                 if fut in done:
                     del running[fut]
-                    if fut.cancelled() and cancelled.get(id(batch), 0) < _DASK_RESUBMITS:
-                        # not the model's failure: the batch runs again on the workers that are left
-                        cancelled[id(batch)] = cancelled.get(id(batch), 0) + 1
-                        self._queue.appendleft(batch)
-                        continue
                     try:
                         outcome = fut.result()
+                    except CancelledError as exc:
+                        # The cluster cancelled the batch, or lost its result with a worker: not the
+                        # model's failure, so it runs again on the workers that are left.
+                        if cancelled.get(id(batch), 0) < _DASK_RESUBMITS:
+                            cancelled[id(batch)] = cancelled.get(id(batch), 0) + 1
+                            if scattered:
+                                # The scattered model may have been lost with its worker, and a copy
+                                # scattered again can land on a dying worker too: from now on the
+                                # model travels inside each task, which depends on no worker's data.
+                                self._model = self.model
+                            self._queue.appendleft(batch)
+                            continue
+                        outcome = BatchFailure(FAILED, _short_traceback(exc))
                     except Exception as exc:  # a lost worker or a serialisation error: data, not a crash
                         outcome = BatchFailure(FAILED, _short_traceback(exc))
                     yield Result(batch, outcome, now - started)
