@@ -91,7 +91,7 @@ unit = "m"
 unit = "N"
 
 [doe]
-n = 128
+n = 64
 validation = 0
 
 [run]

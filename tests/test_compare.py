@@ -98,7 +98,7 @@ def engine_studies(tmp_path_factory):
         folder.mkdir()
         (folder / "study.toml").write_text(ENGINE.format(name=name, model=model))
         study = Study.open(folder)
-        study.run()
+        study.run(until="decide")  # the comparison reads the stores; the report is not needed
         out[name] = folder
     return out
 

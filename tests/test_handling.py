@@ -212,19 +212,18 @@ def test_how_the_jturn_depends_on_the_bump_stops(model, sweep):
     42 mm of jounce against 35/32 mm of free travel); with the bumpers at 60 mm the car rolls more and
     the J-turn indexes move by the amounts docs/physics.md §3.5 states."""
     X, Y = sweep
-    res = model.simulate(model.space.reference)
     p = model.parameter_set
-    jounce = np.abs(res.roll[0]).max() * p.front_track / 2
-    assert jounce > p.vehicle().front_bump_stop_engagement
     free = model.space.reference.copy()
     for axle in ("front", "rear"):
         free[0, model.space.index(f"{axle}_bump_stop_engagement")] = 60.0
-    ev = model.evaluate(free, condition="jturn_100")
-    assert ev.ok.all(), ev.message
+    res = model.simulate(np.vstack([model.space.reference, free]))  # one batch: the reference, then free
+    jounce = np.abs(res.roll[0]).max() * p.front_track / 2
+    assert jounce > p.vehicle().front_bump_stop_engagement
+    assert res.status.tolist() == ["ok", "ok"], res.message
+    np.testing.assert_array_equal(res.Y[0], Y[0])  # the indexes of a batch of two are the sweep's own
     rhs = model.right_hand_side(free)
-    res_free = model.simulate(free)
-    assert np.abs(res_free.roll[0]).max() * p.rear_track / 2 < 60e-3  # not touched any more
-    assert ev.Y[0, column("roll_angle")] > 1.05 * Y[0, column("roll_angle")]
+    assert np.abs(res.roll[1]).max() * p.rear_track / 2 < 60e-3  # not touched any more
+    assert res.Y[1, column("roll_angle")] > 1.05 * Y[0, column("roll_angle")]
     assert rhs.d.bump_engagement[0, 0] == pytest.approx(0.06)
 
 

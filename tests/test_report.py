@@ -144,9 +144,9 @@ def test_the_report_lists_each_stages_wall_time(qc):
         {n: t["seconds"] for n, t in stored.items() if n in set(table["stage"])})
 
 
-def _open_in_chromium(page_path: Path, tmp_path: Path, name: str) -> dict:
+def _open_in_chromium(page_path: Path, tmp_path: Path, name: str, artifacts: bool = True) -> dict:
     """Open a report page in Debian's chromium; console errors, page errors, network requests, the figures
-    as drawn, a screenshot and a print to PDF (both kept under test-artifacts/)."""
+    as drawn and, with *artifacts*, a screenshot and a print to PDF (both kept under test-artifacts/)."""
     sync_api = require("playwright.sync_api", "test")
     if not CHROMIUM.exists():
         pytest.skip("Debian's chromium is not installed (apt-get install chromium; .ci/run does it)")
@@ -168,11 +168,13 @@ def _open_in_chromium(page_path: Path, tmp_path: Path, name: str) -> dict:
                         marks: d.querySelectorAll('path.point, g.point, image, canvas').length};
             })""")
             missing = page.evaluate("Array.from(document.querySelectorAll('[data-missing]')).map(d => d.innerText)")
-            page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
-            # printed: the navigation goes, the figures stay
-            page.emulate_media(media="print")
-            nav_shown = page.evaluate("getComputedStyle(document.querySelector('nav')).display") != "none"
-            page.pdf(path=str(ARTIFACTS / f"{name}.pdf"), format="A4", print_background=True)
+            nav_shown = None
+            if artifacts:
+                page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
+                # printed: the navigation goes, the figures stay
+                page.emulate_media(media="print")
+                nav_shown = page.evaluate("getComputedStyle(document.querySelector('nav')).display") != "none"
+                page.pdf(path=str(ARTIFACTS / f"{name}.pdf"), format="A4", print_background=True)
         finally:
             browser.close()
     return {"problems": problems, "rendered": rendered, "missing": missing, "nav_shown": nav_shown,
@@ -594,15 +596,18 @@ def test_a_front_above_front_points_is_drawn_as_densities_with_every_design_coun
 
 
 def test_the_engine_example_report_opens_in_headless_chromium(tmp_path):
-    """The engine-suspension example (two mounts + rod, 40 displacement constraints) at reduced size."""
+    """The engine-suspension example (two mounts + rod, 40 displacement constraints) at reduced size.
+
+    Without the static figures (the quarter-car report's test draws them): they take most of the time.
+    """
     text = study_template("engine_two_mounts_rod", name="engine-small", n=64, validation=16, executor="serial",
-                          candidates=20_000, verify=12)
+                          candidates=20_000, verify=12, infill=16) + "\n[report]\nstatic = false\n"
     study = Study.open(write_study(tmp_path, text))
     study.run()
     with query.open_study(study.folder) as r:
         _, expected, _ = report_html_module.report_html(r)
         assert query.missing(r) == []
-    seen = _open_in_chromium(study.folder / "report" / "report.html", tmp_path, "report-engine")
+    seen = _open_in_chromium(study.folder / "report" / "report.html", tmp_path, "report-engine", artifacts=False)
     assert seen["problems"] == [] and seen["missing"] == []
     assert [f["name"] for f in seen["rendered"]] == expected and len(expected) >= 10
     for f in seen["rendered"]:

@@ -212,12 +212,13 @@ def test_quarter_car_study_screens_through_the_cli(tmp_path):
     folder = tmp_path / "qc"
     assert CliRunner().invoke(app, ["init", "quarter_car", str(folder)]).exit_code == 0
     before = (folder / "study.toml").read_bytes()
-    result = _screen(str(folder), "--executor", "serial")
+    # two of its conditions: the rough road alone takes most of a full screening's time
+    result = _screen(str(folder), "--executor", "serial", "--conditions", "cleat_30,pothole_40")
     assert result.exit_code == 0, result.output
     study = Study.open(folder)
     sweep = variable_sweep(study.model, conditions=["cleat_30", "pothole_40"])
     rows = {(r["variable"], r["index"]): r for r in _csv(folder / "screening.csv")}
-    assert len(rows) == len(study.space) * len(study.model.index_names)
+    assert len(rows) == len(study.space) * len(sweep.indexes) == len(study.space) * 2 * 3
     for i, v in enumerate(sweep.variables):
         for j, name in enumerate(sweep.indexes):
             r = rows[(v, name)]

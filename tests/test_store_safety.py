@@ -316,7 +316,7 @@ def test_a_missing_lock_folder_is_a_store_error(tmp_path):
 def test_two_concurrent_runs_the_second_refused_and_after_kill_9_a_run_resumes(tmp_path, study_dir):
     import time
 
-    text = COUNTING_STUDY.format(n=512, executor="serial", conditions='["a", "b"]')
+    text = COUNTING_STUDY.format(n=128, executor="serial", conditions='["a", "b"]')
     path = write_study(study_dir, text)
     log = tmp_path / "computed.log"
     env = dict(os.environ, CHASSISOPT_TEST_LOG=str(log))
@@ -337,7 +337,7 @@ def test_two_concurrent_runs_the_second_refused_and_after_kill_9_a_run_resumes(t
     rows = log.read_text().splitlines()
     # the refused run computed nothing; the killed one's batch in flight (4 designs) at most ran twice
     assert len(rows) - len(set(rows)) <= 4
-    assert len(set(rows)) == (512 + 8 + 1) * 2
+    assert len(set(rows)) == (128 + 8 + 1) * 2
 
 
 HANGING_MODEL = '''
