@@ -213,7 +213,8 @@ def test_quarter_car_study_screens_through_the_cli(tmp_path):
     assert CliRunner().invoke(app, ["init", "quarter_car", str(folder)]).exit_code == 0
     before = (folder / "study.toml").read_bytes()
     # two of its conditions: the rough road alone takes most of a full screening's time
-    result = _screen(str(folder), "--executor", "serial", "--conditions", "cleat_30,pothole_40")
+    result = _screen(str(folder), "--executor", "serial", "--conditions", "cleat_30",
+                     "--conditions", "pothole_40")
     assert result.exit_code == 0, result.output
     study = Study.open(folder)
     sweep = variable_sweep(study.model, conditions=["cleat_30", "pothole_40"])

@@ -12,7 +12,7 @@ import sqlite3
 import sys
 import time
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 import numpy as np
 import typer
@@ -496,8 +496,9 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
                threshold: str = typer.Option("1.0", "--threshold", metavar="PERCENT",
                                              help="change of an index, in % of its reference value, that a "
                                                   "variable must reach to pass"),
-               conditions: Optional[str] = typer.Option(None, "--conditions", help="running conditions to "
-                                                        "sweep, comma-separated (default: the study's)"),
+               conditions: Optional[List[str]] = typer.Option(None, "--conditions", help="running conditions "
+                                                              "to sweep, comma-separated or the option repeated "
+                                                              "(default: the study's)"),
                out: Optional[Path] = typer.Option(None, "--out", help="folder for screening.csv and screening.md, "
                                                   "or a .md/.csv file whose stem names both (default: the study "
                                                   "folder)"),
@@ -524,9 +525,9 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     known = [c.name for c in s.model.conditions]
     names = None
     if conditions is not None:
-        names = [c.strip() for c in conditions.split(",") if c.strip()]
+        names = list(dict.fromkeys(c.strip() for item in conditions for c in item.split(",") if c.strip()))
         if not names:
-            raise ConfigError(f"--conditions: {conditions!r} names no running condition; the study's are "
+            raise ConfigError(f"--conditions: {','.join(conditions)!r} names no running condition; the study's are "
                               f"{', '.join(known)}")
         for c in names:
             if c not in known:

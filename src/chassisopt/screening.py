@@ -131,7 +131,8 @@ class VariableSweep:
         return path
 
 
-def sweep_designs(space, variables: Sequence[str] | None = None) -> tuple[np.ndarray, list[str]]:
+def sweep_designs(space, variables: Sequence[str] | None = None, *, where: str = "sweep",
+                  of: str = "the design space") -> tuple[np.ndarray, list[str]]:
     """The one-at-a-time designs of a sweep: the reference, then each variable at its lower and upper bound.
 
     Parameters
@@ -139,6 +140,8 @@ def sweep_designs(space, variables: Sequence[str] | None = None) -> tuple[np.nda
     space : DesignSpace
     variables : sequence of str, optional
         Variables to move (default: all, in the space's order); the others stay at the reference.
+    where, of : str, keyword-only
+        How an unknown variable's message names the caller and what the space belongs to.
 
     Returns
     -------
@@ -155,7 +158,7 @@ def sweep_designs(space, variables: Sequence[str] | None = None) -> tuple[np.nda
     swept = names if variables is None else list(dict.fromkeys(variables))
     for v in swept:
         if v not in names:
-            raise ConfigError(f"sweep: {v!r} is not a variable of the design space{suggest(v, names)}")
+            raise ConfigError(f"{where}: {v!r} is not a variable of {of}{suggest(v, names)}")
     X = np.repeat(space.reference[0][None, :], 2 * len(swept) + 1, axis=0)
     labels = ["the reference design"]
     for k, v in enumerate(swept):
@@ -202,13 +205,10 @@ def variable_sweep(model: Model, *, conditions: Sequence[str] | None = None,
     """
     space = model.space
     names = list(space.names)
+    X, labels = sweep_designs(space, variables, where="variable_sweep", of=model.name)
     swept = names if variables is None else list(dict.fromkeys(variables))
-    for v in swept:
-        if v not in names:
-            raise ConfigError(f"variable_sweep: {v!r} is not a variable of {model.name}{suggest(v, names)}")
     cond_names = [c.name for c in model.conditions] if conditions is None else list(dict.fromkeys(conditions))
     conds = [model.condition(c) for c in cond_names]
-    X, labels = sweep_designs(space, swept)
     columns = [names.index(v) for v in swept]
     # one key per row: a bound equal to the reference must still be its own row
     keys = [f"sweep-{i}" for i in range(len(X))]
