@@ -152,7 +152,7 @@ def test_too_tight_displacement_limits_say_which_bind_by_how_much_and_the_relaxa
                       '"third_gear.torque_rod_axial" = { min = -3.0, max = 3.0 }')):
         assert old in text, old
         text = text.replace(old, new)
-    (tmp_path / "study.toml").write_text(text)
+    (tmp_path / "study.toml").write_text(text + "\n[report]\nstatic = false\n")  # the output is what is checked
     result = CliRunner().invoke(app, ["run", str(tmp_path / "study.toml")])
     assert result.exit_code == 2, result.output
     out = " ".join(result.output.split())

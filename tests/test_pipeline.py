@@ -32,6 +32,9 @@ n = 100000
 [verify]
 max_designs = 120
 improving_share = 0.0          # cover the whole front: it is compared with the exact one
+
+[report]
+static = false                 # the report's own tests draw the static figures
 {extra}
 """
 
@@ -197,6 +200,8 @@ folds = 0
 n = 4096
 [verify]
 max_designs = {verify}
+[report]
+static = false
 """
 
 
