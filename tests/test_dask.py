@@ -101,7 +101,8 @@ def test_a_study_on_a_separately_started_cluster_survives_a_lost_worker(study_di
 
 
 def test_batches_run_again_when_the_worker_holding_the_only_copy_of_the_model_is_lost():
-    """The scheduler cancels every batch on scattered data it lost; the session scatters the model anew."""
+    """The scheduler cancels every batch on scattered data it lost (or forgets its result): each runs again,
+    and from then on the model travels inside the tasks."""
     from dask.distributed import LocalCluster
 
     from chassisopt.problems import problem
@@ -128,5 +129,6 @@ def test_batches_run_again_when_the_worker_holding_the_only_copy_of_the_model_is
             session.close()
     assert len(outcomes) == 20
     assert not [o.message for o in outcomes if isinstance(o, BatchFailure)]
+    assert session._model is model  # no longer a scattered copy
     got = np.vstack([o.Y for o in outcomes])
     assert np.isfinite(got).all()

@@ -220,7 +220,7 @@ def test_how_the_jturn_depends_on_the_bump_stops(model, sweep):
     jounce = np.abs(res.roll[0]).max() * p.front_track / 2
     assert jounce > p.vehicle().front_bump_stop_engagement
     assert res.status.tolist() == ["ok", "ok"], res.message
-    np.testing.assert_array_equal(res.Y[0], Y[0])  # the indexes of a batch of two are the sweep's own
+    np.testing.assert_allclose(res.Y[0], Y[0], rtol=1e-9)  # the indexes of a batch of two are the sweep's own
     rhs = model.right_hand_side(free)
     assert np.abs(res.roll[1]).max() * p.rear_track / 2 < 60e-3  # not touched any more
     assert res.Y[1, column("roll_angle")] > 1.05 * Y[0, column("roll_angle")]

@@ -178,7 +178,8 @@ def _open_in_chromium(page_path: Path, tmp_path: Path, name: str, artifacts: boo
         finally:
             browser.close()
     return {"problems": problems, "rendered": rendered, "missing": missing, "nav_shown": nav_shown,
-            "screenshot": ARTIFACTS / f"{name}.png", "pdf": ARTIFACTS / f"{name}.pdf"}
+            "screenshot": ARTIFACTS / f"{name}.png" if artifacts else None,
+            "pdf": ARTIFACTS / f"{name}.pdf" if artifacts else None}
 
 
 def test_report_opens_in_headless_chromium_with_every_figure_rendered(qc, tmp_path):
@@ -598,7 +599,8 @@ def test_a_front_above_front_points_is_drawn_as_densities_with_every_design_coun
 def test_the_engine_example_report_opens_in_headless_chromium(tmp_path):
     """The engine-suspension example (two mounts + rod, 40 displacement constraints) at reduced size.
 
-    Without the static figures (the quarter-car report's test draws them): they take most of the time.
+    16 infill runs, and without the static figures (the quarter-car report's test draws them), the screenshot
+    and the PDF print: they took most of the time.
     """
     text = study_template("engine_two_mounts_rod", name="engine-small", n=64, validation=16, executor="serial",
                           candidates=20_000, verify=12, infill=16) + "\n[report]\nstatic = false\n"

@@ -316,7 +316,7 @@ def test_a_missing_lock_folder_is_a_store_error(tmp_path):
 def test_two_concurrent_runs_the_second_refused_and_after_kill_9_a_run_resumes(tmp_path, study_dir):
     import time
 
-    text = COUNTING_STUDY.format(n=128, executor="serial", conditions='["a", "b"]')
+    text = COUNTING_STUDY.format(n=256, executor="serial", conditions='["a", "b"]')
     path = write_study(study_dir, text)
     log = tmp_path / "computed.log"
     env = dict(os.environ, CHASSISOPT_TEST_LOG=str(log))
@@ -329,6 +329,7 @@ def test_two_concurrent_runs_the_second_refused_and_after_kill_9_a_run_resumes(t
     assert second.returncode != 0
     lines = [line for line in second.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and f"pid {first.pid}" in lines[0], second.stderr
+    assert first.poll() is None, "the first run ended before the kill: give it more work"
     first.send_signal(signal.SIGKILL)
     first.wait(20)
     third = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
@@ -337,7 +338,7 @@ def test_two_concurrent_runs_the_second_refused_and_after_kill_9_a_run_resumes(t
     rows = log.read_text().splitlines()
     # the refused run computed nothing; the killed one's batch in flight (4 designs) at most ran twice
     assert len(rows) - len(set(rows)) <= 4
-    assert len(set(rows)) == (128 + 8 + 1) * 2
+    assert len(set(rows)) == (256 + 8 + 1) * 2
 
 
 HANGING_MODEL = '''

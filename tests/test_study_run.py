@@ -39,6 +39,8 @@ def test_fault_injection_isolates_each_failing_design(study_dir):
     expected = [_expected_status(s) for s in X[:, 0]]
     kinds = {e[0] for e in expected}
     assert {"failed", "invalid", "timeout", "ok"} <= kinds, "the Sobol design must hit every fault band"
+    assert {e[1] for e in expected} == {"", "solver crashed on purpose", "y1 is nan", "y2 is inf", "returned shape",
+                                        "time limit"}, "every fault band, not only every kind"
     for (exp_status, exp_text), st, msg, y in zip(expected, status, message, Y):
         assert st == exp_status, (st, msg)
         assert exp_text in msg

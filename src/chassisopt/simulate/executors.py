@@ -485,8 +485,8 @@ class _DaskSession(Session):
                     except CancelledError as exc:
                         # The cluster cancelled the batch, or lost its result with a worker: not the
                         # model's failure, so it runs again on the workers that are left.
-                        if cancelled.get(id(batch), 0) < _DASK_RESUBMITS:
-                            cancelled[id(batch)] = cancelled.get(id(batch), 0) + 1
+                        if cancelled.get(batch.id, 0) < _DASK_RESUBMITS:
+                            cancelled[batch.id] = cancelled.get(batch.id, 0) + 1
                             if scattered:
                                 # The scattered model may have been lost with its worker, and a copy
                                 # scattered again can land on a dying worker too: from now on the
