@@ -464,8 +464,8 @@ class _DaskSession(Session):
             while self._queue and len(running) < self._n:
                 batch = self._queue.popleft()
                 fut = self._client.submit(evaluate_batch, self._model, batch.X, batch.condition, pure=False)
-                running[fut] = (batch, time.perf_counter(), self._model is not self.model)
-            deadline = min(s for _, s, _ in running.values()) + self.timeout if self.timeout else None
+                running[fut] = (batch, time.perf_counter())
+            deadline = min(s for _, s in running.values()) + self.timeout if self.timeout else None
             wait_for = None if deadline is None else max(0.0, deadline - time.perf_counter())
             try:
                 done, _ = wait(list(running), timeout=wait_for, return_when="FIRST_COMPLETED")
@@ -477,7 +477,7 @@ class _DaskSession(Session):
                     raise
             now = time.perf_counter()
             for fut in list(running):
-                batch, started, scattered = running[fut]
+                batch, started = running[fut]
                 if fut in done:
                     del running[fut]
                     try:
@@ -485,13 +485,13 @@ class _DaskSession(Session):
                     except CancelledError as exc:
                         # The cluster cancelled the batch, or lost its result with a worker: not the
                         # model's failure, so it runs again on the workers that are left.
-                        if cancelled.get(batch.id, 0) < _DASK_RESUBMITS:
-                            cancelled[batch.id] = cancelled.get(batch.id, 0) + 1
-                            if scattered:
-                                # The scattered model may have been lost with its worker, and a copy
-                                # scattered again can land on a dying worker too: from now on the
-                                # model travels inside each task, which depends on no worker's data.
-                                self._model = self.model
+                        tries = cancelled.get(batch.id, 0)
+                        if tries < _DASK_RESUBMITS:
+                            cancelled[batch.id] = tries + 1
+                            # The scattered model may have been lost with its worker, and a copy
+                            # scattered again can land on a dying worker too: from now on the
+                            # model travels inside each task, which depends on no worker's data.
+                            self._model = self.model
                             self._queue.appendleft(batch)
                             continue
                         outcome = BatchFailure(FAILED, _short_traceback(exc))
