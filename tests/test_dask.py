@@ -132,3 +132,39 @@ def test_batches_run_again_when_the_worker_holding_the_only_copy_of_the_model_is
     assert session._model is model  # no longer a scattered copy
     got = np.vstack([o.Y for o in outcomes])
     assert np.isfinite(got).all()
+
+
+def test_a_result_that_cannot_be_gathered_within_the_time_limit_is_a_timeout_not_a_hang(monkeypatch):
+    """A finished batch whose result a lost worker took along is computed again; gathering it waits one time
+    limit at most, then the batch has timed out and the others go on."""
+    from dask.distributed import Future, LocalCluster
+
+    from chassisopt.problems import problem
+    from chassisopt.simulate.executors import Batch, BatchFailure
+
+    model = problem("linear_quarter_car")
+    X = model.space.from_unit(np.random.default_rng(0).random((6, 2)))
+    gathered = Future.result
+    waits = []
+
+    def result(self, timeout=None):
+        waits.append(timeout)
+        if len(waits) == 2:  # the second batch's result went with its worker and is never computed again
+            raise TimeoutError
+        return gathered(self, timeout=timeout)
+
+    monkeypatch.setattr(Future, "result", result)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        session = DaskExecutor(cluster.scheduler_address).session(model, timeout=30.0)
+        try:
+            for i in range(3):
+                session.submit(Batch(model.conditions[0].name, X[2 * i: 2 * i + 2], [f"d{2 * i}", f"d{2 * i + 1}"]))
+            outcomes = [r.outcome for r in session.as_completed()]
+        finally:
+            session.close()
+    assert waits == [30.0, 30.0, 30.0]
+    failed = [o for o in outcomes if isinstance(o, BatchFailure)]
+    assert len(outcomes) == 3 and len(failed) == 1
+    assert failed[0].status == "timeout" and "not computed again within the time limit of 30 s" in failed[0].message
+    assert all(np.isfinite(o.Y).all() for o in outcomes if not isinstance(o, BatchFailure))

@@ -407,7 +407,9 @@ class DaskExecutor(Executor):
     cluster cancels, or whose result it loses with a worker (a lost worker held the
     only copy of the scattered model), is submitted again, up to 3 times, and is a
     failed batch after that; from the first such loss on, the model is sent inside
-    each batch's task instead of scattered.
+    each batch's task instead of scattered. Each run of a batch has the whole time
+    limit, and the result of a batch that finished, if it is lost with a worker and
+    computed again, is waited for one more limit at most; then the batch has timed out.
     """
 
     name = "dask"
@@ -481,7 +483,14 @@ class _DaskSession(Session):
                 if fut in done:
                     del running[fut]
                     try:
-                        outcome = fut.result()
+                        # A result lost with a worker after its batch finished is computed again, and
+                        # gathering it waits for that: one time limit at most, so a rerun that hangs
+                        # cannot hold the session.
+                        outcome = fut.result(timeout=self.timeout or None)
+                    except TimeoutError:
+                        fut.cancel()
+                        outcome = BatchFailure(TIMEOUT, f"its result was lost with a worker and not computed "
+                                                        f"again within the time limit of {self.timeout:g} s")
                     except CancelledError as exc:
                         # The cluster cancelled the batch, or lost its result with a worker: not the
                         # model's failure, so it runs again on the workers that are left.
