@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from chassisopt import DesignSpace, Variable
-from chassisopt.decide import choose_design, decide, improvement_table
+from chassisopt.decide import choose_design, complete_table, decide, improvement_table
 from chassisopt.errors import ConfigError
 from chassisopt.objectives import Constraint, Objective, orient
 from chassisopt.pareto import nondominated
@@ -185,6 +185,21 @@ def test_aggregate_picks_weigh_the_indexes_the_reduction_dropped():
     # the mean over every objective: design 2 (mean 6.33 %) against design 0's 3.33 % and design 1's 4.0 %
     assert decide(*args, pick="mean", every=every).chosen_row == 2
     assert decide(*args, pick="mean", every=every).balanced_row == 1
+
+
+def test_the_printed_table_shows_every_threshold_whole_and_small_changes_unrounded():
+    names = ["pothole_40.travel_max", "pothole_80.travel_max", "pothole_40.tyre_force_rms"]
+    objectives = [Objective(n) for n in names]
+    constraints = [Constraint("pothole_40.travel_max", max=0.0405), Constraint("pothole_80.travel_max", max=0.01775)]
+    y_ref = np.array([0.04271, 0.01700, 1000.0])
+    y = np.array([0.04006, 0.0170102, 990.0])
+    table = complete_table(y, y_ref, names, objectives, {"pothole_80.travel_max": "pothole_40.tyre_force_rms"},
+                           constraints, {n: "m" for n in names[:2]})
+    text = table.to_text()
+    row = next(line for line in text.splitlines() if line.startswith("pothole_80 "))
+    assert "represented by pothole_40.tyre_force_rms; constraint <= 0.01775" in row
+    assert "+0.06%" in row and row.rstrip().endswith("worse <-")  # 0.06 %, not +0.1 %
+    assert "objective; constraint <= 0.0405 " in text
 
 
 def test_improvement_table_of_targets_only_says_so():

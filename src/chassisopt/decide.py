@@ -142,17 +142,21 @@ class ImprovementTable:
                                                    self.design, self.delta, verdict)]
 
     def to_text(self) -> str:
-        lines = [f"{self.label} against the reference: {SIGN_CONVENTION}",
-                 f"{'condition':<16s} {'index':<26s} {'what':<30s} {'unit':<8s} {'reference':>11s} {'design':>11s} "
-                 f"{'Δ%':>8s}  verdict"]
         role = self.role or tuple("target" if k == "target" else "objective" for k in self.kind)
+        # the whole role: a cut one would print a constraint's threshold shortened
+        wide = max([30, *(len(w) for w in role)])
+        lines = [f"{self.label} against the reference: {SIGN_CONVENTION}",
+                 f"{'condition':<16s} {'index':<26s} {'what':<{wide}s} {'unit':<8s} {'reference':>11s} "
+                 f"{'design':>11s} {'Δ%':>8s}  verdict"]
         verdict = self.verdict or ("",) * len(self.names)
         goal_rows = []
         for n, r, d, dl, w, u, v, k in zip(self.names, self.reference, self.design, self.delta, role, self.units,
                                            verdict, self.kind):
             cond, _, idx = n.rpartition(".")
             mark = " <-" if v in ("worse", "misses") else ""
-            row = f"{cond:<16s} {idx:<26s} {w[:30]:<30s} {u:<8s} {r:>11.4g} {d:>11.4g} {dl:>+7.1f}%  {v}{mark}"
+            # two decimals below 0.1 %, so that a small change never reads +0.0 % beside its verdict
+            pct = f"{dl:+.1f}" if not np.isfinite(dl) or abs(dl) >= 0.095 else f"{dl:+.2f}"
+            row = f"{cond:<16s} {idx:<26s} {w:<{wide}s} {u:<8s} {r:>11.4g} {d:>11.4g} {pct:>7s}%  {v}{mark}"
             (goal_rows if k == "target" else lines).append(row)
         if any(k in ("min", "max") for k in self.kind):
             lines.append(self.summary())
