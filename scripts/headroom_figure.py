@@ -48,7 +48,7 @@ def _decided(r, path: Path):
     ver, dec = r.record("verify"), r.record("decide")
     if ver is None or dec is None:
         raise SystemExit(f"{path}: the study has not reached its decision yet; run it first")
-    X, _, ok, Y = decision_designs(r.study, r.store, ver.X, ver.Y_exact, ver.ok)
+    X, _, ok, Y, _ = decision_designs(r.study, r.store, ver.X, ver.Y_exact, ver.ok)
     return ver, dec, X, (*_changes(r, X, Y, ok),)
 
 

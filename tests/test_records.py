@@ -104,13 +104,20 @@ def test_a_finished_study_gives_its_records_to_readers(study_dir):
     steps = dict(funnel(study))
     assert list(steps) == ["exact runs", "reduction", "candidates", "feasible", "Pareto-optimal", "robust",
                            "verified", "meet every constraint", "chosen"]
-    assert steps["candidates"] == "2,000" and steps["verified"] == f"{ver.n_verified:,} ({ver.n_ok:,} ran)"
+    # the verified and the chosen design's robustness is the robust stage's flag of their front rows
+    robust = study.record("robust").robust.astype(bool)[ver.rows]
+    assert steps["candidates"] == "2,000"
+    assert steps["verified"] == f"{ver.n_verified:,} ({ver.n_ok:,} ran, {int(robust.sum())} of them robust)"
+    dec = study.record("decide")
+    assert dec.chosen_source == f"verified design {dec.chosen_row}" and dec.n_verified == ver.n_verified
+    word = "robust" if robust[dec.chosen_row] else "not robust at the robustness level"
+    assert steps["chosen"].startswith(f"1 (balanced): verified design {dec.chosen_row}, {word}; better than")
 
 
 def test_constraint_misses_on_exact_values_are_counted_and_named():
     from chassisopt.report.text import describe_stage
     from chassisopt.objectives import Constraint
-    from chassisopt.verify import constraint_sentence, verify_front
+    from chassisopt.verify import constraint_sentence, front_sentence, verify_front
 
     X = np.array([[0.1], [0.2], [0.3], [0.4]])
     Y = np.array([[1.0, 10.0], [2.0, 12.0], [3.0, 9.0], [4.0, 11.5]])  # columns: a (objective), travel
@@ -125,5 +132,28 @@ def test_constraint_misses_on_exact_values_are_counted_and_named():
                                            "worst_pct": pytest.approx(100 * 0.05 / 0.15)}}
     sentence = constraint_sentence(rec)
     assert sentence.startswith("1 of 3 verified designs that ran meet every constraint on their exact values")
-    assert "travel (1 designs, worst by 1 = 9.1 % of its threshold)" in sentence
+    assert "travel (1 design, worst by 1 = 9.1 % of its threshold)" in sentence
     assert sentence in describe_stage("verify", rec.to_record()[0])
+    # the verified front is taken among the designs that meet every constraint: design 0 has the least a,
+    # but misses x, so design 2 alone is on it; design 0 still counts as non-dominated, constraints aside
+    assert rec.front.tolist() == [False, False, True, False] and rec.n_front == 1
+    assert rec.still_nondominated == pytest.approx(1 / 3)
+    assert front_sentence(rec) == ("33 % stay non-dominated on their exact values, constraints aside; 1 on the "
+                                   "verified front (non-dominated among the 1 that meet every constraint)")
+    assert front_sentence(rec) in describe_stage("verify", rec.to_record()[0])
+
+
+def test_the_robustness_level_says_what_share_is_robust_and_when_it_ranks_nothing():
+    from chassisopt.report.text import robust_meaning
+
+    common = dict(tolerance=0.01, front_per_level={}, monte_carlo_designs=0, monte_carlo_ratio_median=1.0,
+                  monte_carlo_ratio_max=1.0, level_rule="auto")
+    index = np.array([0.01, 0.03, 0.05, 0.07, 0.09])
+    spread = RobustRecord(n_robust=3, n_front=5, level=0.05, index=index, robust=index <= 0.05, **common)
+    assert "the front's median sensitivity (the default): 60 % of the front is robust at it" in robust_meaning(spread)
+    # linear surrogates: one gradient, so every design of the front has the same index and all are "robust"
+    flat = RobustRecord(n_robust=806, n_front=806, level=0.082074, index=np.full(806, 0.082074),
+                        robust=np.ones(806, bool), **common)
+    text = robust_meaning(flat)
+    assert "every front design has the same index, 0.0821" in text and "does not tell the designs apart" in text
+    assert "half" not in text and "100 %" not in text

@@ -123,7 +123,7 @@ def test_the_decision_chooses_among_the_verified_and_the_rounds_exact_designs(fi
     study, _ = finished
     ver, dec = study.record("verify"), study.record("decide")
     with study.store(readonly=True) as store:
-        X, Y, ok, Y_every = decision_designs(study, store, ver.X, ver.Y_exact, ver.ok)
+        X, Y, ok, Y_every, sources = decision_designs(study, store, ver.X, ver.Y_exact, ver.ok)
         outputs = study.surrogate_outputs(store)
         names = list(study.model.index_names)
         _, y_ref_every, _ = study.exact(store, "reference", names)
@@ -134,6 +134,12 @@ def test_the_decision_chooses_among_the_verified_and_the_rounds_exact_designs(fi
     roles, _, X_run, _, _, _ = study.results()
     infill_X = X_run[[r.startswith("infill_") for r in roles]]
     assert all(np.isclose(infill_X, x).all(axis=1).any() for x in X[n_verify:])
+    # each row says which design it is: the verified ones by their row, the rounds' by round and position
+    assert sources[:n_verify] == [f"verified design {i}" for i in range(n_verify)]
+    for source, x in zip(sources[n_verify:], X[n_verify:]):
+        r, i = (int(v) for v in source.removeprefix("infill round ").split(", design "))
+        in_round = X_run[[role == f"infill_{r:03d}" for role in roles]]
+        assert i < len(in_round) and np.isclose(in_round, x).all(axis=1).any()
     # the balanced pick (the study's default) and the best mean improvement over every objective,
     # among the feasible designs non-dominated over them all
     rows = np.flatnonzero(feasible(study.constraints(), X, Y, outputs, study.space.names, ok))
@@ -152,7 +158,12 @@ def test_the_decision_chooses_among_the_verified_and_the_rounds_exact_designs(fi
     with StudyReader(study) as r:
         frame, chosen = query.verified(r), query.chosen_design(r)
     assert len(frame) == n_verify and frame["chosen"].sum() == (dec.chosen_row < n_verify)
-    assert chosen["indexes"] == {n: pytest.approx(v) for n, v in zip(outputs, Y[dec.chosen_row])}
+    assert chosen["indexes"] == {n: pytest.approx(v) for n, v in zip(names, Y_every[dec.chosen_row])}
+    assert chosen["source"] == dec.chosen_source == sources[dec.chosen_row]
+    assert dec.balanced_source == sources[dec.balanced_row] and dec.n_designs == len(X)
+    from chassisopt.report.export import design_file_text
+
+    assert f"(pick 'balanced', {sources[dec.chosen_row]})." in design_file_text(chosen).splitlines()[0]
 
 
 def test_a_finished_infill_stage_stays_valid_when_the_file_spells_out_the_defaults(finished, tmp_path):

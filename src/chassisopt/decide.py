@@ -417,4 +417,5 @@ def decide(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, y_ref: np.ndarray, name
         worst_delta=float(worst[1]) if worst else None,
         regressions={n: float(d) for n, d, v in zip(chosen.names, chosen.delta, chosen.verdict) if v == "worse"},
         summary=chosen.summary(), all_average_improvement=chosen.average_improvement,
-        rows=chosen.to_rows(), balanced_rows=second.to_rows(), balanced_summary=second.summary())
+        rows=chosen.to_rows(), balanced_rows=second.to_rows(), balanced_summary=second.summary(),
+        n_designs=len(X), n_designs_feasible=int(feasible_rows.size))

@@ -136,6 +136,14 @@ class InfillRecord(StageRecord):
     rounds: list[dict[str, Any]] = field(default_factory=list)
     seconds: float = 0.0
 
+    @property
+    def stop_reason(self) -> str:
+        """Why the rounds stopped, in words (the criterion may hold in the round that spends the budget)."""
+        if self.stopped == "criterion":
+            return ("the budget is spent, and the predicted and verified fronts agreed in its last round"
+                    if self.n_added >= self.budget else "the predicted and verified fronts agree")
+        return "the budget is spent"
+
 
 @dataclass(frozen=True)
 class SearchRecord(StageRecord):
@@ -214,7 +222,10 @@ class VerifyRecord(VerificationErrors, StageRecord):
 
     ``n_feasible`` counts the verified designs that meet every constraint on their exact
     values; ``constraint_misses`` names each constraint the others miss, with how many
-    designs and by how much at worst.
+    designs and by how much at worst. ``front`` marks (and ``n_front`` counts) the verified
+    front: the designs non-dominated on their exact objectives among those that meet every
+    constraint; ``still_nondominated`` is the share of the designs that ran that stay
+    non-dominated among all that ran, constraints aside (how well the surrogates ranked them).
     """
 
     stage: ClassVar[str] = "verify"
@@ -251,7 +262,12 @@ class DecisionRecord(StageRecord):
     ``balanced`` pick maximises the smallest improvement over every objective).
     ``k_optimality`` ranks the designs non-dominated on the kept objectives;
     ``chosen_k_optimality`` is -1 when an aggregate pick over every objective is dominated
-    on the kept ones alone.
+    on the kept ones alone. The rows number the exact designs the decision chose from: the
+    ``n_verified`` verified designs first, then the infill rounds' own; ``chosen_source``,
+    ``balanced_source`` and ``knee_source`` say in words which design a row is (``verified
+    design 3``, ``infill round 1, design 2``; empty in a record of an earlier version);
+    ``n_designs`` counts the designs it chose from, ``n_designs_feasible`` those that meet
+    every constraint on their exact values.
     """
 
     stage: ClassVar[str] = "decide"
@@ -280,6 +296,27 @@ class DecisionRecord(StageRecord):
     rows: list[dict[str, Any]] = field(default_factory=list)
     balanced_rows: list[dict[str, Any]] = field(default_factory=list)
     balanced_summary: str = ""
+    chosen_source: str = ""
+    balanced_source: str = ""
+    knee_source: str = ""
+    n_verified: int | None = None
+    n_designs: int | None = None
+    n_designs_feasible: int | None = None
+
+    def source(self, row: int) -> str:
+        """Which exact design *row* is, in words."""
+        for r, text in ((self.chosen_row, self.chosen_source), (self.balanced_row, self.balanced_source),
+                        (self.knee_row, self.knee_source)):
+            if row == r and text:
+                return text
+        if self.n_verified is not None and row >= self.n_verified:
+            return f"exact design {row} (an infill round's)"
+        return f"verified design {row}" if self.n_verified is not None else f"exact design {row}"
+
+    @property
+    def from_infill(self) -> bool:
+        """Whether the chosen design is one of the infill rounds' exact designs, not a verified one."""
+        return self.n_verified is not None and self.chosen_row >= self.n_verified
 
     @property
     def chosen_label(self) -> str:

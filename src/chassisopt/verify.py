@@ -21,7 +21,7 @@ from .records import VerificationErrors, VerifyRecord
 from .surrogates.metrics import choose_measures
 
 __all__ = ["select_for_verification", "Verification", "compare_verified", "percent_error", "verify_front",
-           "constraint_misses", "constraint_sentence"]
+           "front_sentence", "constraint_misses", "constraint_sentence"]
 
 
 def select_for_verification(F: np.ndarray, max_designs: int, *, preferred: np.ndarray | None = None,
@@ -171,10 +171,19 @@ def constraint_sentence(record: VerifyRecord) -> str:
     text = (f"{record.n_feasible} of {record.n_ok} verified designs that ran meet every constraint on their "
             "exact values")
     if record.constraint_misses:
-        worst = [f"{name} ({m['designs']} designs, worst by {m['worst']:.3g}"
+        worst = [f"{name} ({m['designs']} design{'s' if m['designs'] != 1 else ''}, worst by {m['worst']:.3g}"
                  + (f" = {m['worst_pct']:.1f} % of its threshold)" if m["worst_pct"] == m["worst_pct"] else ")")
                  for name, m in list(record.constraint_misses.items())[:5]]
         text += "; missed most: " + ", ".join(worst)
+    return text
+
+
+def front_sentence(record: VerifyRecord) -> str:
+    """How the verified designs stand on their exact values: non-dominated, and on the verified front."""
+    text = (f"{100 * record.still_nondominated:.0f} % stay non-dominated on their exact values, constraints "
+            f"aside; {record.n_front} on the verified front")
+    if record.n_feasible is not None and record.n_feasible < record.n_ok:
+        text += f" (non-dominated among the {record.n_feasible} that meet every constraint)"
     return text
 
 
@@ -213,10 +222,16 @@ def verify_front(rows: np.ndarray, X: np.ndarray, Y_pred: np.ndarray, Y_exact: n
         else np.zeros(len(names), bool)
     scale = np.where(near_zero, spread, np.abs(Y_exact))[ok] if near_zero.any() else None
     ver = compare_verified(Y_pred, Y_exact, ok, names, F_exact, scale=scale)
+    meets = feasible(constraints, X, Y_exact, names, variables, ok)
+    # the verified front: non-dominated among the designs that meet every constraint, as the infill
+    # rounds and the decision take it (a design that misses one is on no front an engineer chooses from)
+    front = np.zeros(len(ok), dtype=bool)
+    if meets.any():
+        front[np.flatnonzero(meets)] = nondominated(F_exact[meets], keep_duplicates=True)
     return VerifyRecord(outputs=list(names), n_verified=int(len(rows)), n_ok=int(ok.sum()),
                         mean_error=ver.mean_error.tolist(), max_error=ver.max_error.tolist(),
-                        still_nondominated=ver.still_nondominated, n_front=int(ver.front.sum()),
+                        still_nondominated=ver.still_nondominated, n_front=int(front.sum()),
                         failures=list(failures)[:20],
-                        n_feasible=int(feasible(constraints, X, Y_exact, names, variables, ok).sum()),
+                        n_feasible=int(meets.sum()),
                         constraint_misses=constraint_misses(constraints, X, Y_exact, names, variables, ok),
-                        rows=rows, X=X, Y_pred=Y_pred, Y_exact=Y_exact, ok=ok, front=ver.front)
+                        rows=rows, X=X, Y_pred=Y_pred, Y_exact=Y_exact, ok=ok, front=front)

@@ -195,6 +195,11 @@ class RoundResult:
     def n_added(self) -> int:
         return int(self.X_added.shape[0])
 
+    @property
+    def hypervolume_estimated(self) -> bool:
+        """Whether :attr:`hypervolume` is a Monte Carlo estimate (beyond 4 objectives)."""
+        return self.n_objectives > _EXACT_HV_MAX_OBJECTIVES
+
     def to_text(self) -> str:
         if self.n_objectives > _EXACT_HV_MAX_OBJECTIVES:
             front = (f"verified-front scores {self.balanced_score:.4f} balanced, {self.mean_score:.4f} mean "
@@ -246,7 +251,12 @@ def verified_front(X: np.ndarray, Y: np.ndarray, ok: np.ndarray, space: DesignSp
 
 
 def _normalised_hypervolume(N: np.ndarray) -> float:
-    """Hypervolume of normalised objectives at 1.1; a seeded Monte Carlo estimate beyond 4 objectives."""
+    """Hypervolume of normalised objectives at 1.1; a seeded Monte Carlo estimate beyond 4 objectives.
+
+    The estimate samples one fixed box, from the initial front's ideal point (0) to the
+    reference point, with the same points every time: a front that grows never loses volume
+    (what lies beyond the initial ideal point is not counted).
+    """
     if N.shape[0] == 0:
         return 0.0
     M = N.shape[1]
@@ -255,12 +265,11 @@ def _normalised_hypervolume(N: np.ndarray) -> float:
     N = N[(N < _REFERENCE).all(axis=1)]
     if N.shape[0] == 0:
         return 0.0
-    lo = np.minimum(N.min(axis=0), 0.0)
-    P = lo + (_REFERENCE - lo) * np.random.default_rng(0).random((_MC_POINTS, M))
+    P = _REFERENCE * np.random.default_rng(0).random((_MC_POINTS, M))
     dominated = np.zeros(_MC_POINTS, bool)
     for row in N:
         dominated |= (P >= row).all(axis=1)
-    return float(dominated.mean() * np.prod(_REFERENCE - lo))
+    return float(dominated.mean() * _REFERENCE ** M)
 
 
 def front_scores(N: np.ndarray) -> tuple[float, float]:

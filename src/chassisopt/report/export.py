@@ -98,23 +98,29 @@ def design_file_text(chosen: dict) -> str:
     """The design file of :func:`~chassisopt.report.query.chosen_design`'s result (TOML text).
 
     Values are written with ``repr`` (17 significant digits), so reading the file back gives the
-    exact float64 values of the verified design.
+    exact float64 values of the chosen design.
     """
+    source = chosen.get("source") or f"verified design {chosen['verified_row']}"
     lines = [f"# chassisopt design file: the design chosen in study {chosen['study']!r} "
-             f"(pick {chosen['pick']!r}, verified design {chosen['verified_row']}).",
+             f"(pick {chosen['pick']!r}, {source}).",
              "# Use it as the reference of a new study:  [study] reference_from = \"chosen.toml\"",
              "# or:  chassisopt init MODEL FOLDER --reference chosen.toml",
              "", "[design]", f"model = {json.dumps(chosen['model'])}", f"study = {json.dumps(chosen['study'])}",
              f"pick = {json.dumps(chosen['pick'])}",
-             f"average_improvement = {float(chosen['average_improvement'])!r}   # % over the reference "
-             "(nan: every objective is a goal-programming target)",
-             "varied = [" + ", ".join(json.dumps(n) for n in chosen["varied"]) + "]",
+             f"average_improvement = {float(chosen['average_improvement'])!r}   # % over the reference, mean "
+             "over every objective to minimise or maximise, as the report's table (nan: every objective is a "
+             "goal-programming target)"]
+    if "kept_average_improvement" in chosen:
+        lines.append(f"kept_average_improvement = {float(chosen['kept_average_improvement'])!r}   # the same "
+                     "over the objectives the reduction kept")
+    lines += ["varied = [" + ", ".join(json.dumps(n) for n in chosen["varied"]) + "]",
              "", "[design.values]   # every variable of the model, in its unit"]
     for name, value in chosen["values"].items():
         unit = chosen["units"].get(name, "")
         lines.append(f"{_toml_key(name)} = {float(value)!r}" + (f"   # {unit}" if unit else ""))
     if chosen["indexes"]:
-        lines += ["", "[design.indexes]   # exact values of the verified design (for information; not read back)"]
+        lines += ["", "[design.indexes]   # exact values of every index of the design (for information; not "
+                  "read back)"]
         lines += [f"{_toml_key(n)} = {float(v)!r}" for n, v in chosen["indexes"].items() if v == v]
     return "\n".join(lines) + "\n"
 

@@ -28,7 +28,7 @@ import pandas as pd
 from . import figures as F
 from ..decide import SIGN_CONVENTION
 from ..study.results import funnel
-from ..verify import constraint_sentence
+from ..verify import constraint_sentence, front_sentence
 from . import query as q
 from .text import robust_meaning
 
@@ -299,9 +299,8 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
             parts.append("<p>No infill rounds ([infill] budget = 0): the exact runs of the design of experiments "
                          "and of the verification only, as in the seed's procedure.</p>")
             return
-        why = "the predicted and verified fronts agree" if rec.stopped == "criterion" else "the budget is spent"
         parts.append(f"<p>{rec.n_added} exact runs added in {rec.n_rounds} rounds of up to {rec.per_round} "
-                     f"(budget {rec.budget}); stopped because {why}. Each round refits the chosen surrogates on "
+                     f"(budget {rec.budget}); stopped because {rec.stop_reason}. Each round refits the chosen surrogates on "
                      "every exact run so far, searches them and runs the designs on the predicted front, where the "
                      "surrogates are uncertain and where the pick lands. The search below uses the surrogates "
                      "refitted on every run.</p>")
@@ -363,8 +362,7 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         if verr is not None:
             ver = r.record("verify")
             parts.append(f"<p>{ver.n_ok} of {ver.n_verified} verified designs ran; "
-                         f"{100 * ver.still_nondominated:.0f} % stay non-dominated on their exact values "
-                         f"({ver.n_front} on the verified front).</p>")
+                         f"{_esc(front_sentence(ver))}.</p>")
             parts.append(f'<p class="{"bad" if ver.constraint_misses else "ok"}" id="constraint-check">'
                          f"{_esc(constraint_sentence(ver))}</p>")
             parts.append(table_html(verr, name="verification", caption="Predicted against exact: |%err| per output"))
@@ -398,8 +396,8 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
             other = q.improvement(r, "balanced")
             if other is not None:
                 dec = r.record("decide")
-                parts.append(f"<details><summary>The {_esc(other.attrs['label'])} (verified design "
-                             f"{dec.balanced_row}; {other.attrs['summary']})"
+                parts.append(f"<details><summary>The {_esc(other.attrs['label'])} "
+                             f"({_esc(dec.source(dec.balanced_row))}; {other.attrs['summary']})"
                              "</summary>"
                              + table_html(other.drop(columns=["objective"]).rename(columns={"delta_pct": "Δ%"}),
                                           name="improvement_other") + "</details>")

@@ -318,12 +318,15 @@ def parity(r: StudyReader) -> pd.DataFrame | None:
 
 def infill_rounds(r: StudyReader) -> pd.DataFrame | None:
     """The infill rounds, one row each (``round``, ``n_added``, ``n_ok``, ``n_runs``, ``hypervolume``,
-    ``hypervolume_gain``, ``verification_error``, ``stop``, ``seconds``); None without rounds."""
+    ``hypervolume_gain``, ``balanced_score``, ``mean_score``, ``score_gain`` (what the balanced and the
+    mean pick reach on the verified front, the stop criterion beyond 4 objectives), ``verification_error``,
+    ``stop``, ``seconds``); None without rounds."""
     rec = r.record("infill")
     if rec is None or not rec.rounds:
         return None
-    return pd.DataFrame(rec.rounds, columns=["round", "n_added", "n_ok", "n_runs", "hypervolume", "hypervolume_gain",
-                                             "verification_error", "stop", "seconds"])
+    columns = ["round", "n_added", "n_ok", "n_runs", "hypervolume", "hypervolume_gain", "balanced_score",
+               "mean_score", "score_gain", "verification_error", "stop", "seconds"]
+    return pd.DataFrame(rec.rounds).reindex(columns=columns)
 
 
 # -- search, robustness, verification -------------------------------------------------------
@@ -542,22 +545,27 @@ def improvement(r: StudyReader, which: str = "chosen") -> pd.DataFrame | None:
 
 def chosen_design(r: StudyReader) -> dict | None:
     """The chosen design: ``values`` of every model variable (the study's and the fixed ones), ``units``,
-    ``verified_row``, ``pick``, and its exact index values; None before ``decide``."""
+    ``verified_row`` (its row among the exact designs the decision chose from), ``source`` (which
+    design that is, in words), ``pick``, the exact values of every index of the model (``indexes``)
+    and the mean improvement over every objective to minimise or maximise, kept or dropped by the
+    reduction (``average_improvement``, %, as the improvement table's) and over the kept ones
+    (``kept_average_improvement``); None before ``decide``."""
     dec, ver = r.record("decide"), r.record("verify")
     if dec is None:
         return None
     x = np.array([dec.x_chosen[n] for n in r.space.names])
     full = _full_design(r.model, x)
-    outputs = list(ver.outputs) if ver is not None else []
-    if ver is not None and dec.chosen_row < len(ver.Y_exact):
-        y = ver.Y_exact[dec.chosen_row]
-    else:  # an infill round's design: its exact values are those of its improvement table
-        by_name = {row["objective"]: row["design"] for row in dec.rows}
-        y = [by_name.get(n, np.nan) for n in outputs]
+    if dec.rows:  # the improvement table: every index of the model, exact values
+        indexes = {row["objective"]: float(row["design"]) for row in dec.rows}
+    else:  # a record of an earlier version: the verified design's surrogate outputs
+        indexes = dict(zip(ver.outputs, map(float, ver.Y_exact[dec.chosen_row]))) \
+            if ver is not None and dec.chosen_row < len(ver.Y_exact) else {}
+    every = dec.all_average_improvement
     return {"study": r.study.spec.study.name, "model": r.study.spec.study.model, "pick": dec.pick,
-            "verified_row": dec.chosen_row, "varied": list(r.space.names), "values": full,
-            "units": _full_units(r.model), "indexes": dict(zip(outputs, map(float, y))),
-            "average_improvement": dec.average_improvement}
+            "verified_row": dec.chosen_row, "source": dec.source(dec.chosen_row), "varied": list(r.space.names),
+            "values": full, "units": _full_units(r.model), "indexes": indexes,
+            "average_improvement": dec.average_improvement if every is None else every,
+            "kept_average_improvement": dec.average_improvement}
 
 
 def _full_design(model, x: np.ndarray) -> dict[str, float]:

@@ -7,6 +7,8 @@ same text.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..records import (RECORDS, DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
                        VerifyRecord)
 
@@ -36,9 +38,8 @@ def describe_stage(name: str, info: dict) -> str:
     if isinstance(rec, InfillRecord):
         if rec.stopped == "off":
             return "Infill: no rounds ([infill] budget = 0: the seed's one-shot use of the exact runs)"
-        why = "stopped: the predicted and verified fronts agree" if rec.stopped == "criterion" else "budget spent"
         head = (f"Infill: {rec.n_rounds} rounds, {rec.n_added} exact runs added of a budget of {rec.budget} "
-                f"({why}; {rec.seconds:.1f} s)")
+                f"(stopped: {rec.stop_reason}; {rec.seconds:.1f} s)")
         return "\n".join([head, *("  " + round_line(r) for r in rec.rounds)])
     if isinstance(rec, SearchRecord):
         optimised = (f"; NSGA-III and the refinement toward the ideal point found {rec.n_optimised:,} of the front's "
@@ -54,14 +55,13 @@ def describe_stage(name: str, info: dict) -> str:
                 f"max {rec.monte_carlo_ratio_max:.2f}\n  share robust per level: {robust_curve_line(rec)}\n  "
                 + robust_meaning(rec))
     if isinstance(rec, VerifyRecord):
-        from ..verify import constraint_sentence
+        from ..verify import constraint_sentence, front_sentence
 
         mean = [m for m in rec.mean_error if m == m]
         mx = [m for m in rec.max_error if m == m]
         lines = [f"Verification: {rec.n_ok} of {rec.n_verified} Pareto designs re-simulated; "
                  f"predicted vs exact mean |%err| {sum(mean) / max(len(mean), 1):.2f} %, max "
-                 f"{max(mx, default=float('nan')):.2f} %; {100 * rec.still_nondominated:.0f} % stay "
-                 f"non-dominated ({rec.n_front} on the verified front)"]
+                 f"{max(mx, default=float('nan')):.2f} %; {front_sentence(rec)}"]
         for n, m, x in zip(rec.outputs, rec.mean_error, rec.max_error):
             lines.append(f"  {n:<40s} mean {m:6.2f} %  max {x:6.2f} %")
         lines.append(f"Constraints on exact values: {constraint_sentence(rec)}")
@@ -72,8 +72,8 @@ def describe_stage(name: str, info: dict) -> str:
                 "dominated on the kept objectives, not on every objective")
     ranking = (f"\nExact designs (verified, and the infill rounds' where there were some) that meet every "
                f"constraint and are non-dominated among themselves: {len(rec.k_optimality)}, best k-optimality "
-               f"{rec.max_k_optimality} (the chosen design: {chosen_k}); knee: exact design "
-               f"{rec.knee_row}")
+               f"{rec.max_k_optimality} (the chosen design, {rec.source(rec.chosen_row)}: {chosen_k}); knee: "
+               f"{rec.source(rec.knee_row)}")
     worse = ""
     if rec.regressions:
         worse = ("\nThe chosen design is worse than the reference in " + ", ".join(
@@ -85,7 +85,8 @@ def round_line(summary: dict) -> str:
     """One infill round in one line, as ``run`` prints it."""
     return (f"infill round {summary['round']}: {summary['n_added']} designs run ({summary['n_ok']} ok, "
             f"{summary['n_runs']} exact runs in all); verified-front hypervolume {summary['hypervolume']:.4f} "
-            f"({100 * summary['hypervolume_gain']:+.2f} %)"
+            f"({100 * summary['hypervolume_gain']:+.2f} %"
+            + ("; a Monte Carlo estimate" if summary.get("hypervolume_estimated") else "") + ")"
             + (f", decision scores {summary['balanced_score']:.4f} balanced, {summary['mean_score']:.4f} mean"
                if "balanced_score" in summary else "")
             + f", verification error {summary['verification_error']:.2f} %"
@@ -104,8 +105,18 @@ def robust_curve_line(rec: RobustRecord, points: int = 8) -> str:
 
 def robust_meaning(rec: RobustRecord) -> str:
     """What the robustness level means for this study, in one sentence."""
-    why = ("the front's median sensitivity (the default), so the robust designs are the less sensitive half of the "
-           "front" if rec.level_rule == "auto" else "the level the study file sets")
+    share = f"{100.0 * rec.n_robust / rec.n_front:.0f} % of the front is robust at it" if rec.n_front else "no front"
+    index = np.asarray(rec.index, dtype=float)
+    index = index[np.isfinite(index)]
+    if index.size > 1 and np.ptp(index) <= 1e-9 * max(float(np.abs(index).max()), 1e-300):
+        # linear surrogates have one gradient everywhere: every design is equally sensitive
+        why = ((("the front's median sensitivity (the default)" if rec.level_rule == "auto"
+                 else "the level the study file sets")
+                + f"; every front design has the same index, {index[0]:.3g} (surrogates whose gradients do not "
+                  "vary over the front, such as linear ones), so robustness does not tell the designs apart"))
+    else:
+        why = (f"the front's median sensitivity (the default): {share}" if rec.level_rule == "auto"
+               else f"the level the study file sets: {share}")
     return (f"Level {rec.level:.3g} means: production tolerances of \u00b1{100 * rec.tolerance:g} % of each "
             f"variable's range move a robust design, to first order and in the worst case, by at most "
             f"{100 * rec.level:.3g} % of the front's extent in its most sensitive objective; {rec.level:.3g} is "

@@ -149,14 +149,34 @@ def funnel(study: "Study") -> list[tuple[str, str]]:
         if isinstance(rob, RobustRecord):
             out.append(("robust", f"{rob.n_robust:,} at level {rob.level:g}"))
         ver = study.record("verify", store=store)
+        robust = None  # robust flag of each verified design, where both stages finished on the same front
         if isinstance(ver, VerifyRecord):
-            out.append(("verified", f"{ver.n_verified:,} ({ver.n_ok:,} ran)"))
+            if isinstance(rob, RobustRecord) and len(ver.rows) and rob.robust.size > int(np.max(ver.rows)):
+                robust = rob.robust.astype(bool)[np.asarray(ver.rows, dtype=int)]
+            ran = f"{ver.n_ok:,} ran" + (f", {int(robust.sum()):,} of them robust" if robust is not None else "")
+            out.append(("verified", f"{ver.n_verified:,} ({ran})"))
             if ver.n_feasible is not None:
                 out.append(("meet every constraint", f"{ver.n_feasible:,} on their exact values"))
         dec = study.record("decide", store=store)
         if isinstance(dec, DecisionRecord):
-            out.append(("chosen", f"1 ({dec.pick}): {dec.summary}" if dec.summary else f"1 ({dec.pick})"))
+            out.append(("chosen", _chosen_step(dec, robust)))
     return out
+
+
+def _chosen_step(dec, robust: np.ndarray | None) -> str:
+    """The funnel's last step: which exact design was chosen, among which, and whether it is robust."""
+    among = ""
+    if dec.n_designs is not None and dec.n_verified is not None and dec.n_designs > dec.n_verified:
+        among = (f" among {dec.n_designs:,} exact designs ({dec.n_verified:,} verified, "
+                 f"{dec.n_designs - dec.n_verified:,} of the infill rounds; {dec.n_designs_feasible:,} meet every "
+                 "constraint)")
+    what = dec.source(dec.chosen_row)
+    if dec.from_infill:
+        what += ", not checked for robustness (robustness is computed on the search front)"
+    elif robust is not None and dec.chosen_row < len(robust):
+        what += ", robust" if robust[dec.chosen_row] else ", not robust at the robustness level"
+    text = f"1 ({dec.pick}){among}: {what}"
+    return f"{text}; {dec.summary}" if dec.summary else text
 
 
 def export_results(study: "Study", fmt: str, output: str | Path | None = None) -> Path:

@@ -152,7 +152,8 @@ def finished_rounds(study: "Study", store: Store) -> list[dict]:
 def _round_info(result: RoundResult) -> dict:
     return {"round": result.round, "n_added": result.n_added, "n_ok": int(result.ok_added.sum()),
             "n_runs": result.n_runs, "hypervolume": float(result.hypervolume),
-            "hypervolume_gain": float(result.hypervolume_gain), "verification_error": float(result.verification_error),
+            "hypervolume_gain": float(result.hypervolume_gain), "hypervolume_estimated": result.hypervolume_estimated,
+            "verification_error": float(result.verification_error),
             "balanced_score": float(result.balanced_score), "mean_score": float(result.mean_score),
             "score_gain": float(result.score_gain),
             "stop": bool(result.stop), "seconds": float(result.seconds), "fit_seconds": float(result.fit_seconds),
@@ -288,7 +289,7 @@ def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
 
 
 def decision_designs(study: "Study", store: Store, X_verify: np.ndarray, Y_verify: np.ndarray,
-                     ok_verify: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                     ok_verify: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[str]]:
     """Every exact design the decision chooses from: the verified ones, then the infill rounds' own.
 
     The infill rounds ran their designs through the exact model like the ``verify`` stage
@@ -305,9 +306,11 @@ def decision_designs(study: "Study", store: Store, X_verify: np.ndarray, Y_verif
 
     Returns
     -------
-    (X, Y, ok, Y_every)
-        ``X`` of shape (n, n_vars), ``Y`` of shape (n, n_outputs), ``ok`` of shape (n,) and
-        ``Y_every`` of shape (n, n_indexes): every index of the model, NaN where it failed.
+    (X, Y, ok, Y_every, sources)
+        ``X`` of shape (n, n_vars), ``Y`` of shape (n, n_outputs), ``ok`` of shape (n,),
+        ``Y_every`` of shape (n, n_indexes): every index of the model, NaN where it failed, and
+        ``sources``, what each row is (``verified design 3``, ``infill round 1, design 2``;
+        numbered from 0 as the stored tables are).
     """
     names = list(study.model.index_names)
     cols = [names.index(n) for n in study.surrogate_outputs(store)]
@@ -318,6 +321,7 @@ def decision_designs(study: "Study", store: Store, X_verify: np.ndarray, Y_verif
     seen = [design_key(fp, x) for x in X_verify]
     Y_every = [by_key.get(k, np.full(len(names), np.nan)) for k in seen]
     X_out, Y_out, ok_out = [np.asarray(X_verify, float)], [np.asarray(Y_verify, float)], [np.asarray(ok_verify, bool)]
+    sources = [f"verified design {i}" for i in range(len(X_verify))]
     st = store.stage("infill")
     n_rounds = int(st[1].get("n_rounds", 0)) if st is not None and st[0] == "done" else 0
     known = set(seen)
@@ -331,5 +335,6 @@ def decision_designs(study: "Study", store: Store, X_verify: np.ndarray, Y_verif
         Y_out.append(rY[fresh][:, cols])
         ok_out.append(np.array([status[i] == "ok" for i in fresh], dtype=bool))
         Y_every.extend(rY[i] for i in fresh)
+        sources.extend(f"infill round {r}, design {i}" for i in fresh)
     Y_all = np.array(Y_every, dtype=float).reshape(-1, len(names))
-    return np.vstack(X_out), np.vstack(Y_out), np.concatenate(ok_out), Y_all
+    return np.vstack(X_out), np.vstack(Y_out), np.concatenate(ok_out), Y_all, sources

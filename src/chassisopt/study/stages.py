@@ -346,14 +346,16 @@ def _decide(study: "Study", store: Store, **_: object) -> DecisionRecord:
     d = study.spec.decide
     # every index of the verified designs and of the reference, for tables that show them all
     # the verified designs and the infill rounds' exact designs, the verified ones first
-    X, Y, ok, Y_all = decision_designs(study, store, ver.X, ver.Y_exact, ver.ok)
+    X, Y, ok, Y_all, sources = decision_designs(study, store, ver.X, ver.Y_exact, ver.ok)
     names = list(study.model.index_names)
     _, y_ref_all, _ = study.exact(store, "reference", names)
     reduction = study.read(ReductionRecord, store=store)
     every = (Y_all, y_ref_all[0], names, study.objectives(), reduction.represented_by)
-    return decide(X, Y, ok, Y_ref[0], outputs, study.space.names, study.kept_objectives(store),
-                  study.constraints(), {f: idx.unit for f, idx in study.model.indexes}, pick=d.pick, index=d.index,
-                  weights=d.weights, reference=d.reference, every=every, where=study.path)
+    rec = decide(X, Y, ok, Y_ref[0], outputs, study.space.names, study.kept_objectives(store),
+                 study.constraints(), {f: idx.unit for f, idx in study.model.indexes}, pick=d.pick, index=d.index,
+                 weights=d.weights, reference=d.reference, every=every, where=study.path)
+    return dataclasses.replace(rec, chosen_source=sources[rec.chosen_row], balanced_source=sources[rec.balanced_row],
+                               knee_source=sources[rec.knee_row], n_verified=len(ver.X))
 
 
 #: the stages after ``simulate``, in order, with the study-file sections each reads
