@@ -104,6 +104,9 @@ def test_run_ends_with_the_report_and_every_part_is_written(qc):
     text = page.read_text(encoding="utf-8")
     assert "https://" not in text.split("<body>", 1)[1].split("<script")[0]  # nothing fetched from the network
     assert "Every stage of the method is done" in text
+    # the stages table: every stage done, and the report's own row is this page, written on the first run
+    stages = text.split('data-table="stages"', 1)[1].split("</table>", 1)[0]
+    assert "not run" not in stages and "this report" in stages
     for name in ("designs", "indexes", "failures", "pareto", "verified"):
         assert (out / "tables" / f"{name}.csv").exists() and (out / "tables" / f"{name}.parquet").exists()
     for name in ("coverage", "correlation", "parity", "pareto_1", "parallel", "robustness", "robust_share",

@@ -228,7 +228,11 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
         parts.append(table_html(cons, name="constraints", caption="Constraints") if len(cons)
                      else "<p>No constraints.</p>")
         parts.append(_kv_table(info["versions"], "versions", "Versions"))
-        parts.append(table_html(q.stages(r), name="stages", caption="Stages"))
+        table = q.stages(r)
+        # this page is the report stage's own result: its row says so, not the state before it was written
+        table.loc[table["stage"] == "report", ["status", "updated_utc", "error"]] = \
+            ["this report", time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()), ""]
+        parts.append(table_html(table, name="stages", caption="Stages"))
 
     def _doe() -> None:
         parts.append(_missing_html(miss, ("doe", "simulate")))
