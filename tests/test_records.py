@@ -157,3 +157,23 @@ def test_the_robustness_level_says_what_share_is_robust_and_when_it_ranks_nothin
     text = robust_meaning(flat)
     assert "every front design has the same index, 0.0821" in text and "does not tell the designs apart" in text
     assert "half" not in text and "100 %" not in text
+
+
+def test_a_chosen_design_at_an_end_of_a_range_is_said_aloud():
+    from chassisopt import DesignSpace, Variable
+    from chassisopt.records import at_bounds
+    from chassisopt.report.text import bounds_sentence
+
+    space = DesignSpace([Variable("spring", 10.0, 30.0, 20.0, unit="N/mm"), Variable("damper", 1.0, 3.0, 2.0),
+                         Variable("stop", 20.0, 60.0, 40.0, unit="mm")])
+    # 0.5 % of each range: 0.1 N/mm, 0.01, 0.2 mm
+    ends = at_bounds({"spring": 10.08, "damper": 2.0, "stop": 59.85}, space)
+    assert ends == {"spring": "lower", "stop": "upper"}
+    assert at_bounds({"spring": 10.2, "damper": 1.02, "stop": 59.7}, space) == {}
+    rec = DecisionRecord(chosen_row=0, balanced_row=0, pick="balanced", x_chosen={}, x_balanced={},
+                         average_improvement=1.0, balanced_average_improvement=1.0, delta={}, table="t",
+                         balanced_table="b", k_optimality={}, max_k_optimality=0, knee_row=0, chosen_k_optimality=0,
+                         chosen_at_bounds=ends)
+    line = bounds_sentence(rec)
+    assert "within 0.5 % of it): spring (lower), stop (upper)." in line
+    assert bounds_sentence(dataclasses.replace(rec, chosen_at_bounds={})) == ""

@@ -35,7 +35,8 @@ import numpy as np
 from .errors import ConfigError
 
 __all__ = ["StageRecord", "ReductionRecord", "FitRecord", "InfillRecord", "SearchRecord", "RobustRecord",
-           "VerifyRecord", "DecisionRecord", "RECORDS", "record_class", "decision_labels", "VerificationErrors"]
+           "VerifyRecord", "DecisionRecord", "RECORDS", "record_class", "decision_labels", "VerificationErrors",
+           "AT_BOUND", "at_bounds"]
 
 R = TypeVar("R", bound="StageRecord")
 
@@ -267,7 +268,9 @@ class DecisionRecord(StageRecord):
     ``balanced_source`` and ``knee_source`` say in words which design a row is (``verified
     design 3``, ``infill round 1, design 2``; empty in a record of an earlier version);
     ``n_designs`` counts the designs it chose from, ``n_designs_feasible`` those that meet
-    every constraint on their exact values.
+    every constraint on their exact values. ``chosen_at_bounds`` names the design variables
+    of the chosen design that lie within :data:`AT_BOUND` of their range's ``lower`` or
+    ``upper`` end: there the range, not the trade-off, stopped the design.
     """
 
     stage: ClassVar[str] = "decide"
@@ -302,6 +305,7 @@ class DecisionRecord(StageRecord):
     n_verified: int | None = None
     n_designs: int | None = None
     n_designs_feasible: int | None = None
+    chosen_at_bounds: dict[str, str] = field(default_factory=dict)
 
     def source(self, row: int) -> str:
         """Which exact design *row* is, in words."""
@@ -327,6 +331,27 @@ class DecisionRecord(StageRecord):
     def balanced_label(self) -> str:
         """How tables name the second design: the best-balanced one, or the largest mean improvement."""
         return decision_labels(self.pick)[1]
+
+
+#: share of a variable's range within which a design counts as at the range's end
+AT_BOUND = 0.005
+
+
+def at_bounds(x: Mapping[str, float], variables: Any) -> dict[str, str]:
+    """The variables of design *x* within :data:`AT_BOUND` of an end of their range: name -> lower / upper.
+
+    *variables* is an iterable of objects with ``name``, ``lower`` and ``upper`` (a
+    :class:`~chassisopt.space.DesignSpace`).
+    """
+    out = {}
+    for v in variables:
+        span = v.upper - v.lower
+        if v.name in x and span > 0:
+            if x[v.name] - v.lower <= AT_BOUND * span:
+                out[v.name] = "lower"
+            elif v.upper - x[v.name] <= AT_BOUND * span:
+                out[v.name] = "upper"
+    return out
 
 
 def decision_labels(pick: str) -> tuple[str, str]:

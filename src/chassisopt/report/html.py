@@ -30,7 +30,7 @@ from ..decide import SIGN_CONVENTION
 from ..study.results import funnel
 from ..verify import constraint_sentence, front_sentence
 from . import query as q
-from .text import robust_meaning
+from .text import bounds_sentence, robust_meaning
 
 __all__ = ["Section", "ReportFiles", "register_section", "report_html", "write_report", "MAX_TABLE_ROWS"]
 
@@ -391,12 +391,18 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
                                     caption=f"The {imp.attrs['label']} against the reference in every index of the "
                                             f"study, exact values ({SIGN_CONVENTION}); {imp.attrs['summary']}"))
             chosen = q.chosen_design(r)
+            ends = r.record("decide").chosen_at_bounds
             vars_frame = pd.DataFrame({"variable": list(r.space.names),
                                        "unit": [v.unit for v in r.space],
+                                       "lower": [v.lower for v in r.space], "upper": [v.upper for v in r.space],
                                        "reference": [v.reference for v in r.space],
-                                       "chosen": [chosen["values"][n] for n in r.space.names]})
+                                       "chosen": [chosen["values"][n] for n in r.space.names],
+                                       "at an end of its range": [ends.get(n, "") for n in r.space.names]})
             parts.append(table_html(vars_frame, name="chosen_design", caption="The chosen design (written to "
                                     "chosen.toml: the reference of a new study)"))
+            if ends:
+                parts.append(f'<p class="bad" id="chosen-at-bounds">{_esc(bounds_sentence(r.record("decide")).strip())}'
+                             "</p>")
             other = q.improvement(r, "balanced")
             if other is not None:
                 dec = r.record("decide")

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..records import (RECORDS, DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
-                       VerifyRecord)
+from ..records import (AT_BOUND, RECORDS, DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord,
+                       SearchRecord, VerifyRecord)
 
-__all__ = ["describe_stage", "round_line", "robust_curve_line", "robust_meaning"]
+__all__ = ["describe_stage", "round_line", "robust_curve_line", "robust_meaning", "bounds_sentence"]
 
 
 def describe_stage(name: str, info: dict) -> str:
@@ -78,7 +78,16 @@ def describe_stage(name: str, info: dict) -> str:
     if rec.regressions:
         worse = ("\nThe chosen design is worse than the reference in " + ", ".join(
             f"{n} ({d:+.2f} %)" for n, d in sorted(rec.regressions.items(), key=lambda kv: -abs(kv[1]))))
-    return rec.table + worse + "\n\n" + rec.balanced_table + ranking
+    return rec.table + worse + bounds_sentence(rec) + "\n\n" + rec.balanced_table + ranking
+
+
+def bounds_sentence(rec: DecisionRecord) -> str:
+    """A line naming the chosen design's variables at an end of their range; empty if none."""
+    if not rec.chosen_at_bounds:
+        return ""
+    names = ", ".join(f"{n} ({end})" for n, end in rec.chosen_at_bounds.items())
+    return (f"\nAt an end of its range (within {100 * AT_BOUND:g} % of it): {names}. There the range, not the "
+            "trade-off, stopped the design; a wider range may find a better one where the hardware allows.")
 
 
 def round_line(summary: dict) -> str:

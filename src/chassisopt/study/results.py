@@ -175,8 +175,10 @@ def _chosen_step(dec, robust: np.ndarray | None) -> str:
         what += ", not checked for robustness (robustness is computed on the search front)"
     elif robust is not None and dec.chosen_row < len(robust):
         what += ", robust" if robust[dec.chosen_row] else ", not robust at the robustness level"
-    text = f"1 ({dec.pick}){among}: {what}"
-    return f"{text}; {dec.summary}" if dec.summary else text
+    text = f"1 ({dec.pick}){among}: {what}" + (f"; {dec.summary}" if dec.summary else "")
+    if dec.chosen_at_bounds:
+        text += "; at an end of its range: " + ", ".join(f"{n} ({e})" for n, e in dec.chosen_at_bounds.items())
+    return text
 
 
 def export_results(study: "Study", fmt: str, output: str | Path | None = None) -> Path:

@@ -38,7 +38,7 @@ from ..errors import ConfigError, SimulationError
 from ..objectives import orient
 from ..progress import task
 from ..records import (DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
-                       StageRecord, VerifyRecord)
+                       StageRecord, VerifyRecord, at_bounds)
 from ..reduce import reduce_indexes
 from ..robust import check_front
 from ..search import search
@@ -355,7 +355,8 @@ def _decide(study: "Study", store: Store, **_: object) -> DecisionRecord:
                  study.constraints(), {f: idx.unit for f, idx in study.model.indexes}, pick=d.pick, index=d.index,
                  weights=d.weights, reference=d.reference, every=every, where=study.path)
     return dataclasses.replace(rec, chosen_source=sources[rec.chosen_row], balanced_source=sources[rec.balanced_row],
-                               knee_source=sources[rec.knee_row], n_verified=len(ver.X))
+                               knee_source=sources[rec.knee_row], n_verified=len(ver.X),
+                               chosen_at_bounds=at_bounds(rec.x_chosen, study.space))
 
 
 #: the stages after ``simulate``, in order, with the study-file sections each reads
