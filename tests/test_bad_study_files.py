@@ -106,6 +106,11 @@ CASES = [
     ("python module missing", GOOD.replace("counting_model", "no_such_module"), "study.model",
      "no_such_module"),
     ("python attribute missing", GOOD.replace(":evaluate", ":nope"), "study.model", "'nope'"),
+    ("python module does not parse", (GOOD.replace("counting_model", "broken_model"),
+                                      {"broken_model.py": "def evaluate(X:\n"}),
+     "study.model", "broken_model.py, line 1: '(' was never closed"),
+    ("python module with a NUL byte", (GOOD.replace("counting_model", "nul_model"), {"nul_model.py": "x = 1\0\n"}),
+     "study.model", "nul_model.py: source code string cannot contain null bytes"),
     ("NaN bound", GOOD.replace("upper = 2.0", "upper = nan"), "variables.u.upper", "nan"),
     ("inf bound", GOOD.replace("upper = 2.0", "upper = inf"), "variables.u.upper", "inf"),
     ("missing field", GOOD.replace("upper = 2.0\n", ""), "variables.u.upper", "missing"),
@@ -249,6 +254,15 @@ def test_bad_study_file_exits_2_with_one_line(study_dir, case, text, field, hint
     assert field in out, out
     if hint:
         assert hint in out, out
+
+
+def test_a_model_module_in_its_own_declared_encoding_validates(study_dir):
+    (study_dir / "latin_model.py").write_bytes(b"# -*- coding: latin-1 -*-\nlabel = '\xe9'\n\n"
+                                               b"def evaluate(X, condition):\n    return X\n")
+    path = study_dir / "study.toml"
+    path.write_text(GOOD.replace("counting_model", "latin_model"))
+    result = CliRunner().invoke(app, ["validate", str(path)])
+    assert result.exit_code == 0, result.output
 
 
 def test_at_least_sixty_cases():

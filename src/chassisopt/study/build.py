@@ -90,7 +90,7 @@ def check_code_without_running(spec: str, folder: Path) -> str:
     Raises
     ------
     ConfigError
-        The module is not found, or its source defines no such name.
+        The module is not found, its source does not parse, or it defines no such name.
     """
     import ast
     import importlib.machinery
@@ -110,7 +110,17 @@ def check_code_without_running(spec: str, folder: Path) -> str:
         paths = list(found.submodule_search_locations or [])
     origin = getattr(found, "origin", None)
     if origin and origin.endswith(".py") and Path(origin).is_file():
-        tree = ast.parse(Path(origin).read_text(encoding="utf-8"), filename=origin)
+        try:
+            # bytes, so that the file's own encoding declaration (PEP 263) holds, as on import
+            tree = ast.parse(Path(origin).read_bytes(), filename=origin)
+        except SyntaxError as exc:
+            where = f"{origin}, line {exc.lineno}" if exc.lineno else origin
+            raise ConfigError(f"python model {spec!r}: {where}: {exc.msg} (the module does not parse; fix it "
+                              "before the study can be read)") from None
+        except (ValueError, UnicodeDecodeError) as exc:  # NUL bytes, an encoding that does not decode
+            raise ConfigError(f"python model {spec!r}: {origin} cannot be read as Python source ({exc})") from None
+        except OSError as exc:
+            raise ConfigError(f"python model {spec!r}: {origin} cannot be read ({exc.strerror})") from None
         names: set[str] = set()
         kinds: dict[str, str] = {}
         for node in tree.body:
