@@ -395,3 +395,16 @@ def test_budgets_the_fit_cannot_use_are_warnings(study_dir):
            "simulation at the fit stage; set doe.validation = 100" in lines, lines
     assert f"warning: {path}: doe.n = 4 designs are too few for 2 variables (quadratic needs 6, neural needs 10); " \
            "those kinds will be left out of the comparison" in lines, lines
+
+
+def test_an_output_path_that_cannot_be_written_is_one_line(study_dir):
+    path = study_dir / "study.toml"
+    assert _run(study_dir, GOOD).exit_code == 0  # something to export
+    (study_dir / "taken").write_text("")
+    for args, code, text in ((["export", str(path), "-o", str(study_dir)], 2, f"{study_dir}: Is a directory"),
+                             (["report", str(path), "-o", str(study_dir / "taken")], 2, "taken: File exists"),
+                             (["init", "quarter_car", str(study_dir / "taken" / "x")], 2, "Not a directory")):
+        result = CliRunner().invoke(app, args)
+        out = result.output.strip()
+        assert result.exit_code == code, (args, out)
+        assert "Traceback" not in out and len(out.splitlines()) == 1 and text in out, (args, out)

@@ -8,6 +8,7 @@ line naming the file, the field and the value).
 
 from __future__ import annotations
 
+import errno
 import sqlite3
 import sys
 import time
@@ -24,7 +25,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
                   help="Multi-objective design of road-vehicle suspensions by global approximation.")
 
 
-def _fail(exc: BaseException, code: int) -> None:
+def _fail(exc: BaseException | str, code: int) -> None:
     typer.echo(f"error: {exc}", err=True)
     raise typer.Exit(code)
 
@@ -49,7 +50,15 @@ def _guard(fn):
             typer.echo("interrupted: every finished batch is stored; run the same command again to resume",
                        err=True)
             raise typer.Exit(130) from None
+        except OSError as exc:  # a path that cannot be written or read: a folder for a file, a full disk
+            what = exc.strerror or str(exc)
+            _fail(f"{exc.filename}: {what}" if exc.filename is not None else what,
+                  2 if exc.errno in _BAD_PATH else 1)
     return wrapper
+
+
+#: errors of a path given on the command line (bad input: exit 2); others (a full disk) exit 1
+_BAD_PATH = {errno.EISDIR, errno.EEXIST, errno.ENOTDIR, errno.ENOENT, errno.EACCES, errno.EROFS, errno.ENAMETOOLONG}
 
 
 #: the modules each extra of pyproject.toml brings, all imported by the commands that need it
