@@ -106,6 +106,11 @@ CASES = [
     ("python module missing", GOOD.replace("counting_model", "no_such_module"), "study.model",
      "no_such_module"),
     ("python attribute missing", GOOD.replace(":evaluate", ":nope"), "study.model", "'nope'"),
+    ("one cross-validation fold", GOOD + "\n[fit]\nfolds = 1\n", "fit.folds", "nothing to train on"),
+    ("weights all zero", GOOD + '\n[decide]\npick = "weights"\nweights = {f1 = 0.0, f2 = 0.0}\n', "decide",
+     "weights are all zero"),
+    ("negative weight", GOOD + '\n[decide]\npick = "weights"\nweights = {f1 = 1.0, f2 = -1.0}\n', "decide",
+     "'f2': -1.0"),
     ("python module does not parse", (GOOD.replace("counting_model", "broken_model"),
                                       {"broken_model.py": "def evaluate(X:\n"}),
      "study.model", "broken_model.py, line 1: '(' was never closed"),
@@ -301,6 +306,7 @@ def test_bad_cli_arguments_exit_2(study_dir):
     path.write_text(GOOD)
     for args in (["run", str(path), "--executor", "cloud"], ["run", str(path), "--workers", "0"],
                  ["export", str(path), "--format", "xlsx"], ["init", "no_model", str(study_dir / "x")],
+                 ["run", str(path), "--scheduler", "bad"],
                  ["status", str(study_dir / "missing.toml")]):
         result = CliRunner().invoke(app, args)
         assert result.exit_code == 2, (args, result.output)

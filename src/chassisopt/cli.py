@@ -9,6 +9,7 @@ line naming the file, the field and the value).
 from __future__ import annotations
 
 import errno
+import re
 import sqlite3
 import sys
 import time
@@ -20,6 +21,7 @@ import typer
 
 from .errors import ChassisoptError, ConfigError, StudyChangedError
 from .registry import BUILTIN_MODELS
+from .studyfile import SCHEDULER_ADDRESS
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Multi-objective design of road-vehicle suspensions by global approximation.")
@@ -339,6 +341,8 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     s = _open(study)
     if executor is not None and executor not in ("serial", "processes", "dask"):
         raise ConfigError(f"--executor: {executor!r} is not one of serial, processes, dask")
+    if scheduler is not None and not re.fullmatch(SCHEDULER_ADDRESS, scheduler):
+        raise ConfigError(f"--scheduler: {scheduler!r} is not a scheduler address (tcp://host:8786)")
     _warn(s)
     if retry_failed and not restart:
         _forget_failures(s)

@@ -47,7 +47,12 @@ __all__ = [
     "parse_toml",
     "read_design_file",
     "parse_study",
+    "SCHEDULER_ADDRESS",
 ]
+
+
+#: a Dask scheduler's address, as the study file and the command line take it
+SCHEDULER_ADDRESS = r"^(tcp|tls|inproc|ucx)://\S+$"
 
 
 class _Strict(BaseModel):
@@ -278,7 +283,7 @@ class RunSpec(_Strict):
     workers: int | None = Field(None, ge=1, le=4096)
     batch_size: int | None = Field(None, ge=1, le=100_000, description="designs per batch; default: the model's")
     timeout: float | None = Field(None, gt=0, description="seconds per batch")
-    scheduler: str | None = Field(None, pattern=r"^(tcp|tls|inproc|ucx)://\S+$")
+    scheduler: str | None = Field(None, pattern=SCHEDULER_ADDRESS)
 
 
 class ReduceSpec(_Strict):
@@ -299,6 +304,13 @@ class FitSpec(_Strict):
     folds: int = Field(5, ge=0, le=20, description="cross-validation folds for the CoP (0: none)")
     params: dict[SurrogateKind, dict[Identifier, Union[float, int, str, bool, list[int], list[float]]]] = \
         Field(default_factory=dict)
+
+    @field_validator("folds")
+    @classmethod
+    def _folds(cls, v: int) -> int:
+        if v == 1:
+            raise ValueError("must be 0 (no cross-validation) or 2 to 20: one fold leaves nothing to train on")
+        return v
 
 
 class SearchSpec(_Strict):
@@ -395,6 +407,11 @@ class DecideSpec(_Strict):
             raise ValueError("pick = 'index' needs index = 'condition.index'")
         if self.pick == "weights" and not self.weights:
             raise ValueError("pick = 'weights' needs a weights table")
+        bad = {k: w for k, w in self.weights.items() if not (math.isfinite(w) and w >= 0)}
+        if bad:
+            raise ValueError(f"weights must be finite and >= 0, got {bad}")
+        if self.weights and not any(w > 0 for w in self.weights.values()):
+            raise ValueError("weights are all zero: at least one must be > 0")
         if self.pick == "reference" and not self.reference:
             raise ValueError("pick = 'reference' needs a reference table (aspiration values)")
         return self

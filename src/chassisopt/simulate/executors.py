@@ -447,7 +447,7 @@ class _DaskSession(Session):
                     silence_logs=40,
                 )
                 self._client = Client(self._cluster)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:  # ValueError: an address dask cannot parse
             if self._cluster is not None:
                 self._cluster.close()
             where = executor.scheduler or "a local cluster"
