@@ -153,6 +153,8 @@ CASES = [
      "variables.spring_stiffness.upper", "3000"),
     ("built-in: wrong unit", QUARTER.replace('unit = "N/mm"', 'unit = "N/m"'), "variables.spring_stiffness.unit",
      "'N/m'"),
+    ("built-in: negative road seed", QUARTER + "\n[model.parameters]\nroad_seed = -5\n", "model.parameters",
+     "road_seed must be an integer >= 0, got -5"),
     ("built-in: unknown parameter", QUARTER + "\n[model.parameters]\nsprung_mas = 300.0\n",
      "model.parameters.sprung_mas", "did you mean 'sprung_mass'"),
     ("parameters of a Python model", GOOD.replace('conditions = ["a"]', 'conditions = ["a"]\nparameters = { x = 1.0 }'),

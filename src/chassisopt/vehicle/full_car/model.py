@@ -99,8 +99,8 @@ class FullCarParameters:
             raise ConfigError(f"{where}: road_class must be an ISO 8608 class letter, got {self.road_class!r}")
         for name in ("road_seed", "seat_lowpass_order"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise ConfigError(f"{where}: {name} must be an integer, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+                raise ConfigError(f"{where}: {name} must be an integer >= 0, got {value!r}")
         skip = {"car", "car_file", "noise_transfer_functions", "one_sided_pothole_side", "road_class",
                 "road_seed", "seat_lowpass_order"}
         for f in fields(self):

@@ -154,8 +154,8 @@ class QuarterCarParameters:
         check_instance(where, "tyre", self.tyre, TyreVertical, "a TyreVertical")
         if not isinstance(self.road_class, str):
             raise ConfigError(f"{where}: road_class must be an ISO 8608 class letter, got {self.road_class!r}")
-        if isinstance(self.road_seed, bool) or not isinstance(self.road_seed, (int, np.integer)):
-            raise ConfigError(f"{where}: road_seed must be an integer, got {self.road_seed!r}")
+        if isinstance(self.road_seed, bool) or not isinstance(self.road_seed, (int, np.integer)) or self.road_seed < 0:
+            raise ConfigError(f"{where}: road_seed must be an integer >= 0, got {self.road_seed!r}")
         for f in fields(self):
             if f.name in ("tyre", "road_class", "road_seed"):
                 continue
