@@ -47,3 +47,11 @@ def test_public_names_exist():
 
     for name in chassisopt.__all__:
         assert hasattr(chassisopt, name), name
+
+
+def test_a_model_that_returns_complex_values_is_refused_not_cast():
+    from chassisopt.errors import SimulationError
+
+    model = FunctionModel(lambda X: good(X) + 1e-3j, SPACE, (Index("s"), Index("p")))
+    with pytest.raises(SimulationError, match="returned complex values"):
+        model.evaluate_all(SPACE.reference)

@@ -290,6 +290,13 @@ def as_evaluation(out: object, n: int, k: int, names: Sequence[str], *, where: s
             raise SimulationError(f"{where}: returned Y of shape {ev.Y.shape}, expected ({n}, {k})")
     else:
         try:
+            raw = np.asarray(out)
+        except (TypeError, ValueError):  # ragged: the conversion below says so
+            raw = None
+        if raw is not None and np.iscomplexobj(raw):
+            # casting would drop the imaginary part without a word: complex indexes are a model error
+            raise SimulationError(f"{where}: returned complex values ({raw.dtype}), expected real numbers")
+        try:
             Y = np.asarray(out, dtype=float)
         except (TypeError, ValueError) as exc:
             raise SimulationError(f"{where}: returned {type(out).__name__}, expected numbers ({exc})") from None
