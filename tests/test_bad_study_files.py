@@ -153,6 +153,8 @@ CASES = [
      "variables.spring_stiffness.upper", "3000"),
     ("built-in: wrong unit", QUARTER.replace('unit = "N/mm"', 'unit = "N/m"'), "variables.spring_stiffness.unit",
      "'N/m'"),
+    ("built-in: a batch solver table", _batch('model = "batch"', 'model = "quarter_car"'), "model.batch",
+     "quarter_car takes no [model.batch] (it would be ignored)"),
     ("built-in: negative road seed", QUARTER + "\n[model.parameters]\nroad_seed = -5\n", "model.parameters",
      "road_seed must be an integer >= 0, got -5"),
     ("built-in: unknown parameter", QUARTER + "\n[model.parameters]\nsprung_mas = 300.0\n",

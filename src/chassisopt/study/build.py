@@ -204,6 +204,10 @@ def build_model(spec: StudySpec, *, folder: Path, path: str = "study.toml", exec
 def _build_model(spec: StudySpec, *, folder: Path, path: str, execute: bool) -> Model:
     name = spec.study.model
     chosen = _reference_design(spec, folder, path)
+    for kind in ("fmu", "batch"):
+        if name != kind and getattr(spec.model, kind) is not None:
+            raise StudyFileError(path, f"model.{kind}", f"{name} takes no [model.{kind}] (it would be ignored); "
+                                 f"study.model = \"{kind}\" runs one")
     if name in ("fmu", "batch"):
         return _restrict_conditions(build_external_model(spec, folder=folder, path=path), spec, path)
     if name.startswith("python:"):
