@@ -161,7 +161,7 @@ def test_the_robustness_level_says_what_share_is_robust_and_when_it_ranks_nothin
 
 def test_a_chosen_design_at_an_end_of_a_range_is_said_aloud():
     from chassisopt import DesignSpace, Variable
-    from chassisopt.records import at_bounds
+    from chassisopt.decide import at_bounds
     from chassisopt.report.text import bounds_sentence
 
     space = DesignSpace([Variable("spring", 10.0, 30.0, 20.0, unit="N/mm"), Variable("damper", 1.0, 3.0, 2.0),

@@ -9,8 +9,9 @@ for the J-turn.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from .objectives import Constraint, Objective, feasible, orient
 from .pareto import compromise, k_optimality, knee_point, nondominated
 from .records import DecisionRecord, decision_labels
 
-__all__ = ["ImprovementTable", "improvement_table", "complete_table", "improvements", "choose_design", "decide",
+__all__ = ["AT_BOUND", "at_bounds", "ImprovementTable", "improvement_table", "complete_table", "improvements", "choose_design", "decide",
            "PICKS", "SIGN_CONVENTION"]
 
 PICKS = ("mean", "balanced", "index", "weights", "reference")
@@ -195,6 +196,27 @@ def improvement_table(y: np.ndarray, y_ref: np.ndarray, names: Sequence[str], ob
         tuple(o.name for o in objectives), np.array(ref_vals), np.array(design_vals), np.array(delta),
         tuple(o.sense for o in objectives), tuple(units.get(o.name, "") for o in objectives),
         float(finite.mean()) if finite.size else float("nan"), label, verdict=verdict)
+
+
+#: share of a variable's range within which a design counts as at the range's end
+AT_BOUND = 0.005
+
+
+def at_bounds(x: Mapping[str, float], variables: Iterable[Any]) -> dict[str, str]:
+    """The variables of design *x* within :data:`AT_BOUND` of an end of their range: name -> lower / upper.
+
+    *variables* is an iterable of objects with ``name``, ``lower`` and ``upper`` (a
+    :class:`~chassisopt.space.DesignSpace`).
+    """
+    out = {}
+    for v in variables:
+        span = v.upper - v.lower
+        if v.name in x and span > 0:
+            if x[v.name] - v.lower <= AT_BOUND * span:
+                out[v.name] = "lower"
+            elif v.upper - x[v.name] <= AT_BOUND * span:
+                out[v.name] = "upper"
+    return out
 
 
 def _verdict(objective: Objective, y: float, y_ref: float) -> str:

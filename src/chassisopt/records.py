@@ -35,8 +35,7 @@ import numpy as np
 from .errors import ConfigError
 
 __all__ = ["StageRecord", "ReductionRecord", "FitRecord", "InfillRecord", "SearchRecord", "RobustRecord",
-           "VerifyRecord", "DecisionRecord", "RECORDS", "record_class", "decision_labels", "VerificationErrors",
-           "AT_BOUND", "at_bounds"]
+           "VerifyRecord", "DecisionRecord", "RECORDS", "record_class", "decision_labels", "VerificationErrors"]
 
 R = TypeVar("R", bound="StageRecord")
 
@@ -269,7 +268,7 @@ class DecisionRecord(StageRecord):
     design 3``, ``infill round 1, design 2``; empty in a record of an earlier version);
     ``n_designs`` counts the designs it chose from, ``n_designs_feasible`` those that meet
     every constraint on their exact values. ``chosen_at_bounds`` names the design variables
-    of the chosen design that lie within :data:`AT_BOUND` of their range's ``lower`` or
+    of the chosen design that lie within :data:`chassisopt.decide.AT_BOUND` of their range's ``lower`` or
     ``upper`` end: there the range, not the trade-off, stopped the design.
     """
 
@@ -309,13 +308,13 @@ class DecisionRecord(StageRecord):
 
     def source(self, row: int) -> str:
         """Which exact design *row* is, in words."""
-        for r, text in ((self.chosen_row, self.chosen_source), (self.balanced_row, self.balanced_source),
-                        (self.knee_row, self.knee_source)):
-            if row == r and text:
-                return text
-        if self.n_verified is not None and row >= self.n_verified:
-            return f"exact design {row} (an infill round's)"
-        return f"verified design {row}" if self.n_verified is not None else f"exact design {row}"
+        stored = {self.knee_row: self.knee_source, self.balanced_row: self.balanced_source,
+                  self.chosen_row: self.chosen_source}
+        if stored.get(row):
+            return stored[row]
+        if self.n_verified is None:  # a record of an earlier version
+            return f"exact design {row}"
+        return f"verified design {row}" if row < self.n_verified else f"exact design {row} (an infill round's)"
 
     @property
     def from_infill(self) -> bool:
@@ -331,27 +330,6 @@ class DecisionRecord(StageRecord):
     def balanced_label(self) -> str:
         """How tables name the second design: the best-balanced one, or the largest mean improvement."""
         return decision_labels(self.pick)[1]
-
-
-#: share of a variable's range within which a design counts as at the range's end
-AT_BOUND = 0.005
-
-
-def at_bounds(x: Mapping[str, float], variables: Any) -> dict[str, str]:
-    """The variables of design *x* within :data:`AT_BOUND` of an end of their range: name -> lower / upper.
-
-    *variables* is an iterable of objects with ``name``, ``lower`` and ``upper`` (a
-    :class:`~chassisopt.space.DesignSpace`).
-    """
-    out = {}
-    for v in variables:
-        span = v.upper - v.lower
-        if v.name in x and span > 0:
-            if x[v.name] - v.lower <= AT_BOUND * span:
-                out[v.name] = "lower"
-            elif v.upper - x[v.name] <= AT_BOUND * span:
-                out[v.name] = "upper"
-    return out
 
 
 def decision_labels(pick: str) -> tuple[str, str]:

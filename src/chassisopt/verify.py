@@ -140,11 +140,17 @@ def compare_verified(Y_pred: np.ndarray, Y_exact: np.ndarray, ok: np.ndarray, na
     err = percent_error(Y_pred[ok], Y_exact[ok], scale=scale)
     mean = np.nanmean(err, axis=0) if ok.any() else np.full(len(names), np.nan)
     mx = np.nanmax(err, axis=0) if ok.any() else np.full(len(names), np.nan)
-    front = np.zeros(len(ok), dtype=bool)
-    if ok.any():
-        front[np.flatnonzero(ok)] = nondominated(F_exact[ok], keep_duplicates=True)
+    front = _nondominated_among(F_exact, ok)
     frac = float(front.sum() / ok.sum()) if ok.any() else 0.0
     return Verification(tuple(names), mean, mx, ok, frac, front)
+
+
+def _nondominated_among(F: np.ndarray, among: np.ndarray) -> np.ndarray:
+    """Rows of *F* non-dominated among the rows *among* marks (a mask), False elsewhere."""
+    front = np.zeros(len(among), dtype=bool)
+    if among.any():
+        front[np.flatnonzero(among)] = nondominated(F[among], keep_duplicates=True)
+    return front
 
 
 def constraint_misses(constraints: Sequence[Constraint], X: np.ndarray, Y: np.ndarray, names: Sequence[str],
@@ -225,9 +231,7 @@ def verify_front(rows: np.ndarray, X: np.ndarray, Y_pred: np.ndarray, Y_exact: n
     meets = feasible(constraints, X, Y_exact, names, variables, ok)
     # the verified front: non-dominated among the designs that meet every constraint, as the infill
     # rounds and the decision take it (a design that misses one is on no front an engineer chooses from)
-    front = np.zeros(len(ok), dtype=bool)
-    if meets.any():
-        front[np.flatnonzero(meets)] = nondominated(F_exact[meets], keep_duplicates=True)
+    front = _nondominated_among(F_exact, meets)
     return VerifyRecord(outputs=list(names), n_verified=int(len(rows)), n_ok=int(ok.sum()),
                         mean_error=ver.mean_error.tolist(), max_error=ver.max_error.tolist(),
                         still_nondominated=ver.still_nondominated, n_front=int(front.sum()),

@@ -305,8 +305,9 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
             return
         parts.append(f"<p>{rec.n_added} exact runs added in {rec.n_rounds} rounds of up to {rec.per_round} "
                      f"(budget {rec.budget}); stopped because {rec.stop_reason}. Each round refits the chosen "
-                     "surrogates on every exact run so far, searches them and runs the designs on the predicted front, where the "
-                     "surrogates are uncertain and where the pick lands. The search below uses the surrogates "
+                     "surrogates on every exact run so far, searches them and runs the designs on the predicted "
+                     "front, where the surrogates are uncertain and where the pick lands. The search below uses the "
+                     "surrogates "
                      "refitted on every run.</p>")
         parts.append(table_html(rounds, name="infill_rounds", caption="Infill rounds: hypervolume of the verified "
                                 "front (objectives normalised by the initial front, reference point 1.1), its gain "

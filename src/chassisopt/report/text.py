@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..records import (AT_BOUND, RECORDS, DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord,
-                       SearchRecord, VerifyRecord)
+from ..decide import AT_BOUND
+from ..records import (RECORDS, DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
+                       VerifyRecord)
 
 __all__ = ["describe_stage", "round_line", "robust_curve_line", "robust_meaning", "bounds_sentence"]
 
@@ -114,18 +115,15 @@ def robust_curve_line(rec: RobustRecord, points: int = 8) -> str:
 
 def robust_meaning(rec: RobustRecord) -> str:
     """What the robustness level means for this study, in one sentence."""
-    share = f"{100.0 * rec.n_robust / rec.n_front:.0f} % of the front is robust at it" if rec.n_front else "no front"
+    why = "the front's median sensitivity (the default)" if rec.level_rule == "auto" else "the level the study file sets"
     index = np.asarray(rec.index, dtype=float)
     index = index[np.isfinite(index)]
-    if index.size > 1 and np.ptp(index) <= 1e-9 * max(float(np.abs(index).max()), 1e-300):
+    if index.size > 1 and np.ptp(index) <= 1e-9 * np.abs(index).max():
         # linear surrogates have one gradient everywhere: every design is equally sensitive
-        why = ((("the front's median sensitivity (the default)" if rec.level_rule == "auto"
-                 else "the level the study file sets")
-                + f"; every front design has the same index, {index[0]:.3g} (surrogates whose gradients do not "
-                  "vary over the front, such as linear ones), so robustness does not tell the designs apart"))
-    else:
-        why = (f"the front's median sensitivity (the default): {share}" if rec.level_rule == "auto"
-               else f"the level the study file sets: {share}")
+        why += (f"; every front design has the same index, {index[0]:.3g} (surrogates whose gradients do not vary "
+                "over the front, such as linear ones), so robustness does not tell the designs apart")
+    elif rec.n_front:
+        why += f": {100.0 * rec.n_robust / rec.n_front:.0f} % of the front is robust at it"
     return (f"Level {rec.level:.3g} means: production tolerances of \u00b1{100 * rec.tolerance:g} % of each "
             f"variable's range move a robust design, to first order and in the worst case, by at most "
             f"{100 * rec.level:.3g} % of the front's extent in its most sensitive objective; {rec.level:.3g} is "

@@ -291,13 +291,10 @@ def as_evaluation(out: object, n: int, k: int, names: Sequence[str], *, where: s
     else:
         try:
             raw = np.asarray(out)
-        except (TypeError, ValueError):  # ragged: the conversion below says so
-            raw = None
-        if raw is not None and np.iscomplexobj(raw):
-            # casting would drop the imaginary part without a word: complex indexes are a model error
-            raise SimulationError(f"{where}: returned complex values ({raw.dtype}), expected real numbers")
-        try:
-            Y = np.asarray(out, dtype=float)
+            if np.iscomplexobj(raw):
+                # casting would drop the imaginary part without a word: complex indexes are a model error
+                raise SimulationError(f"{where}: returned complex values ({raw.dtype}), expected real numbers")
+            Y = raw.astype(float)
         except (TypeError, ValueError) as exc:
             raise SimulationError(f"{where}: returned {type(out).__name__}, expected numbers ({exc})") from None
         if Y.ndim == 1 and k == 1 and Y.shape[0] == n:
@@ -305,7 +302,7 @@ def as_evaluation(out: object, n: int, k: int, names: Sequence[str], *, where: s
         if Y.shape != (n, k):
             raise SimulationError(f"{where}: returned shape {Y.shape}, expected ({n}, {k}) for indexes "
                                   f"{', '.join(names)}")
-        ev = Evaluation(Y.copy(), np.full(n, OK, dtype=object), [""] * n)
+        ev = Evaluation(Y, np.full(n, OK, dtype=object), [""] * n)  # astype made it our own copy
     bad = ev.ok & ~np.isfinite(ev.Y).all(axis=1)
     for i in np.flatnonzero(bad):
         j = int(np.flatnonzero(~np.isfinite(ev.Y[i]))[0])

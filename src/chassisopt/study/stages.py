@@ -32,13 +32,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..decide import decide
+from ..decide import at_bounds, decide
 from ..doe import Design
 from ..errors import ConfigError, SimulationError
 from ..objectives import orient
 from ..progress import task
 from ..records import (DecisionRecord, FitRecord, InfillRecord, ReductionRecord, RobustRecord, SearchRecord,
-                       StageRecord, VerifyRecord, at_bounds)
+                       StageRecord, VerifyRecord)
 from ..reduce import reduce_indexes
 from ..robust import check_front
 from ..search import search
