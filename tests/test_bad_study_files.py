@@ -138,6 +138,8 @@ CASES = [
     ("objective on unknown index", GOOD + '\n[objectives]\n"a.f3" = {}\n', "objectives.a.f3",
      "did you mean 'a.f"),
     ("constraint without bounds", GOOD + '\n[constraints]\n"a.f1" = {}\n', "constraints.a.f1", "needs max"),
+    ("constraint on a variable outside its range", GOOD + '\n[constraints]\nu = { max = -1.0 }\n',
+     "constraints.u", "max = -1 leaves no design: the variable's range is 0 to 2"),
     ("constraint min above max", GOOD + '\n[constraints]\n"a.f1" = { min = 2.0, max = 1.0 }\n',
      "constraints.a.f1", "min (2) must be below max (1)"),
     ("objective with sense and target", GOOD + '\n[objectives]\n"a.f1" = { sense = "min", target = 1.0 }\n',
@@ -310,7 +312,8 @@ def test_bad_cli_arguments_exit_2(study_dir):
     path.write_text(GOOD)
     for args in (["run", str(path), "--executor", "cloud"], ["run", str(path), "--workers", "0"],
                  ["export", str(path), "--format", "xlsx"], ["init", "no_model", str(study_dir / "x")],
-                 ["run", str(path), "--scheduler", "bad"],
+                 ["run", str(path), "--scheduler", "bad"], ["run", str(path), "--timeout", "inf"],
+                 ["run", str(path), "--timeout", "nan"],
                  ["status", str(study_dir / "missing.toml")]):
         result = CliRunner().invoke(app, args)
         assert result.exit_code == 2, (args, result.output)
@@ -338,7 +341,7 @@ def _run(study_dir, text: str, *extra: str):
 
 
 def test_a_model_module_that_exits_on_import_is_one_line(study_dir):
-    (study_dir / "exits_on_import.py").write_text("import sys\nsys.exit(3)\n")
+    (study_dir / "exits_on_import.py").write_text("import sys\nsys.exit(3)\n\n\ndef evaluate(X):\n    return X\n")
     result = _run(study_dir, GOOD.replace("counting_model", "exits_on_import"))
     out = result.output.strip().splitlines()
     assert result.exit_code == 2, result.output

@@ -157,6 +157,8 @@ def test_parameter_errors():
         FullCarParameters(one_sided_pothole_side="middle")
     with pytest.raises(ConfigError, match="sample_rate must be >= 1000 Hz"):
         FullCarParameters(time_step=3e-4)
+    with pytest.raises(ConfigError, match="seat_lowpass_order must be >= 1"):
+        FullCarParameters(seat_lowpass_order=0)
 
 
 def test_noise_file_errors(tmp_path):

@@ -4,6 +4,8 @@ Its module writes a marker file on import. Every command that only reads a study
 marker; ``run`` imports it, after saying in one line which code it runs.
 """
 
+import sys
+
 import pytest
 from typer.testing import CliRunner
 
@@ -13,6 +15,7 @@ from conftest import write_study
 MODULE = '''
 from pathlib import Path
 Path(__file__).with_name("IMPORTED").write_text("the study's module was imported")
+print("the study's module is being imported")
 
 import numpy as np
 
@@ -64,8 +67,9 @@ def sent(tmp_path_factory):
     write_study(folder, STUDY)
     result = CliRunner().invoke(app, ["run", str(folder)])
     assert result.exit_code == 0, result.output
-    assert result.output.splitlines()[0].startswith("runs code from the study folder: the Python model "
-                                                    "python:sent_model:evaluate")
+    lines = result.output.splitlines()
+    assert lines[0].startswith("runs code from the study folder: the Python model python:sent_model:evaluate")
+    assert "the study's module is being imported" in lines[1:]  # named first, imported after
     assert (folder / "IMPORTED").exists()
     (folder / "IMPORTED").unlink()
     return folder
@@ -125,3 +129,21 @@ function = "max"
     with pytest.raises(StudyFileError, match=r"model.batch.outputs.summary.function.*'runpy:run_path': an output "
                                              r"parser must be a function of a module in the study folder"):
         Study.open(tmp_path)
+
+
+
+@pytest.mark.parametrize("command", [["screen", "--out"], ["verify", "--force"]])
+def test_commands_that_run_its_code_name_it_before_importing_it(sent, command, tmp_path):
+    # a module name of its own: one imported before in this process would not run again
+    module = f"sent_model_{command[0]}"
+    (tmp_path / f"{module}.py").write_text(MODULE)
+    (tmp_path / "study.toml").write_text((sent / "study.toml").read_text().replace("sent_model", module))
+    if command[0] == "verify":
+        assert CliRunner().invoke(app, ["run", str(tmp_path)]).exit_code == 0
+        sys.modules.pop(module)
+    extra = [str(tmp_path / "screening")] if command[0] == "screen" else []
+    result = CliRunner().invoke(app, [command[0], str(tmp_path), *command[1:], *extra])
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert lines[0].startswith(f"runs code from the study folder: the Python model python:{module}:evaluate")
+    assert "the study's module is being imported" in lines[1:]

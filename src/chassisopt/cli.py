@@ -9,6 +9,7 @@ line naming the file, the field and the value).
 from __future__ import annotations
 
 import errno
+import math
 import re
 import sqlite3
 import sys
@@ -204,6 +205,7 @@ def _print_round(summary: dict) -> None:
 
 
 def _run_one(study: Path, name: str, **options) -> None:
+    _announce_code(_open(study, execute=False))
     s = _open(study)
     ex = s.executor(kind=options.get("executor"))
     with _Progress(name) as progress:
@@ -338,7 +340,9 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
                                                            "search, robust, verify, decide, report)"),
             ) -> None:
     """Run every unfinished stage of a study (resumable)."""
-    s = _open(study)
+    if timeout is not None and not math.isfinite(timeout):
+        raise ConfigError(f"--timeout: must be a finite number of seconds per batch, got {timeout!r}")
+    s = _open(study, execute=False)  # nothing of the folder runs before the line that names it
     if executor is not None and executor not in ("serial", "processes", "dask"):
         raise ConfigError(f"--executor: {executor!r} is not one of serial, processes, dask")
     if scheduler is not None and not re.fullmatch(SCHEDULER_ADDRESS, scheduler):
@@ -347,6 +351,7 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     if retry_failed and not restart:
         _forget_failures(s)
     _announce_code(s, restart=restart)
+    s = _open(study)
     ex = s.executor(kind=executor, workers=workers, scheduler=scheduler)
     with _Progress("simulate") as progress:
         try:
@@ -518,7 +523,6 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
                executor: Optional[str] = typer.Option(None, help="serial | processes | dask (default: the "
                                                                  "study's run.executor)")) -> None:
     """Sweep each variable to both bounds, one at a time, and name those that move no index (read-only on the study)."""
-    import math
 
     from rich.console import Console
     from rich.table import Table
@@ -534,6 +538,7 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
         raise ConfigError(f"--threshold: must be a positive number of percent, got {threshold!r}")
     if executor is not None and executor not in ("serial", "processes", "dask"):
         raise ConfigError(f"--executor: {executor!r} is not one of serial, processes, dask")
+    _announce_code(_open(study, execute=False))
     s = _open(study)
     known = [c.name for c in s.model.conditions]
     names = None

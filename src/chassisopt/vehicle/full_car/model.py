@@ -101,6 +101,9 @@ class FullCarParameters:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
                 raise ConfigError(f"{where}: {name} must be an integer >= 0, got {value!r}")
+        if self.seat_lowpass_order < 1:  # order 0 would be no filter at all, silently
+            raise ConfigError(f"{where}: seat_lowpass_order must be >= 1 (the Butterworth low-pass's order), "
+                              f"got {self.seat_lowpass_order!r}")
         skip = {"car", "car_file", "noise_transfer_functions", "one_sided_pothole_side", "road_class",
                 "road_seed", "seat_lowpass_order"}
         for f in fields(self):
