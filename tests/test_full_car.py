@@ -560,3 +560,27 @@ def test_variable_sweep_of_named_variables_matches_direct_evaluation():
     assert np.all(sweep.change[0] > 0)
     with pytest.raises(ConfigError, match="spring_stifness"):
         variable_sweep(qc, conditions=["pothole_40"], variables=["spring_stifness"])
+
+
+def test_the_sparse_products_are_scipys_bit_for_bit_at_every_batch_width():
+    from scipy.sparse import csr_matrix
+
+    from chassisopt.vehicle.sparse import SparseProduct
+
+    rng = np.random.default_rng(8)
+    A = rng.normal(size=(38, 24)) * (rng.random((38, 24)) < 0.15)
+    product = SparseProduct(A)
+    for n in (1, 3, 64, 501):
+        x = rng.normal(size=(64, n))[:24]  # a row slice, as the right-hand side passes its states
+        assert np.array_equal(product @ x, csr_matrix(A) @ x)
+        assert np.array_equal((product @ x)[:, :1], product @ x[:, :1])  # a design alone, as in the batch
+    assert np.array_equal(product @ x[:, 0], csr_matrix(A) @ x[:, 0])  # one vector
+    assert np.array_equal((product[[2, 5]] @ x), (csr_matrix(A) @ x)[[2, 5]])
+
+
+def test_a_design_alone_gives_what_it_gives_in_a_batch():
+    ride = FullCarRide(FullCarParameters(obstacle_duration=0.3))
+    X = ride.space.from_unit(np.random.default_rng(9).random((3, len(ride.space))))
+    batch = ride.evaluate(X, condition="cleat_30").Y
+    alone = ride.evaluate(X[1:2], condition="cleat_30").Y
+    assert np.array_equal(batch[1:2], alone)

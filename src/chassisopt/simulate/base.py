@@ -228,6 +228,16 @@ class Model(ABC):
         """Relative cost of one design in *condition*; the engine starts the heaviest work first."""
         return 1.0
 
+    def call_overhead(self, condition: str) -> float:
+        """Work of one call in *condition* whatever its number of designs, in designs' worth of :meth:`cost`.
+
+        A model vectorised over designs pays its interpreter's work per time step once per call
+        (a batch of 8 full-car designs costs nearly what 200 do), so the engine splits a
+        condition's designs over the workers only where that shortens the run; 0 (the default)
+        splits every condition over every worker.
+        """
+        return 0.0
+
     def targets(self) -> dict[str, float]:
         """Default goal-programming targets (full index name -> value) of indexes whose sense is ``"target"``.
 
@@ -359,6 +369,9 @@ class Restricted(Model):
 
     def cost(self, condition: str) -> float:
         return self.model.cost(condition)
+
+    def call_overhead(self, condition: str) -> float:
+        return self.model.call_overhead(condition)
 
     def targets(self) -> dict[str, float]:
         names = set(self.index_names)

@@ -74,6 +74,9 @@ class Combined(Model):
     def cost(self, condition: str) -> float:
         return self.owner(condition).cost(condition)
 
+    def call_overhead(self, condition: str) -> float:
+        return self.owner(condition).call_overhead(condition)
+
     def parameters(self) -> dict:
         return {"models": [m.fingerprint() for m in self.models]}
 

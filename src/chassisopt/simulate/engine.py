@@ -20,7 +20,7 @@ from ..errors import ConfigError
 from .base import Evaluation, Model
 from .executors import Batch, BatchFailure, Executor, SerialExecutor
 
-__all__ = ["simulate", "SimulationSummary", "BatchRecord"]
+__all__ = ["simulate", "SimulationSummary", "BatchRecord", "batches_per_condition"]
 
 
 @dataclass
@@ -66,8 +66,9 @@ def simulate(model: Model, X: np.ndarray, keys: Sequence[str], *, executor: Exec
     done : set of (key, condition)
         Pairs already finished (ok or failed); they are skipped.
     batch_size : int, optional
-        Designs per batch; default: the model's ``preferred_batch_size``, or
-        fewer so that every worker gets a share of each condition.
+        Designs per batch; default: at most the model's ``preferred_batch_size``,
+        and the designs of a condition split over the workers where that shortens
+        the run (:func:`batches_per_condition`).
     timeout : float, optional
         Time limit per batch, in seconds.
     on_batch : callable, optional
@@ -93,15 +94,17 @@ def simulate(model: Model, X: np.ndarray, keys: Sequence[str], *, executor: Exec
     for i, k in enumerate(keys):
         first.setdefault(k, i)
     summary = SimulationSummary()
+    todo = {c: [i for k, i in first.items() if (k, c) not in done] for c in names}
+    todo = {c: rows for c, rows in todo.items() if rows}
+    pieces = batches_per_condition(model, {c: len(rows) for c, rows in todo.items()}, executor.workers,
+                                   batch_size or model.preferred_batch_size)
     batches: list[tuple[float, Batch]] = []
-    for cond in names:
-        todo = [i for k, i in first.items() if (k, cond) not in done]
-        if not todo:
-            continue
-        size = batch_size or max(1, min(model.preferred_batch_size, -(-len(todo) // executor.workers)))
-        for start in range(0, len(todo), size):
-            rows = todo[start:start + size]
-            batches.append((model.cost(cond) * len(rows), Batch(cond, X[rows], [keys[i] for i in rows])))
+    for cond, rows_of in todo.items():
+        size = batch_size or -(-len(rows_of) // pieces[cond])
+        for start in range(0, len(rows_of), size):
+            rows = rows_of[start:start + size]
+            work = model.cost(cond) * (model.call_overhead(cond) + len(rows))
+            batches.append((work, Batch(cond, X[rows], [keys[i] for i in rows])))
             summary.submitted += len(rows)
     # heaviest first, so the last batches to finish are short ones (LPT scheduling)
     batches.sort(key=lambda item: -item[0])
@@ -131,3 +134,47 @@ def simulate(model: Model, X: np.ndarray, keys: Sequence[str], *, executor: Exec
             if on_batch is not None:
                 on_batch(BatchRecord(batch.condition, batch.keys, batch.X, evaluation, result.seconds))
     return summary
+
+
+def batches_per_condition(model: Model, counts: dict[str, int], workers: int, largest: int) -> dict[str, int]:
+    """How many batches the designs of each condition are cut into.
+
+    A batch of ``n`` designs in condition ``c`` is taken to cost
+    ``cost(c) · (call_overhead(c) + n)``. From the fewest batches of at most *largest*
+    designs, the condition with the largest batch is cut into one more while that does not
+    lengthen the estimated wall time, ``max(all work / workers, largest batch)``, and at
+    most into one batch per worker. Without a call overhead every condition ends cut over
+    every worker; with a large one (a vectorised model and a small round of designs) each
+    condition stays one batch and the workers share the conditions.
+
+    Parameters
+    ----------
+    counts : dict
+        Condition name -> number of designs to simulate (> 0).
+    workers : int
+        Batches that run at once.
+    largest : int
+        Most designs in a batch.
+    """
+    per = {c: model.cost(c) for c in counts}
+    fixed = {c: per[c] * model.call_overhead(c) for c in counts}
+    k = {c: -(-n // largest) for c, n in counts.items()}
+    most = {c: max(k[c], min(workers, n)) for c, n in counts.items()}
+
+    def batch(c: str) -> float:
+        return fixed[c] + per[c] * counts[c] / k[c]
+
+    def wall() -> float:
+        total = sum(k[c] * fixed[c] + per[c] * counts[c] for c in counts)
+        return max(total / max(workers, 1), max(batch(c) for c in counts))
+
+    while True:
+        open_ = [c for c in counts if k[c] < most[c]]
+        if not open_:
+            return k
+        c = max(open_, key=batch)
+        before = wall()
+        k[c] += 1
+        if wall() > before * (1.0 + 1e-12):
+            k[c] -= 1
+            return k

@@ -334,12 +334,21 @@ def spring_deflection(force: np.ndarray, law: tuple, f_max: float, span: float, 
         return np.sign(force) * u
     ue, te = u[engaged], target[engaged]
     parts = [tuple(c[engaged] for c in lw) for lw in laws]
+    # spans as spring_force computes them, (X_it + span) - X_it, so each step is bit for bit the
+    # Newton step on spring_force and spring_stiffness (their s = 0, k_b = 0 case, written out once)
+    spans = [(x_it + span) - x_it for _, x_it, _ in parts]
     for _ in range(iterations):
-        f = np.zeros_like(ue)
-        df = np.zeros_like(ue)
-        for (k, x_it, expo), fm in zip(parts, f_maxes):
-            f += spring_force(ue, k, x_it, expo, fm, x_it + span, 0.0, 0.0)
-            df += spring_stiffness(ue, k, x_it, expo, fm, x_it + span, 0.0, 0.0)
+        f = df = 0.0
+        for (k, x_it, expo), fm, width in zip(parts, f_maxes, spans):
+            d = ue - x_it
+            e = np.maximum(d, 0.0)
+            e /= width
+            em = np.minimum(e, 1.0)
+            g = em ** expo  # the power law, then its tangent line beyond X_max
+            g += expo * np.maximum(e - 1.0, 0.0)
+            g *= fm
+            f = f + (k * ue + g)
+            df = df + (k + fm * (expo * em ** (expo - 1.0)) * (np.heaviside(d, 0.0) / width))
         ue = ue - (lever * f - te) / (lever * df)
     u[engaged] = ue
     return np.sign(force) * u

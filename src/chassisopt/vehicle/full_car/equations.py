@@ -52,12 +52,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from scipy.sparse import csr_matrix
 
 from ...errors import ConfigError
 from ..laws import dahl_rate, damper_force, hydro_bush_time_constant, spring_force
 from ..magic_formula import MagicFormulaTyre
 from ..reference_car import ReferenceCar
+from ..sparse import SparseProduct
 from .assembly import ANTI_ROLL_BAR, BUSHING, N_Q, PIVOT, SUSPENSION, TYRE_X, TYRE_Y, TYRE_Z, Assembly
 
 __all__ = ["Designs", "RoadTable", "Braking", "FullCarRHS", "STATE_NAMES", "N_STATES", "static_equilibrium",
@@ -221,11 +221,12 @@ class FullCarRHS:
         # Sparse products (140 non-zeros of 912): a compressed-row product sums each output in the
         # same order whatever the number of designs, so a design alone gives bit for bit what it
         # gives in a batch; a BLAS matrix product does not (its kernels depend on the batch width).
-        self.B = csr_matrix(B)  # (38, 24)
-        self.B_vel = csr_matrix(B[:, :N_Q])  # (38, 22)
-        self.B_qT = csr_matrix(B[:, :N_Q].T)  # (22, 38)
-        self.arm = csr_matrix(asm.arm_yaw)  # (16, 2)
-        self.armT = csr_matrix(asm.arm_yaw.T)  # (2, 16)
+        # SparseProduct is that product without scipy.sparse's per-call dispatch (chassisopt.vehicle.sparse).
+        self.B = SparseProduct(B)  # (38, 24)
+        self.B_vel = SparseProduct(B[:, :N_Q])  # (38, 22)
+        self.B_qT = SparseProduct(B[:, :N_Q].T)  # (22, 38)
+        self.arm = SparseProduct(asm.arm_yaw)  # (16, 2)
+        self.armT = SparseProduct(asm.arm_yaw.T)  # (2, 16)
         self.inv_m = 1.0 / asm.mass
         self._inv_m = self.inv_m[:, None]
         self._G = asm.gravity_force[:, None]
@@ -302,7 +303,7 @@ class FullCarRHS:
             self.brake_torque = shares * total
             self.steady_slip_force = -(self.brake_torque - iw * a / self.r_e0) / self.r_l
             self.spin_deceleration = a / self.r_e0  # ω̇ of free rolling falls by this: the deviation gains it
-            self.brake_reaction = csr_matrix(asm.brake_reaction)  # (22, 4)
+            self.brake_reaction = SparseProduct(asm.brake_reaction)  # (22, 4)
             self.slip_gain = 1.0 / (braking.slip_release - braking.slip_limit)
         self.element_force = np.zeros((B.shape[0], self.n))
         self.vertical_tyre_force = np.zeros((4, self.n))

@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 from scipy import signal
-from scipy.sparse import csr_matrix
 
 from ...errors import ConfigError
 from ..comfort import weighting_sos
+from ..sparse import SparseProduct
 from .assembly import BUSHING, NOISE_PATHS, TYRE_X
 
 __all__ = ["NoiseTransferFunctions", "load_noise_transfer_functions", "sound_pressure", "noise_force_index",
@@ -262,7 +262,7 @@ class EventRecorder:
         self.airborne = np.zeros((n, 4))
         self.longest_airborne = np.zeros((n, 4))
         self.noise_paths = noise_paths
-        self.noise_paths_T = csr_matrix(noise_paths.T)  # batch-width-independent sums (see FullCarRHS)
+        self.noise_paths_T = SparseProduct(noise_paths.T)  # batch-width-independent sums (see FullCarRHS)
         if rough:
             self.chunk = chunk
             self.buf = np.empty((2, n, chunk))

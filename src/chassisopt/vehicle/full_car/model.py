@@ -392,6 +392,17 @@ class FullCarRide(Model):
         duration = float(self.condition(condition).parameters["duration"])
         return float(round(duration / self.time_step(condition)))
 
+    def call_overhead(self, condition: str) -> float:
+        """A call's own work, in designs' worth: 200.
+
+        Each time step runs the same few hundred array operations whatever the batch width.
+        Measured on one core (CPU time, best of 1-3 runs): ``cleat_30`` takes 2.7 s for 8 designs
+        and 7.3 s for 256, ``braking_cleat_50`` 8.4 s and 16.4 s, ``rough_60`` 59.8 s and
+        120.5 s: 140, 250 and 240 designs' worth.
+        """
+        self.condition(condition)
+        return 200.0
+
     def time_step(self, condition: str) -> float:
         """RK4 step (s) of *condition*: ``braking_time_step`` for the braking events, else ``time_step``."""
         p = self.parameter_set

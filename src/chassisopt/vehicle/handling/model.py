@@ -148,6 +148,12 @@ class Handling(Model):
         self.condition(condition)
         return float(round(self.parameter_set.duration / self.parameter_set.time_step))
 
+    def call_overhead(self, condition: str) -> float:
+        """A call's own work, in designs' worth: 200 (on one core the J-turn takes 7.8 s of CPU time
+        for 8 designs and 15.5 s for 256, about 250 designs' worth)."""
+        self.condition(condition)
+        return 200.0
+
     def targets(self) -> dict[str, float]:
         """Goal-programming targets: the reference car's J-turn indexes (computed once, then kept)."""
         if self._targets is None:

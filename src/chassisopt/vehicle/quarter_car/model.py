@@ -128,6 +128,13 @@ class QuarterCar(Model):
         duration = float(self.condition(condition).parameters["duration"])
         return float(round(duration / self.parameter_set.time_step))
 
+    def call_overhead(self, condition: str) -> float:
+        """A call's own work, in designs' worth: 1000 (on one core ``rough_60`` takes 14.0 s of CPU
+        time for 8 designs and 17.6 s for 256: each step's array operations cost about what
+        960 designs' arithmetic does)."""
+        self.condition(condition)
+        return 1000.0
+
     # -- designs -----------------------------------------------------------------------
     def _designs(self, X: np.ndarray) -> Designs:
         si = self.space.to_si(X)
