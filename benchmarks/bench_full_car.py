@@ -11,7 +11,12 @@ What it prints:
    the same right-hand side and post-processing); per index the largest
    relative difference from the batch result (the target: within 1 %), and the
    CPU seconds per design and condition of both, with their ratio;
-3. with ``--sweep-doc PATH``: the one-at-a-time sweep of the 36 variables written
+3. with ``--round N``: one infill round's work, N designs of the body-suspension model
+   (``full_car``: the ride conditions and the J-turn) through the engine on ``--workers``
+   processes, its batches as the engine cuts them (a condition split over the workers only
+   where that shortens the run) against every condition cut over every worker, in the same
+   run; the wall times, their ratio and whether the results are equal bit for bit;
+4. with ``--sweep-doc PATH``: the one-at-a-time sweep of the 36 variables written
    as a Markdown table (``docs/full_car_sweep.md``); where variables are inert, the
    measurements that say why: the bushings' static and largest deflections per event,
    the tyre deflection in the potholes against rim contact, and the sweep of the
@@ -26,6 +31,7 @@ Usage::
 
     PYTHONPATH=src python benchmarks/bench_full_car.py --n 1000 --n-ivp 3
     PYTHONPATH=src python benchmarks/bench_full_car.py --n 0 --n-ivp 0 --sweep-doc docs/full_car_sweep.md
+    PYTHONPATH=src python benchmarks/bench_full_car.py --n 0 --n-ivp 0 --round 16
 """
 
 from __future__ import annotations
@@ -414,6 +420,32 @@ def _ceiling_verdict(dominated: list[str], other: list[str], best: dict, longest
     return out
 
 
+def round_run(n: int, workers: int, seed: int) -> None:
+    """An infill round's simulations: the engine's cut against every condition cut over every worker."""
+    from chassisopt.vehicle.body_suspension import FullCar
+
+    model = FullCar()
+    X = sobol_designs(model, n, seed)
+    keys = [str(i) for i in range(n)]
+    walls, values = {}, {}
+    for label, size in (("engine's cut", None), ("cut over every worker", -(-n // workers))):
+        got: dict[tuple[str, str], np.ndarray] = {}
+
+        def on_batch(rec, got=got) -> None:
+            for k, y in zip(rec.keys, rec.evaluation.Y):
+                got[(k, rec.condition)] = y
+
+        w0 = time.perf_counter()
+        summary = simulate(model, X, keys, executor=ProcessExecutor(workers), batch_size=size, on_batch=on_batch)
+        walls[label], values[label] = time.perf_counter() - w0, got
+        print(f"round of {n}: {label:22s} {walls[label]:7.1f} s wall, {summary.batches} batches, "
+              f"{summary.ok} ok of {summary.submitted}")
+    a, b = values.values()
+    same = a.keys() == b.keys() and all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+    first, second = walls.values()
+    print(f"round of {n}: {second / first:.2f}x faster; results equal bit for bit: {same}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--n", type=int, default=1000, help="designs of the engine run (default 1000; 0 skips)")
@@ -424,6 +456,8 @@ def main() -> None:
     parser.add_argument("--max-step", type=float, default=2e-3,
                         help="solve_ivp max_step in s, so RK45 cannot step over an obstacle from rest")
     parser.add_argument("--seed", type=int, default=7, help="Sobol seed")
+    parser.add_argument("--round", type=int, default=0, help="designs of an infill round of the body-suspension "
+                        "model: the engine's batches against every condition cut over every worker (0 skips)")
     parser.add_argument("--sweep-doc", default="", help="write the variable sweep table to this Markdown file")
     args = parser.parse_args()
 
@@ -437,6 +471,8 @@ def main() -> None:
     if args.n_ivp:
         conditions = args.ivp_conditions.split(",") if args.ivp_conditions else [c.name for c in model.conditions]
         reference_check(model, X[: args.n_ivp], batch, args.rtol, args.max_step, conditions)
+    if args.round:
+        round_run(args.round, args.workers, args.seed)
     if args.sweep_doc:
         t0 = time.perf_counter()
         sweep = variable_sweep(model)
