@@ -204,6 +204,13 @@ def test_at_31_objectives_the_rounds_stop_on_what_the_decision_reaches():
     assert res.stopped == "criterion" and len(res.rounds) == 1 and first.stop
     assert np.isfinite([first.balanced_score, first.mean_score]).all() and 0 <= first.score_gain < 1.0
     assert "balanced" in first.to_text() and "hypervolume" not in first.to_text()
+    # so does the line `run` prints: no hypervolume estimate, which is 0 to its resolution at 31 objectives
+    from chassisopt.report.text import round_line
+    from chassisopt.study.rounds import _round_info
+
+    assert first.hypervolume_estimated
+    line = round_line(_round_info(first))
+    assert "hypervolume" not in line and f"decision scores {first.balanced_score:.4f} balanced" in line
     # the scores are those of the verified front, on the objectives normalised by the initial one
     from chassisopt.infill import front_scores
 

@@ -144,9 +144,14 @@ def _monitor_view(data: dict, history: list) -> list:
              html.H4(f"Latest failures ({data['failed']:,} in all)"),
              html.Div(_table(failures) if len(failures) else "none", className="monitor-failures")]
     if data.get("infill_rounds"):
-        rounds = pd.DataFrame(data["infill_rounds"])[["round", "n_added", "n_runs", "hypervolume", "hypervolume_gain",
-                                                      "verification_error", "stop"]]
-        parts += [html.H4("Infill rounds (verified-front hypervolume, verification error %, designs added)"),
+        from ..report.query import rounds_scored
+
+        scored = rounds_scored(data["infill_rounds"])
+        front = ["balanced_score", "mean_score", "score_gain"] if scored else ["hypervolume", "hypervolume_gain"]
+        rounds = pd.DataFrame(data["infill_rounds"]).reindex(columns=["round", "n_added", "n_runs", *front,
+                                                                      "verification_error", "stop"])
+        parts += [html.H4("Infill rounds (verified-front " + ("decision scores, lower is better" if scored else
+                                                             "hypervolume") + ", verification error %, designs added)"),
                   html.Div(_table(rounds), className="monitor-infill")]
     if data.get("run"):
         run = data["run"]

@@ -309,10 +309,14 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
                      "front, where the surrogates are uncertain and where the pick lands. The search below uses the "
                      "surrogates "
                      "refitted on every run.</p>")
-        parts.append(table_html(rounds, name="infill_rounds", caption="Infill rounds: hypervolume of the verified "
-                                "front (objectives normalised by the initial front, reference point 1.1), its gain "
-                                "over the round, and the mean |error| of the round's predictions (% of each "
-                                "index's range)"))
+        measure = ("the decision scores of the verified front (beyond 4 objectives they stop the rounds: the least, "
+                   "over its designs, of the largest and of the mean objective normalised by the initial front; lower "
+                   "is better) and their fall over the round (% of the initial front's range)"
+                   if q.rounds_scored(rec.rounds) else
+                   "hypervolume of the verified front (objectives normalised by the initial front, reference point "
+                   "1.1), its gain over the round, the decision scores")
+        parts.append(table_html(rounds, name="infill_rounds", caption=f"Infill rounds: {measure}, and the mean "
+                                "|error| of the round's predictions (% of each index's range)"))
 
     def _front() -> None:
         parts.append(_missing_html(miss, ("search",)))

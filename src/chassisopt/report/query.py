@@ -320,13 +320,21 @@ def infill_rounds(r: StudyReader) -> pd.DataFrame | None:
     """The infill rounds, one row each (``round``, ``n_added``, ``n_ok``, ``n_runs``, ``hypervolume``,
     ``hypervolume_gain``, ``balanced_score``, ``mean_score``, ``score_gain`` (what the balanced and the
     mean pick reach on the verified front, the stop criterion beyond 4 objectives), ``verification_error``,
-    ``stop``, ``seconds``); None without rounds."""
+    ``stop``, ``seconds``); None without rounds. Beyond 4 objectives, where the scores stop the rounds and a
+    Monte Carlo hypervolume is 0 to its resolution, the two hypervolume columns are left out."""
     rec = r.record("infill")
     if rec is None or not rec.rounds:
         return None
     columns = ["round", "n_added", "n_ok", "n_runs", "hypervolume", "hypervolume_gain", "balanced_score",
                "mean_score", "score_gain", "verification_error", "stop", "seconds"]
+    if rounds_scored(rec.rounds):
+        columns = [c for c in columns if not c.startswith("hypervolume")]
     return pd.DataFrame(rec.rounds).reindex(columns=columns)
+
+
+def rounds_scored(rounds) -> bool:
+    """Whether infill rounds measured their verified front by the decision scores (beyond 4 objectives)."""
+    return any(info.get("hypervolume_estimated") for info in rounds)
 
 
 # -- search, robustness, verification -------------------------------------------------------

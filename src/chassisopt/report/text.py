@@ -92,15 +92,25 @@ def bounds_sentence(rec: DecisionRecord) -> str:
 
 
 def round_line(summary: dict) -> str:
-    """One infill round in one line, as ``run`` prints it."""
+    """One infill round in one line, as ``run`` prints it.
+
+    Beyond 4 objectives the verified front is measured by the decision's scores, which stop the
+    rounds there, not by a hypervolume: a Monte Carlo estimate of it in 40 dimensions is 0 to its
+    resolution whatever the front.
+    """
+    if summary.get("hypervolume_estimated"):
+        front = (f"verified-front decision scores {summary['balanced_score']:.4f} balanced, "
+                 f"{summary['mean_score']:.4f} mean (lower is better; {-100 * summary['score_gain']:+.2f} % of the "
+                 "initial front's range over the round)")
+    else:
+        front = (f"verified-front hypervolume {summary['hypervolume']:.4f} "
+                 f"({100 * summary['hypervolume_gain']:+.2f} %)"
+                 + (f", decision scores {summary['balanced_score']:.4f} balanced, {summary['mean_score']:.4f} mean"
+                    if "balanced_score" in summary else ""))
     return (f"infill round {summary['round']}: {summary['n_added']} designs run ({summary['n_ok']} ok, "
-            f"{summary['n_runs']} exact runs in all); verified-front hypervolume {summary['hypervolume']:.4f} "
-            f"({100 * summary['hypervolume_gain']:+.2f} %"
-            + ("; a Monte Carlo estimate" if summary.get("hypervolume_estimated") else "") + ")"
-            + (f", decision scores {summary['balanced_score']:.4f} balanced, {summary['mean_score']:.4f} mean"
-               if "balanced_score" in summary else "")
-            + f", verification error {summary['verification_error']:.2f} %"
-            f"{'; the fronts agree: stop' if summary['stop'] else ''} ({summary['seconds']:.1f} s)")
+            f"{summary['n_runs']} exact runs in all); {front}, verification error "
+            f"{summary['verification_error']:.2f} %{'; the fronts agree: stop' if summary['stop'] else ''} "
+            f"({summary['seconds']:.1f} s)")
 
 
 def robust_curve_line(rec: RobustRecord, points: int = 8) -> str:
