@@ -17,7 +17,7 @@ from chassisopt.infill import (
     start_infill,
     verified_front,
 )
-from chassisopt.objectives import Constraint, Objective
+from chassisopt.objectives import Constraint, Objective, orient
 from chassisopt.pareto import nondominated
 from chassisopt.problems import ZDT1
 
@@ -210,7 +210,7 @@ def test_at_31_objectives_the_rounds_stop_on_what_the_decision_reaches():
 
     assert first.hypervolume_estimated
     line = round_line(_round_info(first))
-    assert "hypervolume" not in line and f"decision scores {first.balanced_score:.4f} balanced" in line
+    assert "hypervolume" not in line and f"decision scores {first.balanced_score:+.4f} balanced" in line
     # the scores are those of the verified front, on the objectives normalised by the initial one
     from chassisopt.infill import front_scores
 
@@ -218,6 +218,18 @@ def test_at_31_objectives_the_rounds_stop_on_what_the_decision_reaches():
     rows = verified_front(st.X, st.Y, st.ok, MODEL.space, MANY_NAMES, MANY_OBJECTIVES)
     N = (st.Y[rows] - st.lower) / (st.upper - st.lower)
     assert front_scores(N) == (first.balanced_score, first.mean_score)
+    # with the decision's aim (a reference design's values as aspiration point and scales) the scores are
+    # what the balanced and the mean pick reach: the least largest and least mean loss against it
+    from chassisopt.infill import Aim
+
+    z = orient(Y[:1], MANY_NAMES, MANY_OBJECTIVES)[0]
+    aimed = infill(evaluate_many, X, Y, ok, fit, MODEL.space, MANY_NAMES, MANY_OBJECTIVES, budget=4, per_round=4,
+                   stop=lenient, rng=1, aim=Aim(z, np.abs(z)), **fast)
+    st, r = aimed.state, aimed.rounds[0]
+    rows = verified_front(st.X, st.Y, st.ok, MODEL.space, MANY_NAMES, MANY_OBJECTIVES)
+    loss = (orient(st.Y[rows], MANY_NAMES, MANY_OBJECTIVES) - z) / np.abs(z)
+    assert r.scored_on_aim and r.balanced_score == pytest.approx(loss.max(axis=1).min(), rel=1e-12)
+    assert r.mean_score == pytest.approx(loss.mean(axis=1).min(), rel=1e-12)
     # a score never rises, so a criterion of 0 spends the budget
     strict = StopCriterion(hypervolume_gain=1.0, verification_error=1e6, score_gain=0.0)
     res = infill(evaluate_many, X, Y, ok, fit, MODEL.space, MANY_NAMES, MANY_OBJECTIVES, budget=8, per_round=4,

@@ -343,7 +343,8 @@ class InfillStopSpec(_Strict):
                                       "within this mean |error| (% of each index's range over the exact runs)")
     score_gain: float = Field(0.005, ge=0.0, le=1.0, description="beyond 4 objectives, instead of the "
                               "hypervolume: what the balanced and the mean pick reach on the verified front "
-                              "improves by less than this share of the initial front's range over a round")
+                              "improves by less than this share of the reference design's values over a round "
+                              "(of the initial front's range in a study without a reference run)")
 
 
 class InfillSpec(_Strict):

@@ -208,7 +208,7 @@ def study_template(model_name: str, *, name: str | None = None, n: int | None = 
         "verification_error = 1.0 # ... and the round's designs were predicted within this mean |error| "
         "(% of each index's range)",
         f"{f'score_gain = {score_gain:g}':<25s}# beyond 4 objectives, instead of the hypervolume: what the balanced and the mean "
-        "pick reach improves by less than this share of the objectives' initial range",
+        "pick reach improves by less than this share of the reference's values",
         "",
         "[search]",
         f"{'method = ' + json.dumps(method):<25s}# sample: the seed's Sobol candidates | optimise: then NSGA-III "

@@ -92,7 +92,11 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     aim : Aim or sequence of Aim, optional, keyword-only
         The decision's own criterion (default: the achievement toward the initial
         front's ideal point with its ranges as scales, the balanced pick of
-        :func:`front_scores`). A share *aim_share* of the batch (one design at
+        :func:`front_scores`). The round's two scores are taken on the first aim's
+        aspiration point and scales: with the reference design's values there, the
+        least largest and the least mean loss against it, in shares of its values,
+        that the verified front offers (what the balanced and the mean pick reach on
+        the kept objectives). A share *aim_share* of the batch (one design at
         least) minimises it on the optimistic bound, with the constraints on the
         predicted means: from the predicted front's design best by it (over the
         whole box) and from the verified designs best by it (within *aim_radius*).
@@ -238,7 +242,11 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                            state.upper)
     hv = _normalised_hypervolume(after_N)
     gain = (hv - state.hypervolume) / state.hypervolume if state.hypervolume > 0 else (np.inf if hv > 0 else 0.0)
-    scores, scores_before = front_scores(after_N), front_scores(front_N)
+    if aim is None:
+        scores, scores_before = front_scores(after_N), front_scores(front_N)
+    else:  # the decision's own scales: the loss against its aspiration point (the reference) in shares of it
+        z, sc = targets[0].reference, targets[0].scale
+        scores, scores_before = (front_scores((N * to_norm + state.lower - z) / sc) for N in (after_N, front_N))
     with np.errstate(invalid="ignore"):  # inf - inf: still no feasible design
         fall = np.nan_to_num(np.subtract(scores_before, scores), nan=0.0)
     score_gain = float(fall.max())
@@ -263,7 +271,7 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                          verification_error=error, stop=halt, n_local=int(is_local.sum()),
                          seconds=time.perf_counter() - start, fit_seconds=fit_seconds, search_seconds=search_seconds,
                          balanced_score=scores[0], mean_score=scores[1], score_gain=score_gain,
-                         n_objectives=len(objectives))
+                         n_objectives=len(objectives), scored_on_aim=aim is not None)
     new_state = replace(state, X=X_all, Y=Y_all, ok=ok_all, rounds_done=state.rounds_done + 1, hypervolume=hv,
                         warm=warm, source_gain=source_gain)
     return result, new_state

@@ -37,7 +37,8 @@ class StopCriterion:
     too costly to compute and a Monte Carlo estimate of it is mostly zero, it is
     the fall of the front's two decision scores (:func:`front_scores`: what the
     balanced and the mean pick would reach), in shares of the initial front's
-    range (*score_gain*).
+    range, or of the reference design's values when the rounds aim at a decision
+    against it (*score_gain*).
     """
 
     hypervolume_gain: float = 0.005
@@ -160,7 +161,9 @@ class RoundResult:
     verification_error : float
         Mean |predicted - exact| of the batch, in % of each index's range over the exact runs.
     balanced_score, mean_score : float
-        Of the verified front after the round (:func:`front_scores`; lower is better).
+        Of the verified front after the round (:func:`front_scores`; lower is better), on the
+        objectives normalised by the initial front, or, when the rounds aim at the decision,
+        as losses against its aspiration point (the reference design) in shares of it.
     score_gain : float
         The larger fall of the two scores over the round (inf from a front with no design).
     stop : bool
@@ -190,6 +193,8 @@ class RoundResult:
     mean_score: float = float("nan")
     score_gain: float = float("nan")
     n_objectives: int = 0
+    #: whether the scores are losses against the decision's aspiration point (else: the initial front's scales)
+    scored_on_aim: bool = False
 
     @property
     def n_added(self) -> int:
@@ -203,7 +208,7 @@ class RoundResult:
     def to_text(self) -> str:
         if self.n_objectives > _EXACT_HV_MAX_OBJECTIVES:
             front = (f"verified-front scores {self.balanced_score:.4f} balanced, {self.mean_score:.4f} mean "
-                     f"({-100 * self.score_gain:+.2f} % of the initial range)")
+                     f"({-100 * self.score_gain:+.2f} % over the round)")
         else:
             front = f"verified-front hypervolume {self.hypervolume:.4f} ({100 * self.hypervolume_gain:+.2f} %)"
         return (f"round {self.round}: {self.n_added} designs run ({self.n_runs} in all), {front}, verification "

@@ -155,7 +155,7 @@ def _round_info(result: RoundResult) -> dict:
             "hypervolume_gain": float(result.hypervolume_gain), "hypervolume_estimated": result.hypervolume_estimated,
             "verification_error": float(result.verification_error),
             "balanced_score": float(result.balanced_score), "mean_score": float(result.mean_score),
-            "score_gain": float(result.score_gain),
+            "score_gain": float(result.score_gain), "scored_on_aim": result.scored_on_aim,
             "stop": bool(result.stop), "seconds": float(result.seconds), "fit_seconds": float(result.fit_seconds),
             "search_seconds": float(result.search_seconds)}
 
