@@ -219,17 +219,22 @@ def test_at_31_objectives_the_rounds_stop_on_what_the_decision_reaches():
     N = (st.Y[rows] - st.lower) / (st.upper - st.lower)
     assert front_scores(N) == (first.balanced_score, first.mean_score)
     # with the decision's aim (a reference design's values as aspiration point and scales) the scores are
-    # what the balanced and the mean pick reach: the least largest and least mean loss against it
+    # what the balanced and the mean pick reach among the rounds' designs: the least largest and least mean
+    # loss against the reference, the negative of the decision's improvements / 100
+    from chassisopt.decide import choose_design, improvements
     from chassisopt.infill import Aim
 
     z = orient(Y[:1], MANY_NAMES, MANY_OBJECTIVES)[0]
-    aimed = infill(evaluate_many, X, Y, ok, fit, MODEL.space, MANY_NAMES, MANY_OBJECTIVES, budget=4, per_round=4,
-                   stop=lenient, rng=1, aim=Aim(z, np.abs(z)), **fast)
-    st, r = aimed.state, aimed.rounds[0]
-    rows = verified_front(st.X, st.Y, st.ok, MODEL.space, MANY_NAMES, MANY_OBJECTIVES)
-    loss = (orient(st.Y[rows], MANY_NAMES, MANY_OBJECTIVES) - z) / np.abs(z)
-    assert r.scored_on_aim and r.balanced_score == pytest.approx(loss.max(axis=1).min(), rel=1e-12)
-    assert r.mean_score == pytest.approx(loss.mean(axis=1).min(), rel=1e-12)
+    aimed = infill(evaluate_many, X, Y, ok, fit, MODEL.space, MANY_NAMES, MANY_OBJECTIVES, budget=8, per_round=4,
+                   stop=StopCriterion(verification_error=1e6, score_gain=0.0), rng=1, aim=Aim(z, np.abs(z)), **fast)
+    st, r = aimed.state, aimed.rounds[-1]
+    added = st.Y[st.n_initial:]
+    imp = improvements(added, Y[0], MANY_NAMES, MANY_OBJECTIVES)
+    for pick, score in (("balanced", r.balanced_score), ("mean", r.mean_score)):
+        chosen = choose_design(added, orient(added, MANY_NAMES, MANY_OBJECTIVES), Y[0], MANY_NAMES, MANY_OBJECTIVES,
+                               pick=pick)
+        best = imp[chosen].min() if pick == "balanced" else imp[chosen].mean()
+        assert r.scored_on_aim and score == pytest.approx(-best / 100, rel=1e-9)
     # a score never rises, so a criterion of 0 spends the budget
     strict = StopCriterion(hypervolume_gain=1.0, verification_error=1e6, score_gain=0.0)
     res = infill(evaluate_many, X, Y, ok, fit, MODEL.space, MANY_NAMES, MANY_OBJECTIVES, budget=8, per_round=4,

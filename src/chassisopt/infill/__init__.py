@@ -47,7 +47,8 @@ the predicted and verified fronts agree (:class:`StopCriterion`):
    verified front and the verification error of the batch (what the round's
    surrogates predicted for the designs it ran, against the exact values);
    beyond 4 objectives the front is measured by what the decision would reach
-   on it (:func:`front_scores`) instead of a hypervolume.
+   on it (:func:`front_scores`; with the decision's aim, :func:`pick_scores`: what
+   its pick reaches among the rounds' designs) instead of a hypervolume.
 
 A round depends only on the data before it (:class:`InfillState`: arrays, the
 normalisation fixed at the start, the seed, the warm-start values, the sources'
@@ -57,7 +58,7 @@ rounds one by one gives what the loop gives.
 """
 
 from .batch import kriging_fit
-from .loop import infill, infill_round
+from .loop import infill, infill_round, pick_scores
 from .state import (Aim, EvaluateFunction, FitFunction, InfillResult, InfillState, RoundResult, StopCriterion,
                     front_scores, start_infill, verified_front)
 
@@ -73,6 +74,7 @@ __all__ = [
     "start_infill",
     "verified_front",
     "front_scores",
+    "pick_scores",
     "FitFunction",
     "EvaluateFunction",
 ]

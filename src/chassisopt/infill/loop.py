@@ -92,11 +92,9 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     aim : Aim or sequence of Aim, optional, keyword-only
         The decision's own criterion (default: the achievement toward the initial
         front's ideal point with its ranges as scales, the balanced pick of
-        :func:`front_scores`). The round's two scores are taken on the first aim's
-        aspiration point and scales: with the reference design's values there, the
-        least largest and the least mean loss against it, in shares of its values,
-        that the verified front offers (what the balanced and the mean pick reach on
-        the kept objectives). A share *aim_share* of the batch (one design at
+        :func:`front_scores`). With an aim the round's two scores are
+        :func:`pick_scores` of the first: what the balanced and the mean pick reach
+        among the rounds' designs. A share *aim_share* of the batch (one design at
         least) minimises it on the optimistic bound, with the constraints on the
         predicted means: from the predicted front's design best by it (over the
         whole box) and from the verified designs best by it (within *aim_radius*).
@@ -244,9 +242,10 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
     gain = (hv - state.hypervolume) / state.hypervolume if state.hypervolume > 0 else (np.inf if hv > 0 else 0.0)
     if aim is None:
         scores, scores_before = front_scores(after_N), front_scores(front_N)
-    else:  # the decision's own scales: the loss against its aspiration point (the reference) in shares of it
-        z, sc = targets[0].reference, targets[0].scale
-        scores, scores_before = (front_scores((N * to_norm + state.lower - z) / sc) for N in (after_N, front_N))
+    else:  # what the pick reaches among the rounds' own designs, on the decision's scales
+        scores, scores_before = (pick_scores(targets[0], X_all[:m], Y_all[:m], ok_all[:m], state.n_initial, space,
+                                             index_names, objectives, constraints)
+                                 for m in (len(X_all), state.n_runs))
     with np.errstate(invalid="ignore"):  # inf - inf: still no feasible design
         fall = np.nan_to_num(np.subtract(scores_before, scores), nan=0.0)
     score_gain = float(fall.max())
@@ -364,3 +363,32 @@ def infill(evaluate: EvaluateFunction, X: np.ndarray, Y: np.ndarray, ok: np.ndar
             stopped = "criterion"
             break
     return InfillResult(rounds=tuple(rounds), state=state, stopped=stopped)
+
+
+def pick_scores(aim: Aim, X: np.ndarray, Y: np.ndarray, ok: np.ndarray, n_initial: int, space: DesignSpace,
+                index_names: Sequence[str], objectives: Sequence[Objective],
+                constraints: Sequence[Constraint] = ()) -> tuple[float, float]:
+    """What the balanced and the mean pick reach among the infill rounds' designs, as losses.
+
+    The decision chooses among the verified designs and the rounds' exact designs that meet
+    every constraint, not among the initial runs (the reference design among them would always
+    score 0). Over those of rows ``n_initial:`` and the objectives that are not targets (the
+    decision leaves a target's deviation to the constraints), the loss of a design is
+    ``(F - aim.reference) / aim.scale``: with the reference design's values as aspiration point
+    and scales, its change against the reference in shares of it, the negative of the
+    improvement table's Δ% / 100 for an index to minimise.
+
+    Returns
+    -------
+    (balanced, mean) : (float, float)
+        The least, over those designs, of their largest and of their mean loss (lower is
+        better; ``(inf, inf)`` before any round's design meets every constraint).
+    """
+    rows = np.arange(n_initial, len(X))
+    good = np.asarray(ok, bool)[rows]
+    good &= _feasible(X[rows], np.where(good[:, None], Y[rows], np.nan), index_names, space, constraints)
+    scored = np.array([o.sense != "target" for o in objectives])
+    if not scored.any():
+        scored[:] = True
+    F = orient(Y[rows[good]], index_names, objectives)
+    return front_scores((F[:, scored] - aim.reference[scored]) / aim.scale[scored])

@@ -37,8 +37,9 @@ class StopCriterion:
     too costly to compute and a Monte Carlo estimate of it is mostly zero, it is
     the fall of the front's two decision scores (:func:`front_scores`: what the
     balanced and the mean pick would reach), in shares of the initial front's
-    range, or of the reference design's values when the rounds aim at a decision
-    against it (*score_gain*).
+    range, or, when the rounds aim at a decision against the reference design, of
+    what its pick reaches among the rounds' designs, in shares of the reference's
+    values (*score_gain*).
     """
 
     hypervolume_gain: float = 0.005
@@ -162,8 +163,9 @@ class RoundResult:
         Mean |predicted - exact| of the batch, in % of each index's range over the exact runs.
     balanced_score, mean_score : float
         Of the verified front after the round (:func:`front_scores`; lower is better), on the
-        objectives normalised by the initial front, or, when the rounds aim at the decision,
-        as losses against its aspiration point (the reference design) in shares of it.
+        objectives normalised by the initial front; when the rounds aim at the decision, what its
+        pick reaches among the rounds' designs (:func:`chassisopt.infill.pick_scores`: the
+        losses against its aspiration point, the reference design, in shares of it).
     score_gain : float
         The larger fall of the two scores over the round (inf from a front with no design).
     stop : bool

@@ -99,11 +99,15 @@ def round_line(summary: dict) -> str:
     resolution whatever the front.
     """
     if summary.get("hypervolume_estimated"):
-        basis = ("loss against the pick's aspiration point (the reference design unless [decide] gives one), in "
-                 "shares of it" if summary.get("scored_on_aim") else "objective normalised by the initial front")
-        front = (f"verified-front decision scores {summary['balanced_score']:+.4f} balanced, "
-                 f"{summary['mean_score']:+.4f} mean (the least largest and the least mean {basis}; "
-                 f"{-100 * summary['score_gain']:+.2f} % over the round)")
+        if summary.get("scored_on_aim"):
+            front = (f"decision scores {summary['balanced_score']:+.4f} balanced, {summary['mean_score']:+.4f} mean "
+                     "(the least largest and the least mean loss against the pick's aspiration point, the reference "
+                     "unless [decide] gives one, in shares of it, among the rounds' designs that meet every "
+                     f"constraint; {-100 * summary['score_gain']:+.2f} % over the round)")
+        else:
+            front = (f"verified-front decision scores {summary['balanced_score']:+.4f} balanced, "
+                     f"{summary['mean_score']:+.4f} mean (the least largest and the least mean objective normalised "
+                     f"by the initial front; {-100 * summary['score_gain']:+.2f} % over the round)")
     else:
         front = (f"verified-front hypervolume {summary['hypervolume']:.4f} "
                  f"({100 * summary['hypervolume_gain']:+.2f} %)"
