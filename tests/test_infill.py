@@ -235,6 +235,10 @@ def test_at_31_objectives_the_rounds_stop_on_what_the_decision_reaches():
                                pick=pick)
         best = imp[chosen].min() if pick == "balanced" else imp[chosen].mean()
         assert r.scored_on_aim and score == pytest.approx(-best / 100, rel=1e-9)
+    # the first round is measured from no design of a round: it cannot stop them, and its line says so
+    first = aimed.rounds[0]
+    assert first.score_gain == np.inf and not first.stop
+    assert "the first round with such a design, so it cannot stop the rounds" in round_line(_round_info(first))
     # a score never rises, so a criterion of 0 spends the budget
     strict = StopCriterion(hypervolume_gain=1.0, verification_error=1e6, score_gain=0.0)
     res = infill(evaluate_many, X, Y, ok, fit, MODEL.space, MANY_NAMES, MANY_OBJECTIVES, budget=8, per_round=4,

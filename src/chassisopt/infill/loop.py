@@ -247,7 +247,7 @@ def infill_round(state: InfillState, evaluate: EvaluateFunction, fit: FitFunctio
                                              index_names, objectives, constraints)
                                  for m in (len(X_all), state.n_runs))
     with np.errstate(invalid="ignore"):  # inf - inf: still no feasible design
-        fall = np.nan_to_num(np.subtract(scores_before, scores), nan=0.0)
+        fall = np.nan_to_num(np.subtract(scores_before, scores), nan=0.0, posinf=np.inf)
     score_gain = float(fall.max())
     if len(objectives) <= _EXACT_HV_MAX_OBJECTIVES:
         # the verified front only grows, so its hypervolume cannot fall: a fall, or a front with no volume

@@ -7,6 +7,8 @@ same text.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..decide import AT_BOUND
@@ -99,15 +101,18 @@ def round_line(summary: dict) -> str:
     resolution whatever the front.
     """
     if summary.get("hypervolume_estimated"):
+        gain = summary["score_gain"]
+        over = (f"{-100 * gain:+.2f} % over the round" if math.isfinite(gain) else
+                "the first round with such a design, so it cannot stop the rounds")
         if summary.get("scored_on_aim"):
             front = (f"decision scores {summary['balanced_score']:+.4f} balanced, {summary['mean_score']:+.4f} mean "
                      "(the least largest and the least mean loss against the pick's aspiration point, the reference "
                      "unless [decide] gives one, in shares of it, among the rounds' designs that meet every "
-                     f"constraint; {-100 * summary['score_gain']:+.2f} % over the round)")
+                     f"constraint; {over})")
         else:
             front = (f"verified-front decision scores {summary['balanced_score']:+.4f} balanced, "
                      f"{summary['mean_score']:+.4f} mean (the least largest and the least mean objective normalised "
-                     f"by the initial front; {-100 * summary['score_gain']:+.2f} % over the round)")
+                     f"by the initial front; {over})")
     else:
         front = (f"verified-front hypervolume {summary['hypervolume']:.4f} "
                  f"({100 * summary['hypervolume_gain']:+.2f} %)"
