@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from chassisopt.errors import ConfigError
 from chassisopt.simulate.base import Condition, Index, Model
 from chassisopt.simulate.engine import batches_per_condition, simulate
 from chassisopt.simulate.executors import SerialExecutor
@@ -80,3 +81,11 @@ def test_the_cut_changes_the_calls_not_the_results(overhead):
     for (k, condition), y in values.items():
         x = X[keys.index(k)]
         assert y == x[0] * model.cost(condition) + x[1]
+
+
+def test_an_unusable_overhead_or_batch_size_is_said_not_planned_around():
+    for bad in (float("nan"), float("inf"), -1.0):
+        with pytest.raises(ConfigError, match=r"stepped: call_overhead\('short'\) must be a finite number >= 0"):
+            batches_per_condition(Stepped(bad), {"short": 16}, 2, 500)
+    # a model that prefers batches of 0 designs still gets batches of one at least; an empty condition none
+    assert batches_per_condition(Stepped(), {"short": 3, "long": 0}, 2, 0) == {"short": 3}

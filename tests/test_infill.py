@@ -386,3 +386,28 @@ def test_the_coverage_batch_fills_the_largest_gap_of_the_verified_front():
             assert result.n_local >= 1
     with pytest.raises(ConfigError, match="batch must be 'volume' or 'coverage'"):
         infill_round(state, evaluate, FIT, MODEL.space, NAMES, OBJECTIVES, per_round=4, batch="spread")
+
+
+def test_pick_scores_count_what_the_decision_counts():
+    from chassisopt.infill import Aim, pick_scores
+
+    X = np.array([[0.1, 0.2, 0.3], [0.5, 0.5, 0.5], [0.9, 0.1, 0.4]])
+    Y = np.array([[1.0, 2.0, 3.0], [0.5, 2.5, 2.0], [2.0, 1.0, 2.5]])
+    names, objectives = ("a", "b", "c"), (Objective("a"), Objective("b"), Objective("c"))
+    z, scale = np.array([1.0, 2.0, 3.0]), np.array([1.0, 2.0, 3.0])
+    # rows 1: only the rounds' designs count, never the initial runs (here the reference, loss 0)
+    loss = (Y[1:] - z) / scale
+    assert pick_scores(Aim(z, scale), X, Y, np.ones(3, bool), 1, MODEL.space, names, objectives) == \
+        (pytest.approx(loss.max(axis=1).min()), pytest.approx(loss.mean(axis=1).min()))
+    # an objective the decision leaves out (a target, a reference value of 0) does not count
+    kept = np.array([True, False, True])
+    assert pick_scores(Aim(z, scale, scored=kept), X, Y, np.ones(3, bool), 1, MODEL.space, names, objectives)[0] == \
+        pytest.approx(loss[:, kept].max(axis=1).min())
+
+
+def test_a_round_stored_without_scores_still_prints():
+    from chassisopt.report.text import round_line
+
+    line = round_line({"round": 0, "n_added": 4, "n_ok": 4, "n_runs": 20, "hypervolume": 0.5, "hypervolume_gain": 0.1,
+                       "hypervolume_estimated": True, "verification_error": 1.0, "stop": False, "seconds": 2.0})
+    assert "verified-front hypervolume 0.5000" in line

@@ -342,7 +342,7 @@ class InfillStopSpec(_Strict):
     verification_error: float = Field(1.0, ge=0.0, description="... and the round's designs were predicted "
                                       "within this mean |error| (% of each index's range over the exact runs)")
     score_gain: float = Field(0.005, ge=0.0, le=1.0, description="beyond 4 objectives, instead of the "
-                              "hypervolume: what the balanced and the mean pick reach on the verified front "
+                              "hypervolume: what the balanced and the mean pick reach among the rounds' designs "
                               "improves by less than this share of the reference design's values over a round "
                               "(of the initial front's range in a study without a reference run)")
 

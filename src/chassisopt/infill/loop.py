@@ -372,8 +372,9 @@ def pick_scores(aim: Aim, X: np.ndarray, Y: np.ndarray, ok: np.ndarray, n_initia
 
     The decision chooses among the verified designs and the rounds' exact designs that meet
     every constraint, not among the initial runs (the reference design among them would always
-    score 0). Over those of rows ``n_initial:`` and the objectives that are not targets (the
-    decision leaves a target's deviation to the constraints), the loss of a design is
+    score 0). Over those of rows ``n_initial:`` and the objectives ``aim.scored`` (by default
+    those that are not targets: the decision leaves a target's deviation to the constraints,
+    and an index whose reference value is 0 out of its improvements), the loss of a design is
     ``(F - aim.reference) / aim.scale``: with the reference design's values as aspiration point
     and scales, its change against the reference in shares of it, the negative of the
     improvement table's Δ% / 100 for an index to minimise.
@@ -387,7 +388,7 @@ def pick_scores(aim: Aim, X: np.ndarray, Y: np.ndarray, ok: np.ndarray, n_initia
     rows = np.arange(n_initial, len(X))
     good = np.asarray(ok, bool)[rows]
     good &= _feasible(X[rows], np.where(good[:, None], Y[rows], np.nan), index_names, space, constraints)
-    scored = np.array([o.sense != "target" for o in objectives])
+    scored = np.array([o.sense != "target" for o in objectives]) if aim.scored is None else aim.scored.copy()
     if not scored.any():
         scored[:] = True
     F = orient(Y[rows[good]], index_names, objectives)

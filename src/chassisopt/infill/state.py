@@ -71,9 +71,17 @@ class Aim:
     scale: np.ndarray
     weights: np.ndarray | None = None
     augment: float = 1e-4
+    #: the objectives the decision's improvements count (:func:`chassisopt.infill.pick_scores`); None: every
+    #: objective that is not a target
+    scored: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         ref = np.asarray(self.reference, dtype=float).ravel()
+        if self.scored is not None:
+            mask = np.asarray(self.scored, dtype=bool).ravel()
+            if mask.shape != ref.shape:
+                raise ConfigError(f"infill.Aim: scored must be {ref.size} booleans, got {mask.tolist()}")
+            object.__setattr__(self, "scored", mask)
         scale = np.asarray(self.scale, dtype=float).ravel()
         if ref.shape != scale.shape or not np.isfinite(ref).all() or not (np.isfinite(scale) & (scale > 0)).all():
             raise ConfigError(f"infill.Aim: reference ({ref.tolist()}) and scale ({scale.tolist()}) must be finite, "
@@ -209,8 +217,8 @@ class RoundResult:
 
     def to_text(self) -> str:
         if self.n_objectives > _EXACT_HV_MAX_OBJECTIVES:
-            front = (f"verified-front scores {self.balanced_score:.4f} balanced, {self.mean_score:.4f} mean "
-                     f"({-100 * self.score_gain:+.2f} % over the round)")
+            fall = f"{-100 * self.score_gain:+.2f} % over the round" if np.isfinite(self.score_gain) else "first"
+            front = f"scores {self.balanced_score:+.4f} balanced, {self.mean_score:+.4f} mean ({fall})"
         else:
             front = f"verified-front hypervolume {self.hypervolume:.4f} ({100 * self.hypervolume_gain:+.2f} %)"
         return (f"round {self.round}: {self.n_added} designs run ({self.n_runs} in all), {front}, verification "

@@ -309,16 +309,15 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
                      "front, where the surrogates are uncertain and where the pick lands. The search below uses the "
                      "surrogates "
                      "refitted on every run.</p>")
-        basis = ("of the rounds' designs that meet every constraint, of the largest and of the mean loss against "
-                 "the pick's aspiration point (the reference design unless [decide] gives one), in shares of it"
-                 if rec.rounds[-1].get("scored_on_aim") else
-                 "of the verified front's designs, of the largest and of the mean objective normalised by the "
-                 "initial front")
-        measure = (f"the decision scores (beyond 4 objectives they stop the rounds: the least, over those {basis}; "
-                   "lower is better) and their fall over the round"
-                   if q.rounds_scored(rec.rounds) else
+        basis = ("the least, over the rounds' designs that meet every constraint, of the largest and of the mean "
+                 "loss against the pick's aspiration point (the reference design unless [decide] gives one), in "
+                 "shares of the reference's values" if rec.rounds[-1].get("scored_on_aim") else
+                 "the least, over the verified front's designs, of the largest and of the mean objective normalised "
+                 "by the initial front")
+        measure = (f"the decision scores ({basis}; lower is better; beyond 4 objectives they stop the rounds) and "
+                   "their fall over the round" if q.rounds_scored(rec.rounds) else
                    "hypervolume of the verified front (objectives normalised by the initial front, reference point "
-                   "1.1), its gain over the round, the decision scores")
+                   f"1.1) and its gain over the round, the decision scores ({basis}; lower is better)")
         parts.append(table_html(rounds, name="infill_rounds", caption=f"Infill rounds: {measure}, and the mean "
                                 "|error| of the round's predictions (% of each index's range)"))
 

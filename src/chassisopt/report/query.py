@@ -319,7 +319,8 @@ def parity(r: StudyReader) -> pd.DataFrame | None:
 def infill_rounds(r: StudyReader) -> pd.DataFrame | None:
     """The infill rounds, one row each (``round``, ``n_added``, ``n_ok``, ``n_runs``, ``hypervolume``,
     ``hypervolume_gain``, ``balanced_score``, ``mean_score``, ``score_gain`` (what the balanced and the
-    mean pick reach on the verified front, the stop criterion beyond 4 objectives), ``verification_error``,
+    mean pick reach: among the rounds' designs when the rounds aim at the decision, else on the verified
+    front; the stop criterion beyond 4 objectives), ``verification_error``,
     ``stop``, ``seconds``); None without rounds. Beyond 4 objectives, where the scores stop the rounds and a
     Monte Carlo hypervolume is 0 to its resolution, the two hypervolume columns are left out."""
     rec = r.record("infill")

@@ -100,28 +100,35 @@ def round_line(summary: dict) -> str:
     rounds there, not by a hypervolume: a Monte Carlo estimate of it in 40 dimensions is 0 to its
     resolution whatever the front.
     """
-    if summary.get("hypervolume_estimated"):
-        gain = summary["score_gain"]
-        over = (f"{-100 * gain:+.2f} % over the round" if math.isfinite(gain) else
-                "the first round with such a design, so it cannot stop the rounds")
-        if summary.get("scored_on_aim"):
-            front = (f"decision scores {summary['balanced_score']:+.4f} balanced, {summary['mean_score']:+.4f} mean "
-                     "(the least largest and the least mean loss against the pick's aspiration point, the reference "
-                     "unless [decide] gives one, in shares of it, among the rounds' designs that meet every "
-                     f"constraint; {over})")
-        else:
-            front = (f"verified-front decision scores {summary['balanced_score']:+.4f} balanced, "
-                     f"{summary['mean_score']:+.4f} mean (the least largest and the least mean objective normalised "
-                     f"by the initial front; {over})")
+    scores = scores_phrase(summary)
+    if summary.get("hypervolume_estimated") and scores:
+        front = scores
     else:
         front = (f"verified-front hypervolume {summary['hypervolume']:.4f} "
-                 f"({100 * summary['hypervolume_gain']:+.2f} %)"
-                 + (f", decision scores {summary['balanced_score']:.4f} balanced, {summary['mean_score']:.4f} mean"
-                    if "balanced_score" in summary else ""))
+                 f"({100 * summary['hypervolume_gain']:+.2f} %)" + (f", {scores}" if scores else ""))
     return (f"infill round {summary['round']}: {summary['n_added']} designs run ({summary['n_ok']} ok, "
             f"{summary['n_runs']} exact runs in all); {front}, verification error "
             f"{summary['verification_error']:.2f} %{'; the fronts agree: stop' if summary['stop'] else ''} "
             f"({summary['seconds']:.1f} s)")
+
+
+def scores_phrase(summary: dict) -> str:
+    """A round's two decision scores and what they are; "" for a round stored without them."""
+    if "balanced_score" not in summary:
+        return ""
+    gain = float(summary.get("score_gain", math.nan))
+    if summary.get("scored_on_aim"):
+        what = ("the least largest and the least mean loss against the pick's aspiration point, the reference "
+                "design unless [decide] gives one, in shares of the reference's values, among the rounds' designs "
+                "that meet every constraint")
+        unit = "of the reference's values"
+    else:
+        what = "the least largest and the least mean objective of the verified front, normalised by the initial front"
+        unit = "of the initial front's range"
+    over = (f"{-100 * gain:+.2f} % {unit} over the round" if math.isfinite(gain) else
+            "the first round with such a design, so it cannot stop the rounds")
+    return (f"decision scores {summary['balanced_score']:+.4f} balanced, {summary['mean_score']:+.4f} mean "
+            f"({what}; {over})")
 
 
 def robust_curve_line(rec: RobustRecord, points: int = 8) -> str:

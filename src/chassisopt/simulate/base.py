@@ -232,7 +232,7 @@ class Model(ABC):
         """Work of one call in *condition* whatever its number of designs, in designs' worth of :meth:`cost`.
 
         A model vectorised over designs pays its interpreter's work per time step once per call
-        (a batch of 8 full-car designs costs nearly what 200 do), so the engine splits a
+        (a batch of 8 full-car designs costs about a third of what 256 do), so the engine splits a
         condition's designs over the workers only where that shortens the run; 0 (the default)
         splits every condition over every worker.
         """

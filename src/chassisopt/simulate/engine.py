@@ -11,6 +11,7 @@ completes.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
@@ -100,9 +101,9 @@ def simulate(model: Model, X: np.ndarray, keys: Sequence[str], *, executor: Exec
                                    batch_size or model.preferred_batch_size)
     batches: list[tuple[float, Batch]] = []
     for cond, rows_of in todo.items():
-        size = batch_size or -(-len(rows_of) // pieces[cond])
-        for start in range(0, len(rows_of), size):
-            rows = rows_of[start:start + size]
+        chunks = ([rows_of[start:start + batch_size] for start in range(0, len(rows_of), batch_size)] if batch_size
+                  else [list(part) for part in np.array_split(rows_of, pieces[cond])])
+        for rows in chunks:
             work = model.cost(cond) * (model.call_overhead(cond) + len(rows))
             batches.append((work, Batch(cond, X[rows], [keys[i] for i in rows])))
             summary.submitted += len(rows)
@@ -150,14 +151,22 @@ def batches_per_condition(model: Model, counts: dict[str, int], workers: int, la
     Parameters
     ----------
     counts : dict
-        Condition name -> number of designs to simulate (> 0).
+        Condition name -> number of designs to simulate (conditions with none are left out).
     workers : int
         Batches that run at once.
     largest : int
         Most designs in a batch.
     """
+    counts = {c: int(n) for c, n in counts.items() if n > 0}
+    largest = max(1, int(largest))
     per = {c: model.cost(c) for c in counts}
-    fixed = {c: per[c] * model.call_overhead(c) for c in counts}
+    fixed = {}
+    for c in counts:
+        overhead = model.call_overhead(c)
+        if not (isinstance(overhead, (int, float)) and math.isfinite(overhead) and overhead >= 0):
+            raise ConfigError(f"{model.name}: call_overhead({c!r}) must be a finite number >= 0 of designs' worth, "
+                              f"got {overhead!r}")
+        fixed[c] = per[c] * overhead
     k = {c: -(-n // largest) for c, n in counts.items()}
     most = {c: max(k[c], min(workers, n)) for c, n in counts.items()}
 

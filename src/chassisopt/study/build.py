@@ -325,10 +325,10 @@ def _check_index_names(model: Model, spec: StudySpec, path: str) -> None:
                                  f"{suggest(name, known + model.space.names)}")
         if name not in known:  # on a design variable: the threshold must leave part of its range
             c, v = spec.constraints[name], model.space[name]
-            if (c.max is not None and c.max < v.lower) or (c.min is not None and c.min > v.upper):
-                bound = f"max = {c.max:g}" if c.max is not None and c.max < v.lower else f"min = {c.min:g}"
-                raise StudyFileError(path, f"constraints.{name}", f"{bound} leaves no design: the variable's "
-                                     f"range is {v.lower:g} to {v.upper:g} {v.unit}")
+            if (c.max is not None and c.max <= v.lower) or (c.min is not None and c.min >= v.upper):
+                bound = f"max = {c.max:g}" if c.max is not None and c.max <= v.lower else f"min = {c.min:g}"
+                raise StudyFileError(path, f"constraints.{name}", f"{bound} leaves no design (at most an end of "
+                                     f"the range): the variable's range is {v.lower:g} to {v.upper:g} {v.unit}")
     objective_names = list(spec.objectives) or list(known)
     d = spec.decide
     for key, names in (("weights", d.weights), ("reference", d.reference)):

@@ -201,10 +201,13 @@ def decision_aim(decide: Any, y_ref: np.ndarray, names: Sequence[str], objective
         weights = np.where(w > 0, w, 1e-3 * max(w.max(), 1.0))
     elif decide.pick == "index" and decide.index in obj_names:
         weights = np.where(np.array(obj_names) == decide.index, 1.0, 1e-3)
+    # what decide.improvements counts: no target, no index whose reference value is 0
+    scored = np.array([o.sense != "target" and np.isfinite(y_ref[j]) and y_ref[j] != 0
+                       for o, j in zip(objectives, cols)])
     if decide.pick in ("balanced", "mean"):
-        balanced, mean = Aim(z, scale), Aim(z, scale, augment=1.0)
+        balanced, mean = Aim(z, scale, scored=scored), Aim(z, scale, augment=1.0, scored=scored)
         return (mean, balanced) if decide.pick == "mean" else (balanced, mean)
-    return (Aim(z, scale, weights),)
+    return (Aim(z, scale, weights, scored=scored),)
 
 
 def run_infill(study: "Study", store: Store, *, simulate: Callable[..., object],
