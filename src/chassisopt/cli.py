@@ -538,8 +538,7 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
         raise ConfigError(f"--threshold: must be a positive number of percent, got {threshold!r}")
     if executor is not None and executor not in ("serial", "processes", "dask"):
         raise ConfigError(f"--executor: {executor!r} is not one of serial, processes, dask")
-    _announce_code(_open(study, execute=False))
-    s = _open(study)
+    s = _open(study, execute=False)  # the arguments are checked, and the code named, before it is imported
     known = [c.name for c in s.model.conditions]
     names = None
     if conditions is not None:
@@ -552,6 +551,8 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
                 raise ConfigError(f"--conditions: {c!r} is not a running condition of {s.path}"
                                   f"{suggest(c, known)}; its conditions are {', '.join(known)}")
     n_cond = len(names or known)
+    _announce_code(s)
+    s = _open(study)
     typer.echo(f"screening {len(s.space)} variable(s) of {s.model.name}: {2 * len(s.space) + 1} designs x "
                f"{n_cond} running condition(s) ...", err=True)
     t0 = time.perf_counter()
