@@ -94,13 +94,14 @@ def _open(study: Path, *, execute: bool = True):
     return Study.open(study, execute=execute)
 
 
-def _announce_code(s, *, restart: bool = False) -> None:
-    """Before a run: the study folder's code it will execute, and whether it changed since the results were stored."""
+def _to_run(s, *, restart: bool = False):
+    """The study *s* (opened without executing its folder's code) ready to run, after one line naming
+    that code and, if it changed since the results were stored, a second saying so."""
     from .study.build import code_digest
 
     code = s.code()
-    if code is None:
-        return
+    if code is None:  # a built-in model: nothing of the folder runs, nothing was deferred
+        return s
     stored = None
     if s.db_path.exists() and not restart:  # a damaged database is said first, in its one line
         with s.store(readonly=True) as store:
@@ -110,6 +111,7 @@ def _announce_code(s, *, restart: bool = False) -> None:
         if stored != code_digest(s.spec, s.folder):
             typer.echo("the study folder's code changed since its results were stored: finished evaluations are "
                        "kept (run with --restart to compute them again)", err=True)
+    return _open(Path(s.path))
 
 
 def _Progress(label: str):
@@ -205,8 +207,7 @@ def _print_round(summary: dict) -> None:
 
 
 def _run_one(study: Path, name: str, **options) -> None:
-    _announce_code(_open(study, execute=False))
-    s = _open(study)
+    s = _to_run(_open(study, execute=False))
     ex = s.executor(kind=options.get("executor"))
     with _Progress(name) as progress:
         s.run_stage(name, executor=ex, on_batch=progress, force=options.get("force", False),
@@ -350,8 +351,7 @@ def run_cmd(study: Path = typer.Argument(..., help="study file or folder"),
     _warn(s)
     if retry_failed and not restart:
         _forget_failures(s)
-    _announce_code(s, restart=restart)
-    s = _open(study)
+    s = _to_run(s, restart=restart)
     ex = s.executor(kind=executor, workers=workers, scheduler=scheduler)
     with _Progress("simulate") as progress:
         try:
@@ -551,8 +551,7 @@ def screen_cmd(study: Path = typer.Argument(..., help="study file or folder"),
                 raise ConfigError(f"--conditions: {c!r} is not a running condition of {s.path}"
                                   f"{suggest(c, known)}; its conditions are {', '.join(known)}")
     n_cond = len(names or known)
-    _announce_code(s)
-    s = _open(study)
+    s = _to_run(s)
     typer.echo(f"screening {len(s.space)} variable(s) of {s.model.name}: {2 * len(s.space) + 1} designs x "
                f"{n_cond} running condition(s) ...", err=True)
     t0 = time.perf_counter()

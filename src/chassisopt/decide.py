@@ -20,8 +20,8 @@ from .objectives import Constraint, Objective, feasible, orient
 from .pareto import compromise, k_optimality, knee_point, nondominated
 from .records import DecisionRecord, decision_labels
 
-__all__ = ["AT_BOUND", "at_bounds", "ImprovementTable", "improvement_table", "complete_table", "improvements", "choose_design", "decide",
-           "PICKS", "SIGN_CONVENTION"]
+__all__ = ["AT_BOUND", "at_bounds", "ImprovementTable", "improvement_table", "complete_table", "improvements",
+           "choose_design", "decide", "PICKS", "SIGN_CONVENTION"]
 
 PICKS = ("mean", "balanced", "index", "weights", "reference")
 

@@ -30,7 +30,7 @@ from ..decide import SIGN_CONVENTION
 from ..study.results import funnel
 from ..verify import constraint_sentence, front_sentence
 from . import query as q
-from .text import bounds_sentence, robust_meaning
+from .text import bounds_sentence, robust_meaning, scores_basis
 
 __all__ = ["Section", "ReportFiles", "register_section", "report_html", "write_report", "MAX_TABLE_ROWS"]
 
@@ -309,11 +309,7 @@ def report_html(r: q.StudyReader, *, cloud_points: int | None = None, files: lis
                      "front, where the surrogates are uncertain and where the pick lands. The search below uses the "
                      "surrogates "
                      "refitted on every run.</p>")
-        basis = ("the least, over the rounds' designs that meet every constraint, of the largest and of the mean "
-                 "loss against the pick's aspiration point (the reference design unless [decide] gives one), in "
-                 "shares of the reference's values" if rec.rounds[-1].get("scored_on_aim") else
-                 "the least, over the verified front's designs, of the largest and of the mean objective normalised "
-                 "by the initial front")
+        basis = scores_basis(bool(rec.rounds[-1].get("scored_on_aim")))
         measure = (f"the decision scores ({basis}; lower is better; beyond 4 objectives they stop the rounds) and "
                    "their fall over the round" if q.rounds_scored(rec.rounds) else
                    "hypervolume of the verified front (objectives normalised by the initial front, reference point "

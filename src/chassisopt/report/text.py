@@ -117,18 +117,21 @@ def scores_phrase(summary: dict) -> str:
     if "balanced_score" not in summary:
         return ""
     gain = float(summary.get("score_gain", math.nan))
-    if summary.get("scored_on_aim"):
-        what = ("the least largest and the least mean loss against the pick's aspiration point, the reference "
-                "design unless [decide] gives one, in shares of the reference's values, among the rounds' designs "
-                "that meet every constraint")
-        unit = "of the reference's values"
-    else:
-        what = "the least largest and the least mean objective of the verified front, normalised by the initial front"
-        unit = "of the initial front's range"
+    unit = "of the reference's values" if summary.get("scored_on_aim") else "of the initial front's range"
     over = (f"{-100 * gain:+.2f} % {unit} over the round" if math.isfinite(gain) else
             "the first round with such a design, so it cannot stop the rounds")
     return (f"decision scores {summary['balanced_score']:+.4f} balanced, {summary['mean_score']:+.4f} mean "
-            f"({what}; {over})")
+            f"({scores_basis(bool(summary.get('scored_on_aim')))}; {over})")
+
+
+def scores_basis(on_aim: bool) -> str:
+    """What the rounds' two decision scores are: aimed at the decision, or on the initial front's scales."""
+    if on_aim:
+        return ("the least, over the rounds' designs that meet every constraint, of the largest and of the mean "
+                "loss against the pick's aspiration point (the reference design unless [decide] gives one), in "
+                "shares of the reference's values")
+    return ("the least, over the verified front's designs, of the largest and of the mean objective normalised by "
+            "the initial front")
 
 
 def robust_curve_line(rec: RobustRecord, points: int = 8) -> str:
@@ -143,7 +146,8 @@ def robust_curve_line(rec: RobustRecord, points: int = 8) -> str:
 
 def robust_meaning(rec: RobustRecord) -> str:
     """What the robustness level means for this study, in one sentence."""
-    why = "the front's median sensitivity (the default)" if rec.level_rule == "auto" else "the level the study file sets"
+    why = ("the front's median sensitivity (the default)" if rec.level_rule == "auto" else
+           "the level the study file sets")
     index = np.asarray(rec.index, dtype=float)
     index = index[np.isfinite(index)]
     if index.size > 1 and np.ptp(index) <= 1e-9 * np.abs(index).max():

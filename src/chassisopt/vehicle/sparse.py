@@ -37,11 +37,12 @@ class SparseProduct:
         self.matrix = csr_matrix(A)
         self.shape = self.matrix.shape
         self._indptr, self._indices = self.matrix.indptr, self.matrix.indices
-        self._data = self.matrix.data.astype(np.float64)
+        self._data = self.matrix.data
+        self._direct = _csr_matvecs is not None and self.matrix.dtype == np.float64
 
     def __matmul__(self, x: np.ndarray) -> np.ndarray:
-        if _csr_matvecs is None or not isinstance(x, np.ndarray) or x.ndim != 2 or x.dtype != np.float64 \
-                or x.shape[0] != self.shape[1] or self.matrix.dtype != np.float64:
+        if not (self._direct and isinstance(x, np.ndarray) and x.ndim == 2 and x.dtype == np.float64
+                and x.shape[0] == self.shape[1]):
             return self.matrix @ x
         m, k = self.shape
         x = np.ascontiguousarray(x)
